@@ -1,0 +1,35 @@
+"""mmb-lite: Motor Map Behaviors with an adaptive reward function on a CNN-CPG hexapod.
+
+A hexapod walks with a CNN Central Pattern Generator; a Motor Map learns the
+"Pursuing target" behaviour from a reward R = sum_j -alpha_j r_j^2 (eq. 1) whose
+structure alpha is learned by a linear reward-penalty automaton fed by a critic
+(eqs. 2-3). The same plugins and scenario files run on a planar pymunk backend and a
+3-D dartpy backend.
+
+Start with ``mmb-lite run scenarios/paper_exp1.toml --plots`` or the lessons in
+``tutorials/``. The public API:
+
+* :func:`load` a scenario, :class:`Experiment` to run it;
+* :mod:`mmb_lite.control` (CPGs, locomotion, Motor Map), :mod:`mmb_lite.learning`
+  (reward set, automata, critic), :mod:`mmb_lite.world` (fields, detectors);
+* :mod:`mmb_lite.assembly` to build any component from a scenario.
+"""
+
+from __future__ import annotations
+
+__version__ = "0.1.0"
+
+from .errors import MMBError, ScenarioError, SimulationError  # noqa: E402
+from .scenario import Scenario, load, loads  # noqa: E402
+
+
+def __getattr__(name: str):
+    # heavy pieces load on first use, so `import mmb_lite` stays light
+    if name == "Experiment":
+        from .experiment import Experiment
+
+        return Experiment
+    raise AttributeError(f"module 'mmb_lite' has no attribute {name!r}")
+
+
+__all__ = ["Experiment", "MMBError", "Scenario", "ScenarioError", "SimulationError", "load", "loads", "__version__"]

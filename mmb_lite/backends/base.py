@@ -1,0 +1,62 @@
+"""What a physics backend must implement, and what it declares about itself.
+
+Backends only do physics: they build the hexapod from a
+:class:`~mmb_lite.robot.RobotSpec`, take backend-neutral
+:class:`~mmb_lite.control.locomotion.LegCommands`, step, and report the planar pose.
+Nothing about learning, CPG or sensing lives in a backend.
+
+A third-party backend is a class with these members, registered under the entry-point
+group ``mmb_lite.backends``; it then runs with ``--backend NAME`` and should pass
+``mmb_lite.testing.conformance`` (see ``docs/plugins.md``).
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar, Protocol
+
+import numpy as np
+
+from ..control.locomotion import LegCommands
+from ..params import Param
+from ..robot import RobotSpec
+
+
+class Backend(Protocol):
+    """The backend protocol.
+
+    Constructed as ``Backend(robot: RobotSpec, **params)`` with ``params`` validated
+    against ``PARAMS`` (the scenario's ``[backend.NAME]`` table).
+    """
+
+    PARAMS: ClassVar[tuple[Param, ...]]
+    CONFORMANCE: ClassVar[dict[str, float]]
+    """Thresholds this backend promises in the conformance suite, e.g.
+    ``{"speed_fraction": 0.9, "heading_error_deg": 8.0, "max_tilt_deg": 0.0}``."""
+
+    dt: float   #: physics step (s)
+
+    def reset(self, pose: tuple[float, float, float]) -> None:
+        """Place the robot at rest at (x, y, heading in rad), legs neutral, feet down."""
+
+    def apply(self, commands: LegCommands) -> None:
+        """Set the legs' targets until the next call (held over the physics steps)."""
+
+    def step(self, n: int = 1) -> None:
+        """Advance ``n`` physics steps of ``dt``."""
+
+    def pose(self) -> tuple[float, float, float]:
+        """Torso x, y (m) and heading (rad, unwrapped), projected on the ground plane."""
+
+    def state(self) -> dict[str, Any]:
+        """Richer state for plots (at least ``pose``; 3-D adds roll, pitch, joints...)."""
+
+
+def check_finite(values: np.ndarray | tuple, what: str, sim_time: float) -> None:
+    """Raise :class:`~mmb_lite.errors.SimulationError` if any value is not finite."""
+    from ..errors import SimulationError
+
+    if not np.all(np.isfinite(values)):
+        raise SimulationError(f"non-finite {what}", sim_time)
+
+
+__all__ = ["Backend", "LegCommands", "RobotSpec", "check_finite"]

@@ -1,0 +1,155 @@
+"""The planar backend: a top-down pymunk model of the hexapod (plugin ``planar``).
+
+Seen from above there is no gravity and no ground contact, so stance is emulated:
+
+* the torso is a rigid box; each leg is a rigid bar from its hip to its foot, hinged to
+  the torso by a pivot and driven by a :class:`pymunk.SimpleMotor` used as a servo
+  (rate = ``servo_gain`` x angle error, the commanded angle being the value at the end
+  of the communication interval; torque-limited by ``robot.hip_torque_nm``);
+* a foot in stance is pinned to the ground (the space's static body) by a pivot whose
+  force is limited to the Coulomb friction it could carry (``friction x weight / 3``):
+  when the legs fight, feet slip instead of the model exploding;
+* feet in swing are free. Stance pivots are added and removed only between steps.
+
+Motor sign: pymunk's ``SimpleMotor`` drives ``b.angular_velocity - a.angular_velocity``
+to ``-rate``, so the servo sets ``rate = -(desired relative angular velocity)``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pymunk
+from pymunk._chipmunk import lib as _cp  # direct calls on the per-step path (pymunk 7)
+
+from ..control.locomotion import LegCommands
+from ..params import Param
+from ..robot import SIDE, RobotSpec
+from .base import check_finite
+
+G = 9.81
+
+
+class PlanarBackend:
+    """Top-down pymunk hexapod. Fast: for teaching, tests and sweeps."""
+
+    PARAMS = (
+        Param("dt_s", float, 0.01, "physics step (s)", low=1e-4, high=0.05),
+        Param("servo_gain", float, 50.0, "hip servo gain (1/s): rate = gain x angle error", low=0.0, high=1e4),
+        Param("damping", float, 0.3, "velocity kept per second by every body (pymunk damping)", low=0.0, high=1.0),
+        Param("iterations", int, 10, "pymunk solver iterations", low=1, high=1000),
+    )
+    CONFORMANCE = {"speed_fraction": 0.9, "heading_error_deg": 8.0, "turn_rate_min_deg_s": 30.0}
+
+    def __init__(self, robot: RobotSpec, dt_s: float = 0.01, servo_gain: float = 50.0,
+                 damping: float = 0.3, iterations: int = 10):
+        self.robot = robot
+        self.dt = float(dt_s)
+        self.servo_gain = float(servo_gain)
+        self.space = pymunk.Space()
+        self.space.damping = damping
+        self.space.iterations = iterations
+        self.time = 0.0
+        length, width, _ = robot.torso_size_m
+        self.torso = pymunk.Body(robot.torso_mass_kg, pymunk.moment_for_box(robot.torso_mass_kg, (length, width)))
+        self.space.add(self.torso)
+        self.hips = robot.hip_positions()
+        r = robot.leg_reach_m
+        self.reach = r
+        m = robot.leg_mass_kg
+        self.legs, self.motors, self.pins = [], [], [None] * 6
+        for i in range(6):
+            leg = pymunk.Body(m, m * r * r / 12.0)
+            leg.center_of_gravity = (r / 2.0, 0.0)
+            hinge = pymunk.PivotJoint(self.torso, leg, tuple(self.hips[i]), (0.0, 0.0))
+            hinge.collide_bodies = False
+            motor = pymunk.SimpleMotor(self.torso, leg, 0.0)
+            motor.max_force = robot.hip_torque_nm
+            self.space.add(leg, hinge, motor)
+            self.legs.append(leg)
+            self.motors.append(motor)
+        self.pin_force = robot.friction * robot.total_mass_kg * G / 3.0
+        self._torso_ptr = self.torso._body
+        self._leg_ptrs = [leg._body for leg in self.legs]
+        self._motor_ptrs = [m._constraint for m in self.motors]
+        self._stance = np.zeros(6, dtype=bool)
+        self._neutral = SIDE * math.pi / 2.0
+        self.reset((0.0, 0.0, 0.0))
+
+    # -- protocol -------------------------------------------------------------------
+    def reset(self, pose) -> None:
+        x, y, heading = (float(v) for v in pose)
+        for i in range(6):
+            self._unpin(i)
+        self.torso.position = (x, y)
+        self.torso.angle = heading
+        self.torso.velocity = (0.0, 0.0)
+        self.torso.angular_velocity = 0.0
+        c, s = math.cos(heading), math.sin(heading)
+        for i, leg in enumerate(self.legs):
+            hx, hy = self.hips[i]
+            leg.position = (x + c * hx - s * hy, y + s * hx + c * hy)
+            leg.angle = heading + self._neutral[i]
+            leg.velocity = (0.0, 0.0)
+            leg.angular_velocity = 0.0
+            self.motors[i].rate = 0.0
+        self.space.reindex_static()
+        for i in range(6):
+            self._pin(i)
+
+    def apply(self, commands: LegCommands) -> None:
+        get_angle = _cp.cpBodyGetAngle
+        torso_angle = get_angle(self._torso_ptr)
+        rel = np.array([get_angle(p) for p in self._leg_ptrs]) - torso_angle
+        target = self._neutral - SIDE * commands.protraction
+        # servo: reach the commanded angle (the end-of-interval value) in `lead` seconds
+        omega = (target - rel) * self.servo_gain
+        set_rate = _cp.cpSimpleMotorSetRate
+        for ptr, w in zip(self._motor_ptrs, omega.tolist()):
+            set_rate(ptr, -w)
+        stance = commands.stance
+        if not np.array_equal(stance, self._stance):
+            for i in np.flatnonzero(stance != self._stance):
+                if stance[i]:
+                    self._pin(i)
+                else:
+                    self._unpin(i)
+
+    def step(self, n: int = 1) -> None:
+        step = self.space.step
+        for _ in range(n):
+            step(self.dt)
+        self.time += n * self.dt
+        p = self.torso.position
+        if not (math.isfinite(p.x) and math.isfinite(p.y) and math.isfinite(self.torso.angle)):
+            check_finite((p.x, p.y, self.torso.angle), "torso pose", self.time)
+
+    def pose(self) -> tuple[float, float, float]:
+        p = self.torso.position
+        return p.x, p.y, self.torso.angle
+
+    def state(self) -> dict:
+        rel = np.array([leg.angle - self.torso.angle for leg in self.legs])
+        return {
+            "pose": self.pose(),
+            "protraction": -SIDE * (rel - self._neutral),
+            "stance": np.array([p is not None for p in self.pins]),
+            "feet": np.array([tuple(leg.local_to_world((self.reach, 0.0))) for leg in self.legs]),
+        }
+
+    # -- stance emulation -------------------------------------------------------------
+    def _pin(self, i: int) -> None:
+        leg = self.legs[i]
+        foot = leg.local_to_world((self.reach, 0.0))
+        pin = pymunk.PivotJoint(self.space.static_body, leg, tuple(foot), (self.reach, 0.0))
+        pin.max_force = self.pin_force
+        self.space.add(pin)
+        self.pins[i] = pin
+        self._stance[i] = True
+
+    def _unpin(self, i: int) -> None:
+        if self.pins[i] is not None:
+            self.space.remove(self.pins[i])
+            self.pins[i] = None
+        self._stance[i] = False

@@ -1,0 +1,1 @@
+"""The controller shared by every backend: CPGs, locomotion mapping, Motor Map."""

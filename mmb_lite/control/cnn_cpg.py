@@ -1,0 +1,210 @@
+"""The CNN Central Pattern Generator: six coupled CNN cells, one per leg.
+
+Cell dynamics are those of :mod:`mmb_lite.control.cnn_cell`. Cells are coupled
+diffusively through a rotation of the neighbour's output by the desired phase
+difference, on the edges of :data:`mmb_lite.control.gaits.EDGES`::
+
+    x_i' = tau [ -x_i + A y_i + i  +  (k / deg_i) sum_j ( R(-2 pi (theta_i - theta_j)) y_j - y_i ) ]
+
+with theta the gait's lags (:mod:`~mmb_lite.control.gaits`) and R a planar rotation.
+Dividing by the degree ``deg_i`` gives every cell the same total coupling, so the cells of
+a tripod are identical and lock exactly to its lags; ripple and wave lock within about
+0.02 cycle. The whole network is linear in the outputs, ``x' = tau(-x + W y + b)`` with a
+12 x 12 matrix W built once per gait — one matrix product per derivative.
+
+The time unit is scaled so one oscillation lasts ``cycle_s``: ``tau = T_cell / cycle_s``,
+where ``T_cell`` is the *coupled* network's period, measured (and cached) when a
+parameter set is first used. Integration is classical RK4 with ``steps_per_cycle`` steps
+per cycle (default 32); against a 512-step reference the phase error after 10 cycles is
+below 0.005 cycle (``tests/test_cpg.py`` pins it).
+
+Usage::
+
+    cpg = CNNCPG(gait="tripod", cycle_s=0.5)
+    cpg.reset(np.random.default_rng(1))
+    cpg.advance(5.0)            # ten cycles
+    cpg.phase(), cpg.swing()    # per leg, L1 L2 L3 R1 R2 R3
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from ..params import Param
+from . import cnn_cell
+from .gaits import EDGES, GAITS, template
+
+
+def _rotation(angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s], [s, c]])
+
+
+def network_matrix(mu: float, eps: float, s: float, i1: float, i2: float, coupling: float,
+                   gait: str) -> tuple[np.ndarray, np.ndarray]:
+    """W (12, 12) and b (12,) of the network x' = -x + W y(x) + b, states ordered
+    [x1_L1, x2_L1, x1_L2, ...]."""
+    theta = template(gait)
+    deg = np.zeros(6)
+    for i, j in EDGES:
+        deg[i] += 1
+        deg[j] += 1
+    W = np.zeros((12, 12))
+    A = cnn_cell.template_matrix(mu, eps, s) - coupling * np.eye(2)
+    for i in range(6):
+        W[2 * i:2 * i + 2, 2 * i:2 * i + 2] = A
+    for i, j in EDGES:
+        for a, c in ((i, j), (j, i)):
+            W[2 * a:2 * a + 2, 2 * c:2 * c + 2] += coupling / deg[a] * _rotation(-2 * np.pi * (theta[a] - theta[c]))
+    return W, np.tile([i1, i2], 6)
+
+
+def _rk4_network(x: np.ndarray, W: np.ndarray, b: np.ndarray, h: float) -> np.ndarray:
+    """One RK4 step of x' = W y(x) + b - x (time already scaled into ``h``).
+
+    Written out with ufuncs (y = min(max(x, -1), 1) is the PWL output): this is the
+    innermost loop of every run.
+    """
+    mn, mx = np.minimum, np.maximum
+    k1 = W @ mn(mx(x, -1.0), 1.0) + b - x
+    z = x + (0.5 * h) * k1
+    k2 = W @ mn(mx(z, -1.0), 1.0) + b - z
+    z = x + (0.5 * h) * k2
+    k3 = W @ mn(mx(z, -1.0), 1.0) + b - z
+    z = x + h * k3
+    k4 = W @ mn(mx(z, -1.0), 1.0) + b - z
+    return x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+
+
+@lru_cache(maxsize=64)
+def characterise(mu: float, eps: float, s: float, i1: float, i2: float, coupling: float,
+                 gait: str) -> tuple[float, float, tuple[float, ...], tuple[float, ...]] | None:
+    """Period (cell time units), swing fraction and phase table of the locked network.
+
+    Returns None when the network has no limit cycle. The phase table maps the angle
+    of leg L1's state around the cycle's centre to the time-phase since swing onset.
+    """
+    W, b = network_matrix(mu, eps, s, i1, i2, coupling, gait)
+    h = 0.02
+    x = np.tile([0.1, 0.0], 6) + 0.01 * np.arange(12)
+    for _ in range(int(150 / h)):          # settle
+        x = _rk4_network(x, W, b, h)
+    n = int(60 / h)
+    xs = np.empty((n, 12))
+    for k in range(n):
+        x = _rk4_network(x, W, b, h)
+        xs[k] = x
+    x1 = xs[:, 0]
+    up = np.flatnonzero((x1[:-1] < 0) & (x1[1:] >= 0))
+    if len(up) < 3 or np.ptp(x1) < 0.5:
+        return None
+    frac = -x1[up] / (x1[up + 1] - x1[up])
+    t_up = (up + frac) * h
+    periods = np.diff(t_up)
+    if np.ptp(periods[-3:]) > 0.02 * periods[-1]:
+        return None
+    period = float(np.mean(periods[-3:]))
+    seg = xs[up[-2] + 1: up[-1] + 1, :2]
+    t = (np.arange(up[-2] + 1, up[-1] + 1) * h - t_up[-2]) / period
+    swing_fraction = float(np.mean(seg[:, 0] > 0))
+    centre = seg.mean(axis=0)
+    ang = np.unwrap(np.arctan2(seg[:, 1] - centre[1], seg[:, 0] - centre[0]))
+    return period, swing_fraction, tuple(ang), tuple(t) + (float(centre[0]), float(centre[1]))
+
+
+class CNNCPG:
+    """Six coupled CNN cells producing a hexapod gait (``mmb_lite.cpg`` plugin ``cnn``).
+
+    The phase of a leg is read off its cell's state angle through a table measured on
+    the locked cycle; swing is ``x1 > 0`` (the lift signal), and the locomotion mapping
+    derives the coxa protraction from the phase. Switch gaits at run time with
+    :meth:`set_gait`; the network re-locks in a few cycles.
+    """
+
+    PARAMS = (
+        Param("mu", float, 0.5, "cell gain mu (mu > 0 for an oscillation)", low=-5.0, high=5.0),
+        Param("eps", float, 0.0, "cell asymmetry eps", low=-5.0, high=5.0),
+        Param("s", float, 1.0, "cell rotation s", low=0.0, high=10.0, low_open=True),
+        Param("i1", float, -0.3, "bias of x1", low=-5.0, high=5.0),
+        Param("i2", float, 0.3, "bias of x2", low=-5.0, high=5.0),
+        Param("coupling", float, 0.5, "coupling strength k", low=0.0, high=5.0),
+        Param("steps_per_cycle", int, 32, "RK4 steps per leg cycle", low=8, high=100000),
+    )
+
+    def __init__(self, gait: str = "tripod", cycle_s: float = 2 / 3, mu: float = 0.5,
+                 eps: float = 0.0, s: float = 1.0, i1: float = -0.3, i2: float = 0.3,
+                 coupling: float = 0.5, steps_per_cycle: int = 32):
+        self.cell = dict(mu=mu, eps=eps, s=s, i1=i1, i2=i2)
+        self.coupling = coupling
+        self.cycle_s = float(cycle_s)
+        self.steps_per_cycle = int(steps_per_cycle)
+        self.dt = self.cycle_s / self.steps_per_cycle
+        self.time = 0.0
+        self.check_params({**self.cell, "coupling": coupling, "gait": gait})
+        self.set_gait(gait)
+        self.reset()
+
+    @classmethod
+    def check_params(cls, params: dict) -> None:
+        """Raise ValueError when the parameters give no limit cycle (no rhythm, no walk)."""
+        cell = {k: params[k] for k in ("mu", "eps", "s", "i1", "i2")}
+        shown = ", ".join(f"{k} = {v:g}" for k, v in cell.items())
+        if not cnn_cell.has_limit_cycle(**cell):
+            raise ValueError(f"a lone cell with {shown} has no limit cycle: it settles to an "
+                             "equilibrium and the robot would never walk")
+        if characterise(**cell, coupling=params["coupling"], gait=params.get("gait", "tripod")) is None:
+            raise ValueError(f"the coupled network ({shown}, coupling = {params['coupling']:g}) "
+                             "does not oscillate: the robot would never walk")
+
+    def set_gait(self, gait: str) -> None:
+        if gait not in GAITS:
+            raise ValueError(f"unknown gait {gait!r} (gaits: {', '.join(GAITS)})")
+        info = characterise(**self.cell, coupling=self.coupling, gait=gait)
+        if info is None:
+            self.check_params({**self.cell, "coupling": self.coupling, "gait": gait})
+            raise ValueError("the CPG network does not oscillate")
+        period, self.swing_fraction, ang, table = info
+        self.gait = gait
+        self.period_cell = period
+        self.tau = period / self.cycle_s
+        self._W, self._b = network_matrix(**self.cell, coupling=self.coupling, gait=gait)
+        self._ang = np.asarray(ang)
+        self._tab = np.asarray(table[:-2])
+        self._centre = np.asarray(table[-2:])
+
+    def reset(self, rng: np.random.Generator | None = None) -> None:
+        if rng is None:
+            self.x = np.tile([0.1, 0.0], 6) + 0.01 * np.arange(12)
+        else:
+            self.x = rng.uniform(-1.5, 1.5, 12)
+        self.time = 0.0
+
+    @property
+    def state(self) -> np.ndarray:
+        """Cell states, shape (6, 2): column 0 is x1, column 1 is x2."""
+        return self.x.reshape(6, 2)
+
+    def outputs(self) -> np.ndarray:
+        """Cell outputs y, shape (6, 2)."""
+        return cnn_cell.output(self.state)
+
+    def advance(self, duration: float) -> None:
+        n = max(1, int(round(duration / self.dt)))
+        h = self.tau * duration / n
+        x, W, b = self.x, self._W, self._b
+        for _ in range(n):
+            x = _rk4_network(x, W, b, h)
+        self.x = x
+        self.time += duration
+
+    def phase(self) -> np.ndarray:
+        x = self.x
+        ang = np.arctan2(x[1::2] - self._centre[1], x[0::2] - self._centre[0])
+        a0 = self._ang[0]
+        ang = a0 + (ang - a0) % (2 * np.pi)
+        return np.interp(ang, self._ang, self._tab, right=1.0) % 1.0
+
+    def swing(self) -> np.ndarray:
+        return self.x[0::2] > 0.0

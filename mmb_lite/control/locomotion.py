@@ -1,0 +1,171 @@
+"""Locomotion mapping: CPG rhythm + steering -> backend-neutral leg commands.
+
+Every backend receives the same :class:`LegCommands` with the same meaning and units:
+per leg (L1 L2 L3 R1 R2 R3) a coxa *protraction* angle (rad, positive = foot forward of
+the lateral neutral direction) with its rate, and whether the foot is in *stance*
+(on the ground, carrying the body) or swing.
+
+Protraction follows each leg's CPG phase p in [0, 1) (0 at swing onset) as a triangle::
+
+    swing  (p <  b):  q(p) = -1 + 2 p / b              foot swings forward
+    stance (p >= b):  q(p) =  1 - 2 (p - b) / (1 - b)   foot sweeps back at constant rate
+
+    protraction_i = A * g_side(i) * q(p_i)
+
+with A the stride amplitude and b the CPG's swing fraction; stance is the CPG's own
+lift signal (``cpg.swing()`` false). Constant retraction speed keeps all stance feet
+moving together, so the body moves ``2 r sin A`` per stance without the feet fighting.
+
+*Steering* ``u`` in [-1, 1] (positive = turn left, counter-clockwise) sets the side gains::
+
+    g_left = clip(1 - 2u, -1, 1),   g_right = clip(1 + 2u, -1, 1)
+
+``u = 0`` walks straight, ``|u| <= 0.25`` shortens the inner side's stride, ``u = +-1``
+reverses the inner side: the robot turns in place. Gains move toward their targets at a
+bounded rate (``slew_per_cycle``) so a reversal does not make the feet jump.
+
+The Motor Map's yaw is a heading *set-point* in the world frame that the robot actually
+reaches (:class:`HeadingSetpoint`): turn in place until the measured heading is within a
+tolerance (or a timeout passes), then take one leg cycle of stride with a proportional
+heading correction. The turn takes real simulated time. (A per-cycle heading change, or
+a set-point cut off by a turn limit at the decision boundary, made the paper's learning
+fail in a prototype study: FINDINGS.md.)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..robot import SIDE
+
+_LEFT = SIDE > 0
+
+
+@dataclass
+class LegCommands:
+    """What a backend is asked to do with the six legs; arrays of shape (6,)."""
+
+    protraction: np.ndarray        #: coxa angle (rad), positive = foot forward
+    protraction_rate: np.ndarray   #: its time derivative (rad/s), for feed-forward
+    stance: np.ndarray             #: True = foot on the ground
+
+
+def side_gains(u: float) -> tuple[float, float]:
+    """Left and right stride gains for steering ``u`` (positive = turn left)."""
+    return min(1.0, max(-1.0, 1.0 - 2.0 * u)), min(1.0, max(-1.0, 1.0 + 2.0 * u))
+
+
+def triangle(phase: np.ndarray, swing_fraction: float) -> tuple[np.ndarray, np.ndarray]:
+    """The protraction waveform q(p) in [-1, 1] and dq/dp; arrays like ``phase``."""
+    b = swing_fraction
+    dq = np.where(phase < b, 2.0 / b, -2.0 / (1.0 - b))
+    # both branches are lines through q(b) = 1 with slope dq
+    return 1.0 + dq * (phase - b), dq
+
+
+class LocomotionMapping:
+    """Turn CPG phases and a steering command into :class:`LegCommands`.
+
+    Parameters
+    ----------
+    amplitude_rad : coxa protraction amplitude A (rad)
+    swing_fraction : the CPG's fraction of the cycle in swing (b)
+    cycle_s : leg cycle time (s)
+    slew_per_cycle : largest change of a side gain per leg cycle (4 = a full reversal
+        in half a cycle)
+    """
+
+    def __init__(self, amplitude_rad: float, swing_fraction: float, cycle_s: float,
+                 slew_per_cycle: float = 6.0):
+        self.amplitude = float(amplitude_rad)
+        self.swing_fraction = float(swing_fraction)
+        self.cycle_s = float(cycle_s)
+        self.slew = slew_per_cycle / cycle_s
+        self.reset()
+
+    def reset(self) -> None:
+        self.gains = np.ones(6)
+        self._target = np.ones(6)
+        self._steer = 0.0
+
+    def geometric_speed(self, leg_reach_m: float) -> float:
+        """Forward speed (m/s) the stride geometry allows when walking straight:
+        the chord 2 r sin(A) swept in each stance of duration (1 - b) T."""
+        chord = 2.0 * leg_reach_m * math.sin(self.amplitude)
+        return chord / ((1.0 - self.swing_fraction) * self.cycle_s)
+
+    def __call__(self, phase: np.ndarray, swing: np.ndarray, steer: float, dt: float) -> LegCommands:
+        if steer != self._steer:
+            gl, gr = side_gains(steer)
+            self._target = np.where(_LEFT, gl, gr)
+            self._steer = steer
+        gains = self.gains
+        if not np.array_equal(gains, self._target):
+            lim = self.slew * dt
+            step = np.minimum(np.maximum(self._target - gains, -lim), lim)
+            self.gains = gains = gains + step
+        else:
+            step = 0.0
+        q, dq = triangle(phase, self.swing_fraction)
+        amp = self.amplitude
+        rate = amp * (gains * dq / self.cycle_s + q * (step / dt))
+        return LegCommands(amp * gains * q, rate, ~swing)
+
+
+def wrap_angle(a: float) -> float:
+    """An angle wrapped to [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class HeadingSetpoint:
+    """Reach a world-frame heading: turn in place, then one leg cycle of stride.
+
+    ``start(heading)`` begins a decision; each control tick ``steer(measured_heading, dt)``
+    returns the steering command ``u``; ``done`` becomes true after the stride.
+
+    Turn: ``u = sign(e)`` while ``|e| > tolerance`` and the turn is younger than
+    ``timeout_s`` (e = set-point - measured heading, wrapped). Stride: one cycle with
+    ``u = clip(gain * e, -m/2, m/2)`` (m = ``max_asymmetry``: the inner stride is at least
+    ``1 - m`` of the outer).
+    """
+
+    def __init__(self, tolerance_rad: float, timeout_s: float, gain: float,
+                 max_asymmetry: float, cycle_s: float):
+        self.tolerance = tolerance_rad
+        self.timeout = timeout_s
+        self.gain = gain
+        self.limit = max_asymmetry / 2.0
+        self.cycle_s = cycle_s
+        self.target = 0.0
+        self.mode = "idle"
+        self.clock = 0.0
+        self.turn_time = 0.0
+
+    @property
+    def done(self) -> bool:
+        return self.mode == "idle"
+
+    def start(self, heading: float) -> None:
+        self.target = wrap_angle(heading)
+        self.mode = "turn"
+        self.clock = 0.0
+
+    def steer(self, measured: float, dt: float) -> float:
+        e = wrap_angle(self.target - measured)
+        if self.mode == "turn":
+            if abs(e) <= self.tolerance or self.clock >= self.timeout:
+                self.mode = "stride"
+                self.turn_time = self.clock
+                self.clock = 0.0
+            else:
+                self.clock += dt
+                return 1.0 if e > 0 else -1.0
+        if self.mode == "stride":
+            self.clock += dt
+            if self.clock >= self.cycle_s - 1e-9:
+                self.mode = "idle"
+            return max(-self.limit, min(self.limit, self.gain * e))
+        return 0.0

@@ -1,0 +1,141 @@
+"""The Motor Map (Ritter-Martinetz-Schulten), as the paper's Motor Map Behavior uses it.
+
+A Motor Map is a Kohonen network whose neurons also carry an output. Neuron i has
+
+* an input weight ``w_i`` (compared with the sensor input ``x``, shape (d,)),
+* an output weight ``v_i`` (here: a heading set-point in the world frame, rad),
+* an exploration amplitude ``sigma_i`` (fraction of a half turn, pi rad),
+* a running average ``b_i`` of the reward increase it obtained.
+
+One decision and its learning step (the paper does not print the equations; this is
+the reading that reproduced its results in FINDINGS.md)::
+
+    c   = argmin_i ||x - w_i||                      winner (ties broken at random)
+    y   = wrap(v_c + pi sigma_c xi),  xi ~ U(-1, 1)  action: output plus exploration
+    ... the robot acts; the behaviour measures dR = R(after) - R(before) (eq. 1)
+    if dR > b_c:                                     accepted: move towards what worked
+        w_i     <- w_i + eta h_ci (x - w_i)
+        v_i     <- v_i + eta h_ci wrap(y - v_i)
+        sigma_i <- sigma_i + lambda h_ci (a - sigma_i)      shrink toward the floor a
+    b_c <- b_c + rho (dR - b_c)
+
+``h_ci`` is the neighbourhood: 1 for the winner and 0 otherwise under the paper's
+winner-take-all ("unitary neighbourhood"), or ``exp(-(i - c)^2 / (2 width^2))`` on a
+1-D lattice. ``eta`` is the learning rate (paper: 0.5; 0 switches learning off),
+``a`` the learning threshold (paper: 0.01) — the floor of the exploration amplitude, so
+a residual plasticity remains — and ``lambda`` the shrink rate (0.02: a fast shrink
+froze wrong headings in the prototype study).
+
+Initialisation at :meth:`reset`: all input weights at the first input of the learning
+example (so every neuron can win; random ones let untrained neurons take over), output
+weights uniform over +-180 deg (or zero), amplitudes ``initial_amplitude``, averages 0.
+
+Usage, in MiniSom's spirit::
+
+    mm = MotorMap(n_inputs=2, rng=np.random.default_rng(0))
+    mm.reset(first_input=x0)
+    c = mm.winner(x)
+    y, c = mm.act(x)                 # explore around v_c
+    mm.learn(x, c, y, delta_reward)
+    mm.input_weights, mm.output_weights, mm.amplitudes, mm.reward_averages
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..params import Param
+
+
+def _wrap(a):
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+class MotorMap:
+    """Motor Map Behavior (``mmb_lite.behaviors`` plugin ``motor_map``)."""
+
+    PARAMS = (
+        Param("neurons", int, 12, "number of neurons N (paper: 12)", low=1, high=10000),
+        Param("learning_rate", float, 0.5, "eta; 0 switches learning off (paper: 0.5)", low=0.0, high=1.0),
+        Param("learning_threshold", float, 0.01, "a: floor of the exploration amplitude (paper: 0.01)", low=0.0, high=1.0),
+        Param("amplitude_decay", float, 0.02, "lambda: shrink of the amplitude toward a per accepted move", low=0.0, high=1.0),
+        Param("initial_amplitude", float, 1.0, "exploration amplitude at reset (1 = +-180 deg)", low=0.0, high=1.0),
+        Param("reward_average_rate", float, 0.1, "rho: rate of the running average of dR", low=0.0, high=1.0),
+        Param("neighbourhood", str, "winner_take_all", "who learns with the winner", choices=("winner_take_all", "lattice")),
+        Param("neighbourhood_width", float, 1.0, "lattice neighbourhood width (neurons)", low=0.0, high=1e4, low_open=True),
+        Param("input_init", str, "first_input", "input weights at reset", choices=("first_input", "random")),
+        Param("output_init", str, "random", "output weights at reset", choices=("random", "zero")),
+    )
+
+    def __init__(self, n_inputs: int, rng: np.random.Generator, neurons: int = 12,
+                 learning_rate: float = 0.5, learning_threshold: float = 0.01,
+                 amplitude_decay: float = 0.02, initial_amplitude: float = 1.0,
+                 reward_average_rate: float = 0.1, neighbourhood: str = "winner_take_all",
+                 neighbourhood_width: float = 1.0, input_init: str = "first_input",
+                 output_init: str = "random"):
+        self.n_inputs = int(n_inputs)
+        self.rng = rng
+        self.neurons = int(neurons)
+        self.learning_rate = learning_rate
+        self.learning_threshold = learning_threshold
+        self.amplitude_decay = amplitude_decay
+        self.initial_amplitude = initial_amplitude
+        self.reward_average_rate = reward_average_rate
+        self.neighbourhood = neighbourhood
+        self.neighbourhood_width = neighbourhood_width
+        self.input_init = input_init
+        self.output_init = output_init
+        self.reset(np.zeros(self.n_inputs))
+
+    def reset(self, first_input: np.ndarray) -> None:
+        """Fresh weights for a new learning example starting at ``first_input``."""
+        n, d = self.neurons, self.n_inputs
+        if self.input_init == "first_input":
+            self.input_weights = np.tile(np.asarray(first_input, dtype=float), (n, 1))
+        else:
+            self.input_weights = self.rng.uniform(0.0, 1.0, (n, d))
+        if self.output_init == "random":
+            self.output_weights = self.rng.uniform(-np.pi, np.pi, n)
+        else:
+            self.output_weights = np.zeros(n)
+        self.amplitudes = np.full(n, float(self.initial_amplitude))
+        self.reward_averages = np.zeros(n)
+        self.accepted = np.zeros(n, dtype=int)
+
+    def winner(self, x: np.ndarray) -> int:
+        """Index of the neuron whose input weight is nearest ``x`` (random among ties)."""
+        d = np.sum((self.input_weights - np.asarray(x, dtype=float)) ** 2, axis=1)
+        ties = np.flatnonzero(d <= d.min() + 1e-12)
+        return int(ties[0]) if len(ties) == 1 else int(ties[self.rng.integers(len(ties))])
+
+    def act(self, x: np.ndarray, explore: bool = True) -> tuple[float, int]:
+        """The yaw set-point (rad, world frame) for input ``x`` and the winner's index."""
+        c = self.winner(x)
+        y = self.output_weights[c]
+        if explore:
+            y = y + math.pi * self.amplitudes[c] * self.rng.uniform(-1.0, 1.0)
+        return float(_wrap(y)), c
+
+    def neighbourhood_of(self, c: int) -> np.ndarray:
+        """h_ci over i, shape (N,)."""
+        if self.neighbourhood == "winner_take_all":
+            h = np.zeros(self.neurons)
+            h[c] = 1.0
+            return h
+        i = np.arange(self.neurons)
+        return np.exp(-((i - c) ** 2) / (2.0 * self.neighbourhood_width ** 2))
+
+    def learn(self, x: np.ndarray, c: int, y: float, delta_reward: float) -> bool:
+        """Apply the learning rule for winner ``c`` after action ``y``; True if accepted."""
+        accepted = delta_reward > self.reward_averages[c]
+        if accepted and self.learning_rate > 0.0:
+            h = self.neighbourhood_of(c)
+            eta_h = self.learning_rate * h
+            self.input_weights += eta_h[:, None] * (np.asarray(x, dtype=float) - self.input_weights)
+            self.output_weights = _wrap(self.output_weights + eta_h * _wrap(y - self.output_weights))
+            self.amplitudes += self.amplitude_decay * h * (self.learning_threshold - self.amplitudes)
+            self.accepted[h > 0.5] += 1
+        self.reward_averages[c] += self.reward_average_rate * (delta_reward - self.reward_averages[c])
+        return bool(accepted)

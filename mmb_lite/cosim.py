@@ -1,0 +1,108 @@
+"""The co-simulation master: one multi-rate loop for every backend.
+
+Three sub-models advance at their own rates and exchange signals only at fixed
+communication points, every ``h`` seconds of simulated time:
+
+* the CPG integrates itself over ``h`` with its own step;
+* the locomotion mapping turns the CPG's phases and the steering into leg commands,
+  which the backend holds for ``substeps`` physics steps of ``backend.dt``
+  (``h = substeps * backend.dt``, ``substeps = round(cpg.dt / backend.dt)``);
+* the behaviour decides at *decision points*: there the sensors are read and the
+  behaviour returns a heading set-point, which :class:`HeadingSetpoint` reaches (turn in
+  place, then one leg cycle of stride) before the next decision point.
+
+``run`` returns the readings and poses at decision points and, on request, the pose at
+every communication point (what the critic and the plots need).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from .control.locomotion import HeadingSetpoint, LocomotionMapping
+
+
+@dataclass
+class Trace:
+    """What :meth:`CoSimulation.run` recorded."""
+
+    times: list = field(default_factory=list)    #: communication-point times (s, since run start)
+    poses: list = field(default_factory=list)    #: (x, y, heading) there
+    decisions: int = 0
+    duration: float = 0.0
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.asarray(self.times), np.asarray(self.poses).reshape(-1, 3)
+
+
+class CoSimulation:
+    """Couples a CPG, the locomotion mapping, a heading controller and a backend.
+
+    Parameters
+    ----------
+    backend : a :class:`~mmb_lite.backends.base.Backend`
+    cpg : a CPG plugin instance
+    locomotion : the scenario's :class:`~mmb_lite.scenario.Locomotion` table
+    """
+
+    def __init__(self, backend, cpg, locomotion):
+        self.backend = backend
+        self.cpg = cpg
+        self.substeps = max(1, int(round(cpg.dt / backend.dt)))
+        self.h = self.substeps * backend.dt
+        self.mapping = LocomotionMapping(math.radians(locomotion.stride_amplitude_deg),
+                                         cpg.swing_fraction, cpg.cycle_s)
+        self.heading = HeadingSetpoint(math.radians(locomotion.turn_tolerance_deg),
+                                       locomotion.turn_timeout_s, locomotion.heading_gain,
+                                       locomotion.max_stride_asymmetry, cpg.cycle_s)
+        self.time = 0.0
+
+    def place(self, pose: tuple[float, float, float]) -> None:
+        """Put the robot at (x, y, heading rad) at rest; the CPG keeps its rhythm."""
+        self.backend.reset(pose)
+        self.mapping.reset()
+        self.heading.mode = "idle"
+
+    def tick(self, steer: float) -> None:
+        """One communication step with steering ``steer``."""
+        cpg = self.cpg
+        cpg.advance(self.h)
+        self.backend.apply(self.mapping(cpg.phase(), cpg.swing(), steer, self.h))
+        self.backend.step(self.substeps)
+        self.time += self.h
+
+    def reach(self, heading: float, record: Trace | None = None, t_end: float = math.inf,
+              stop: Callable[[tuple], bool] | None = None) -> bool:
+        """Reach heading set-point ``heading`` (rad): turn, then one stride.
+
+        Records every communication point into ``record``; returns False if the run
+        was cut short by ``t_end`` (run time) or by ``stop(pose)``.
+        """
+        ctrl = self.heading
+        ctrl.start(heading)
+        backend = self.backend
+        pose = backend.pose()
+        while not ctrl.done:
+            self.tick(ctrl.steer(pose[2], self.h))
+            pose = backend.pose()
+            if record is not None:
+                record.duration += self.h
+                record.times.append(record.duration)
+                record.poses.append(pose)
+                if record.duration >= t_end - 1e-9 or (stop is not None and stop(pose)):
+                    return False
+        return True
+
+    def walk(self, steer: float, duration: float, record: Trace | None = None) -> None:
+        """Walk with a constant steering command for ``duration`` s (tests, lessons)."""
+        n = int(round(duration / self.h))
+        for _ in range(n):
+            self.tick(steer)
+            if record is not None:
+                record.duration += self.h
+                record.times.append(record.duration)
+                record.poses.append(self.backend.pose())

@@ -1,0 +1,1 @@
+"""Learning the reward function's structure: reward set, learning automata, critic."""

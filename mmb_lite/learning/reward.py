@@ -1,0 +1,123 @@
+"""The reward set of eq. (1): basic reward units and their instantiations.
+
+A behaviour has a set S of *basic reward units* r_j, each a chemical intensity
+(``"I1"``) or its inverse (``"1/I1"``). An *instantiation* is a binary vector alpha_k and
+induces the reward::
+
+    R = sum_j  -alpha_j r_j^2                                        (1)
+
+The *exclusivity rule* forbids a unit and its inverse in one instantiation; the all-zero
+vector carries no signal and is excluded too. Intensities are floored at
+``intensity_floor`` before r or 1/r is formed, so R stays finite when a reading
+approaches (or, with noise, passes) zero.
+
+Order of instantiations. A scenario may list them explicitly (the paper's files do, so
+that k matches its Fig. 2). Otherwise :func:`enumerate_instantiations` orders them by
+the number of active units, then by the vector read as a binary number, largest first::
+
+    S = (I1, I2, 1/I1, 1/I2)  ->  (1,0,0,0) (0,1,0,0) (0,0,1,0) (0,0,0,1)
+                                   (1,1,0,0) (1,0,0,1) (0,1,1,0) (0,0,1,1)
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import Mapping, Sequence
+
+import numpy as np
+
+
+def parse_unit(unit: str) -> tuple[str, bool]:
+    """``"I1"`` -> ("I1", False); ``"1/I1"`` -> ("I1", True)."""
+    if not isinstance(unit, str) or not unit.strip():
+        raise ValueError(f"expected a unit like 'I1' or '1/I1', got {unit!r}")
+    text = unit.replace(" ", "")
+    if text.startswith("1/"):
+        name, inverse = text[2:], True
+    else:
+        name, inverse = text, False
+    if not name or "/" in name:
+        raise ValueError(f"expected a unit like 'I1' or '1/I1', got {unit!r}")
+    return name, inverse
+
+
+def exclusivity_violation(units: Sequence[str], alpha: Sequence[int]) -> tuple[str, str] | None:
+    """The first pair (r, 1/r) that ``alpha`` activates together, or None."""
+    active: dict[str, str] = {}
+    for unit, a in zip(units, alpha):
+        if a:
+            name, _ = parse_unit(unit)
+            if name in active:
+                return active[name], unit
+            active[name] = unit
+    return None
+
+
+def enumerate_instantiations(units: Sequence[str]) -> list[tuple[int, ...]]:
+    """Every non-zero 0/1 vector over ``units`` obeying the exclusivity rule, ordered
+    by number of active units, then by binary value (largest first)."""
+    n = len(units)
+    valid = [a for a in itertools.product((0, 1), repeat=n)
+             if any(a) and exclusivity_violation(units, a) is None]
+    return sorted(valid, key=lambda a: (sum(a), [-v for v in a]))
+
+
+class RewardSet:
+    """The reward set R of a behaviour: its units, instantiations and eq. (1).
+
+    >>> rs = RewardSet(["I1", "I2", "1/I1", "1/I2"])
+    >>> rs.M
+    8
+    >>> rs.reward(rs.index((0, 0, 1, 0)), {"I1": 0.5, "I2": 2.0})
+    -4.0
+    """
+
+    def __init__(self, units: Sequence[str], instantiations: Sequence[Sequence[int]] | None = None,
+                 intensity_floor: float = 1e-3):
+        self.units = tuple(units)
+        parsed = [parse_unit(u) for u in self.units]
+        self.chemicals = tuple(dict.fromkeys(name for name, _ in parsed))
+        self._chem_index = np.array([self.chemicals.index(name) for name, _ in parsed])
+        self._inverse = np.array([inv for _, inv in parsed])
+        rows = enumerate_instantiations(self.units) if instantiations is None else instantiations
+        self.instantiations = np.array([tuple(int(a) for a in r) for r in rows], dtype=int)
+        for r in self.instantiations:
+            if not r.any() or exclusivity_violation(self.units, r):
+                raise ValueError(f"invalid instantiation {r.tolist()}")
+        self.intensity_floor = float(intensity_floor)
+
+    @property
+    def M(self) -> int:
+        """Number of instantiations."""
+        return len(self.instantiations)
+
+    def index(self, alpha: Sequence[int]) -> int:
+        """0-based index of instantiation ``alpha``."""
+        for k, r in enumerate(self.instantiations):
+            if tuple(r) == tuple(alpha):
+                return k
+        raise KeyError(f"{tuple(alpha)} is not an instantiation of this set")
+
+    def basic_units(self, intensities: Mapping[str, float] | np.ndarray) -> np.ndarray:
+        """r_j for every unit, from intensities by chemical name (or in ``chemicals`` order)."""
+        if isinstance(intensities, Mapping):
+            values = np.array([intensities[c] for c in self.chemicals], dtype=float)
+        else:
+            values = np.asarray(intensities, dtype=float)
+        values = np.maximum(values, self.intensity_floor)[self._chem_index]
+        return np.where(self._inverse, 1.0 / values, values)
+
+    def reward(self, k: int, intensities) -> float:
+        """R of instantiation ``k`` (0-based): eq. (1)."""
+        r = self.basic_units(intensities)
+        return float(-np.dot(self.instantiations[k], r * r))
+
+    def label(self, k: int) -> str:
+        """``(0,0,1,0)``."""
+        return "(" + ",".join(str(a) for a in self.instantiations[k]) + ")"
+
+    def formula(self, k: int) -> str:
+        """The reward of instantiation ``k`` written out, e.g. ``-(1/I1)^2 - I2^2``."""
+        terms = [f"({u})^2" if "/" in u else f"{u}^2"
+                 for u, a in zip(self.units, self.instantiations[k]) if a]
+        return "-" + " - ".join(terms)

@@ -1,0 +1,156 @@
+"""Declared parameters: what every plugin and every scenario table accepts.
+
+A plugin lists its parameters as a tuple of :class:`Param`; the scenario validator
+checks a third-party plugin's parameters exactly as strictly as a built-in's.
+
+>>> p = Param("beta", float, 0.5, "reward step of eq. (2)", low=0, high=1, low_open=True, high_open=True)
+>>> p.check(0.25, "f.toml", "learner.beta")
+0.25
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Iterable, Mapping
+
+from .errors import ScenarioError
+
+_TYPE_NAMES = {float: "a number", int: "an integer", bool: "true or false", str: "a string"}
+
+
+@dataclass(frozen=True)
+class Param:
+    """One declared parameter.
+
+    ``type`` is ``float``, ``int``, ``bool`` or ``str``; ``shape`` makes it a fixed-length
+    list of that type (``shape=2`` for ``[x, y]``) and ``shape=-1`` a list of any length.
+    ``low``/``high`` bound numbers (inclusive unless ``low_open``/``high_open``);
+    ``choices`` restricts strings. ``default=REQUIRED`` makes the key mandatory.
+    """
+
+    name: str
+    type: type
+    default: Any
+    doc: str
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    high_open: bool = False
+    choices: tuple[str, ...] | None = None
+    shape: int | None = None
+
+    @property
+    def required(self) -> bool:
+        return self.default is REQUIRED
+
+    def describe(self) -> str:
+        """What is expected, in words (used in error messages and `mmb-lite plugins`)."""
+        base = _TYPE_NAMES[self.type]
+        if self.choices:
+            base = "one of " + ", ".join(repr(c) for c in self.choices)
+        elif self.low is not None or self.high is not None:
+            lo = "-inf" if self.low is None else _fmt(self.low)
+            hi = "inf" if self.high is None else _fmt(self.high)
+            lb = "(" if (self.low_open or self.low is None) else "["
+            rb = ")" if (self.high_open or self.high is None) else "]"
+            base = f"{base} in {lb}{lo}, {hi}{rb}"
+        if self.shape == -1:
+            return f"a list of {_plural(base)}"
+        if self.shape is not None:
+            return f"a list of {self.shape} {_plural(base)}"
+        return base
+
+    def check(self, value: Any, source: str, key: str) -> Any:
+        """Return ``value`` validated (ints widened to floats, lists to tuples)."""
+        if self.shape is not None:
+            if not isinstance(value, (list, tuple)) or (
+                self.shape >= 0 and len(value) != self.shape
+            ):
+                raise ScenarioError(source, key, f"expected {self.describe()}, got {_show(value)}")
+            return tuple(self._check_scalar(v, source, key, value) for v in value)
+        return self._check_scalar(value, source, key, value)
+
+    def _check_scalar(self, v: Any, source: str, key: str, whole: Any) -> Any:
+        bad = ScenarioError(source, key, f"expected {self.describe()}, got {_show(whole)}")
+        if self.type is bool:
+            if not isinstance(v, bool):
+                raise bad
+            return v
+        if self.type is str:
+            if not isinstance(v, str) or (self.choices and v not in self.choices):
+                raise bad
+            return v
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise bad
+        if self.type is int:
+            if isinstance(v, float):
+                if not v.is_integer():
+                    raise bad
+                v = int(v)
+        else:
+            v = float(v)
+            if not math.isfinite(v):
+                raise bad
+        if self.low is not None and (v < self.low or (self.low_open and v == self.low)):
+            raise bad
+        if self.high is not None and (v > self.high or (self.high_open and v == self.high)):
+            raise bad
+        return v
+
+
+class _Required:
+    def __repr__(self) -> str:
+        return "REQUIRED"
+
+
+REQUIRED: Any = _Required()
+
+
+def validate_table(
+    table: Mapping[str, Any],
+    params: Iterable[Param],
+    source: str,
+    prefix: str,
+    ignore: Iterable[str] = (),
+) -> dict[str, Any]:
+    """Check a TOML table against declared parameters; fill defaults; reject unknown keys."""
+    if not isinstance(table, Mapping):
+        raise ScenarioError(source, prefix, f"expected a table, got {_show(table)}")
+    params = tuple(params)
+    known = {p.name: p for p in params}
+    ignore = set(ignore)
+    for key in table:
+        if key not in known and key not in ignore:
+            names = ", ".join(sorted(known)) or "none"
+            raise ScenarioError(source, _join(prefix, key), f"unknown key (known keys: {names})")
+    out: dict[str, Any] = {}
+    for p in params:
+        if p.name in table:
+            out[p.name] = p.check(table[p.name], source, _join(prefix, p.name))
+        elif p.required:
+            raise ScenarioError(source, _join(prefix, p.name), f"missing; expected {p.describe()}")
+        else:
+            out[p.name] = p.default
+    return out
+
+
+def _join(prefix: str, key: str) -> str:
+    return f"{prefix}.{key}" if prefix else key
+
+
+def _fmt(x: float) -> str:
+    return f"{x:g}"
+
+
+def _plural(s: str) -> str:
+    for art in ("a ", "an "):
+        if s.startswith(art):
+            word, _, rest = s[len(art):].partition(" ")
+            return f"{word}s {rest}".strip()
+    return s
+
+
+def _show(v: Any) -> str:
+    s = repr(v)
+    return s if len(s) <= 60 else s[:57] + "..."

@@ -1,0 +1,100 @@
+"""Plugin registry over entry-point groups.
+
+Every component that a scenario names by a string — backend, CPG, behavior, learner,
+chemical field, critic — is a plugin found through an entry point of one of
+:data:`GROUPS`. The built-ins are declared in mmb-lite's own ``pyproject.toml`` exactly as
+a third-party package declares its own, e.g.::
+
+    [project.entry-points."mmb_lite.backends"]
+    mybackend = "my_package.backend:MyBackend"
+
+A plugin is a class with a ``PARAMS`` tuple of :class:`mmb_lite.params.Param` (what its
+scenario table accepts) and a one-line docstring. Loading is lazy: nothing is imported
+until a name is resolved, so a planar run never imports dartpy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from importlib import metadata
+from typing import Any, Iterable
+
+from .errors import UnknownPluginError
+from .params import Param
+
+GROUPS = ("backends", "cpg", "behaviors", "learners", "fields", "critics")
+"""Group short names; the entry-point group is ``mmb_lite.<name>``."""
+
+
+@dataclass(frozen=True)
+class PluginInfo:
+    group: str
+    name: str
+    target: str          # "module:attr"
+    distribution: str    # which installed distribution provides it
+
+
+class Registry:
+    """The plugins of every group.
+
+    Parameters
+    ----------
+    entry_points : iterable of importlib.metadata.EntryPoint, optional
+        Use exactly these (tests hand in fake ones); by default the installed
+        distributions' entry points are read.
+    """
+
+    def __init__(self, entry_points: Iterable[metadata.EntryPoint] | None = None):
+        if entry_points is None:
+            entry_points = [ep for g in GROUPS for ep in metadata.entry_points(group=f"mmb_lite.{g}")]
+        self._eps: dict[str, dict[str, metadata.EntryPoint]] = {g: {} for g in GROUPS}
+        for ep in entry_points:
+            group = ep.group.removeprefix("mmb_lite.")
+            if group in self._eps:
+                self._eps[group].setdefault(ep.name, ep)
+        self._loaded: dict[tuple[str, str], Any] = {}
+
+    def names(self, group: str) -> list[str]:
+        """The plugin names of ``group``, sorted."""
+        return sorted(self._eps[group])
+
+    def info(self, group: str, name: str) -> PluginInfo:
+        ep = self._entry(group, name)
+        dist = ep.dist.name if getattr(ep, "dist", None) is not None else "?"
+        return PluginInfo(group, name, ep.value, dist)
+
+    def load(self, group: str, name: str, source: str = "<plugins>", key: str = "") -> Any:
+        """The plugin class ``name`` of ``group``; imported on first use.
+
+        Raises :class:`UnknownPluginError` naming ``source`` and ``key`` and listing the
+        names available in the group.
+        """
+        ep = self._entry(group, name, source, key)
+        if (group, name) not in self._loaded:
+            self._loaded[(group, name)] = ep.load()
+        return self._loaded[(group, name)]
+
+    def params(self, group: str, name: str, source: str = "<plugins>", key: str = "") -> tuple[Param, ...]:
+        return tuple(getattr(self.load(group, name, source, key), "PARAMS", ()))
+
+    def _entry(self, group: str, name: str, source: str = "<plugins>", key: str = "") -> metadata.EntryPoint:
+        if group not in self._eps:
+            raise UnknownPluginError(source, key, f"unknown plugin group {group!r} (groups: {', '.join(GROUPS)})")
+        try:
+            return self._eps[group][name]
+        except (KeyError, TypeError):
+            avail = ", ".join(self.names(group)) or "none installed"
+            raise UnknownPluginError(
+                source, key, f"unknown {group} plugin {name!r} (available: {avail})"
+            ) from None
+
+
+_default: Registry | None = None
+
+
+def registry() -> Registry:
+    """The process-wide registry of installed plugins (built on first use)."""
+    global _default
+    if _default is None:
+        _default = Registry()
+    return _default

@@ -1,0 +1,541 @@
+"""Scenario files: TOML in, validated frozen dataclasses out.
+
+A scenario is the whole description of an experiment — world, sensors, robot, the
+controller plugins, the reward set, the learner and the protocol — and the same file
+runs on every backend. Loading is strict: an unknown key, a wrong type, a non-finite or
+out-of-range number, a reference to a chemical that does not exist or an unknown plugin
+name raises :class:`~mmb_lite.errors.ScenarioError` with one line naming the file, the
+key path and what was expected.
+
+>>> from mmb_lite.scenario import load
+>>> sc = load("scenarios/paper_exp1.toml", overrides=["learner.beta=0.3"])  # doctest: +SKIP
+>>> sc.learner.params["beta"]                                              # doctest: +SKIP
+0.3
+"""
+
+from __future__ import annotations
+
+import copy
+import re
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any, Mapping, Sequence
+
+import tomli_w
+
+from .errors import ScenarioError
+from .params import REQUIRED, Param, validate_table
+from .plugins import Registry, registry
+from .robot import ROBOT_PARAMS, RobotSpec
+
+# --------------------------------------------------------------------------- schemas
+
+SCENARIO_PARAMS = (
+    Param("name", str, REQUIRED, "scenario name (used for the run directory)"),
+    Param("seed", int, 1, "root seed of every random stream", low=0),
+    Param("backend", str, "planar", "default physics backend; --backend overrides"),
+    Param("description", str, "", "one paragraph on what the scenario shows"),
+)
+WORLD_PARAMS = (Param("target", float, REQUIRED, "target position (m)", low=-1e4, high=1e4, shape=2),)
+CHEMICAL_COMMON = (
+    Param("name", str, REQUIRED, "what sensors, inputs and reward units call it"),
+    Param("field", str, REQUIRED, "field plugin (group mmb_lite.fields)"),
+)
+SENSOR_PARAMS = (
+    Param("chemical", str, REQUIRED, "the chemical this detector reads"),
+    Param("noise_std", float, 0.0, "std of additive gaussian noise on each reading", low=0.0, high=1e6),
+    Param("relative_noise", float, 0.0, "std of multiplicative noise (fraction of the reading)", low=0.0, high=10.0),
+)
+FAULT_PARAMS = (
+    Param("kind", str, REQUIRED, "dead (reads 0), stuck (holds its last reading), drift (offset grows by `value` per s), bias (offset `value`)",
+          choices=("dead", "stuck", "drift", "bias")),
+    Param("start_cycle", int, 1, "first learning cycle (1-based) with the fault", low=1),
+    Param("start_time_s", float, 0.0, "simulated experiment time from which the fault acts", low=0.0),
+    Param("value", float, 0.0, "bias offset, or drift rate per second", low=-1e6, high=1e6),
+)
+CPG_COMMON = (
+    Param("plugin", str, "cnn", "CPG plugin (group mmb_lite.cpg)"),
+    Param("gait", str, "tripod", "phase template", choices=("tripod", "ripple", "wave")),
+    Param("cycle_s", float, 2.0 / 3.0, "leg cycle time (s)", low=0.05, high=20.0),
+)
+LOCOMOTION_PARAMS = (
+    Param("stride_amplitude_deg", float, 25.0, "coxa protraction amplitude, +/- about lateral (deg)", low=1.0, high=60.0),
+    Param("turn_tolerance_deg", float, 3.0, "turn in place until the measured heading is this close (deg)", low=0.1, high=90.0),
+    Param("turn_timeout_s", float, 4.0, "longest turn in place before striding anyway (s)", low=0.0, high=60.0),
+    Param("heading_gain", float, 1.0, "stride asymmetry per radian of heading error", low=0.0, high=100.0),
+    Param("max_stride_asymmetry", float, 0.5, "largest left/right stride difference while striding (fraction)", low=0.0, high=1.0),
+)
+BEHAVIOR_COMMON = (
+    Param("plugin", str, "motor_map", "behavior plugin (group mmb_lite.behaviors)"),
+    Param("inputs", str, REQUIRED, "chemicals the behavior reads (normalised by each field's peak)", shape=-1),
+)
+REWARD_PARAMS = (
+    Param("units", str, REQUIRED, 'basic reward units, e.g. "I1" or "1/I1"', shape=-1),
+    Param("intensity_floor", float, 1e-3, "readings are floored here before r or 1/r is formed", low=0.0, high=1.0, low_open=True),
+)
+LEARNER_COMMON = (
+    Param("plugin", str, "lrp", "learning automaton (group mmb_lite.learners)"),
+    Param("stop_probability", float, 0.9, "learning stops when some p_k exceeds this", low=0.0, high=1.0, low_open=True, high_open=True),
+)
+CRITIC_COMMON = (Param("plugin", str, "distance", "critic (group mmb_lite.critics)"),)
+PROTOCOL_PARAMS = (
+    Param("epochs", int, 100, "Motor Map training epochs per learning cycle (paper: N = 100)", low=1, high=100000),
+    Param("leg_cycles_per_epoch", int, 4, "decisions (turn + one stride) per epoch (paper: 4)", low=1, high=10000),
+    Param("t_max_s", float, 25.0, "evaluation time of the critic (s)", low=0.0, high=1e5, low_open=True),
+    Param("d_threshold_m", float, 1.0, "critic's success distance (m)", low=0.0, high=1e4, low_open=True),
+    Param("max_cycles", int, 60, "cap on learning cycles", low=1, high=100000),
+    Param("continue_after_convergence", bool, False, "keep running to max_cycles: the winner is used until it fails, then learning resumes"),
+    Param("start", float, (0.0, 0.0, 0.0), "start x, y (m) and heading (deg)", low=-1e4, high=1e4, shape=3),
+    Param("start_jitter", float, (0.0, 0.0), "new start each cycle: uniform +/- position (m), +/- heading (deg)", low=0.0, high=1e4, shape=2),
+)
+TOP_LEVEL = ("scenario", "world", "sensors", "robot", "cpg", "locomotion", "behavior",
+             "reward", "learner", "critic", "protocol", "backend")
+
+
+# --------------------------------------------------------------------------- dataclasses
+
+@dataclass(frozen=True)
+class PluginSpec:
+    """A plugin name and its validated parameters."""
+
+    plugin: str
+    params: Mapping[str, Any]
+
+
+@dataclass(frozen=True)
+class Meta:
+    name: str
+    seed: int
+    backend: str
+    description: str
+
+
+@dataclass(frozen=True)
+class Chemical:
+    name: str
+    field: PluginSpec
+
+
+@dataclass(frozen=True)
+class World:
+    target: tuple[float, float]
+    chemicals: tuple[Chemical, ...]
+
+    def chemical(self, name: str) -> Chemical:
+        return next(c for c in self.chemicals if c.name == name)
+
+
+@dataclass(frozen=True)
+class Fault:
+    kind: str
+    start_cycle: int
+    start_time_s: float
+    value: float
+
+
+@dataclass(frozen=True)
+class Sensor:
+    chemical: str
+    noise_std: float
+    relative_noise: float
+    faults: tuple[Fault, ...]
+
+
+@dataclass(frozen=True)
+class CPGSpec:
+    plugin: str
+    gait: str
+    cycle_s: float
+    params: Mapping[str, Any]
+
+
+@dataclass(frozen=True)
+class Locomotion:
+    stride_amplitude_deg: float
+    turn_tolerance_deg: float
+    turn_timeout_s: float
+    heading_gain: float
+    max_stride_asymmetry: float
+
+
+@dataclass(frozen=True)
+class BehaviorSpec:
+    plugin: str
+    inputs: tuple[str, ...]
+    params: Mapping[str, Any]
+
+
+@dataclass(frozen=True)
+class RewardSpec:
+    units: tuple[str, ...]
+    intensity_floor: float
+    instantiations: tuple[tuple[int, ...], ...] | None
+
+
+@dataclass(frozen=True)
+class LearnerSpec:
+    plugin: str
+    stop_probability: float
+    params: Mapping[str, Any]
+
+
+@dataclass(frozen=True)
+class Protocol:
+    epochs: int
+    leg_cycles_per_epoch: int
+    t_max_s: float
+    d_threshold_m: float
+    max_cycles: int
+    continue_after_convergence: bool
+    start: tuple[float, float, float]
+    start_jitter: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario. Build it with :func:`load`, :func:`loads` or :func:`from_dict`."""
+
+    scenario: Meta
+    world: World
+    sensors: tuple[Sensor, ...]
+    robot: RobotSpec
+    cpg: CPGSpec
+    locomotion: Locomotion
+    behavior: BehaviorSpec
+    reward: RewardSpec
+    learner: LearnerSpec
+    critic: PluginSpec
+    protocol: Protocol
+    backends: Mapping[str, Mapping[str, Any]]
+    source: str = "<dict>"
+
+    @property
+    def name(self) -> str:
+        return self.scenario.name
+
+    def sensor(self, chemical: str) -> Sensor:
+        """The detector of ``chemical`` (an exact, fault-free one if none is declared)."""
+        for s in self.sensors:
+            if s.chemical == chemical:
+                return s
+        return Sensor(chemical, 0.0, 0.0, ())
+
+    def backend_params(self, name: str, reg: Registry | None = None) -> dict[str, Any]:
+        """The validated ``[backend.NAME]`` table, defaults filled in."""
+        if name in self.backends:
+            return dict(self.backends[name])
+        reg = reg or registry()
+        return validate_table({}, reg.params("backends", name, self.source, "backend"), self.source, f"backend.{name}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The fully resolved scenario as plain TOML-able data (defaults included)."""
+        return _to_dict(self)
+
+    def to_toml(self) -> str:
+        return tomli_w.dumps(self.to_dict())
+
+    def replace(self, overrides: Sequence[str], reg: Registry | None = None) -> "Scenario":
+        """A new scenario with ``key.path=value`` overrides applied and validated."""
+        return from_dict(self.to_dict(), source=self.source, overrides=overrides, reg=reg)
+
+
+# --------------------------------------------------------------------------- loading
+
+def load(path: str | Path, overrides: Sequence[str] = (), reg: Registry | None = None) -> Scenario:
+    """Read and validate a scenario file; ``overrides`` are ``key.path=value`` strings."""
+    path = Path(path)
+    source = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError(source, "", "no such scenario file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(source, "", f"cannot read the file ({exc.__class__.__name__}: {exc})") from None
+    return loads(text, source=source, overrides=overrides, reg=reg)
+
+
+def loads(text: str, source: str = "<string>", overrides: Sequence[str] = (), reg: Registry | None = None) -> Scenario:
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(source, "", f"not valid TOML ({exc})") from None
+    return from_dict(raw, source=source, overrides=overrides, reg=reg)
+
+
+def from_dict(raw: Mapping[str, Any], source: str = "<dict>", overrides: Sequence[str] = (),
+              reg: Registry | None = None) -> Scenario:
+    """Validate plain data (as read from TOML) into a :class:`Scenario`."""
+    reg = reg or registry()
+    raw = copy.deepcopy(dict(raw))
+    applied: dict[str, str] = {}
+    for ov in overrides:
+        key = _apply_override(raw, ov, source)
+        applied[key] = ov
+    try:
+        return _build(raw, source, reg)
+    except ScenarioError as exc:
+        for key, ov in applied.items():
+            if exc.key == key or exc.key.startswith(key + ".") or exc.key.startswith(key + "["):
+                raise ScenarioError(f"{source} (--set {ov})", exc.key, exc.expected) from None
+        raise
+
+
+_SEGMENT = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)$")
+
+
+def _split_key(key: str, source: str, ov: str) -> list[str | int]:
+    parts: list[str | int] = []
+    for seg in key.split("."):
+        m = _SEGMENT.match(seg)
+        if m:
+            parts.append(m.group(1))
+            parts.extend(int(i) for i in re.findall(r"\[(\d+)\]", m.group(2)))
+        elif seg.isdigit() and parts:
+            parts.append(int(seg))
+        else:
+            raise ScenarioError(source, "", f"--set {ov}: expected key.path=value with key segments like 'learner.beta' or 'world.chemicals[0].sigma'")
+    return parts
+
+
+def _apply_override(raw: dict, ov: str, source: str) -> str:
+    key, sep, text = ov.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise ScenarioError(source, "", f"--set {ov!r}: expected key.path=value")
+    try:
+        value = tomllib.loads(f"v = {text.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = text.strip()  # a bare word, e.g. learner.plugin=lri
+    parts = _split_key(key, source, ov)
+    node: Any = raw
+    path = ""
+    for i, part in enumerate(parts[:-1]):
+        path = _fmt_path(path, part)
+        nxt = parts[i + 1]
+        if isinstance(part, int):
+            if not isinstance(node, list) or part >= len(node):
+                raise ScenarioError(f"{source} (--set {ov})", path, "no such list element")
+            node = node[part]
+        else:
+            if not isinstance(node, dict):
+                raise ScenarioError(f"{source} (--set {ov})", path, "not a table")
+            node = node.setdefault(part, [] if isinstance(nxt, int) else {})
+    last = parts[-1]
+    path = _fmt_path(path, last)
+    if isinstance(last, int):
+        if not isinstance(node, list) or last >= len(node):
+            raise ScenarioError(f"{source} (--set {ov})", path, "no such list element")
+        node[last] = value
+    else:
+        if not isinstance(node, dict):
+            raise ScenarioError(f"{source} (--set {ov})", path, "not a table")
+        node[last] = value
+    return path
+
+
+def _fmt_path(path: str, part: str | int) -> str:
+    if isinstance(part, int):
+        return f"{path}[{part}]"
+    return f"{path}.{part}" if path else part
+
+
+def _table(raw: Mapping, key: str, source: str, required: bool = False) -> dict:
+    if key not in raw:
+        if required:
+            raise ScenarioError(source, key, "missing table")
+        return {}
+    value = raw[key]
+    if not isinstance(value, dict):
+        raise ScenarioError(source, key, f"expected a table, got {type(value).__name__}")
+    return value
+
+
+def _plugin_table(table: dict, common: tuple[Param, ...], group: str, source: str, key: str,
+                  reg: Registry) -> tuple[dict, dict]:
+    """Validate a table that names a plugin: common keys plus the plugin's own PARAMS."""
+    plugin_keys = {p.name for p in common}
+    head = validate_table({k: v for k, v in table.items() if k in plugin_keys}, common, source, key)
+    name_key = "plugin" if "plugin" in head else "field"
+    cls = reg.load(group, head[name_key], source, f"{key}.{name_key}")
+    params = tuple(getattr(cls, "PARAMS", ()))
+    own = validate_table({k: v for k, v in table.items() if k not in plugin_keys}, params, source, key)
+    check = getattr(cls, "check_params", None)
+    if check is not None:       # a plugin's own consistency check, e.g. "no limit cycle"
+        try:
+            check({**head, **own})
+        except ValueError as exc:
+            raise ScenarioError(source, key, str(exc)) from None
+    return head, own
+
+
+def _build(raw: dict, source: str, reg: Registry) -> Scenario:
+    for key in raw:
+        if key not in TOP_LEVEL:
+            raise ScenarioError(source, key, f"unknown table (known: {', '.join(TOP_LEVEL)})")
+
+    meta = Meta(**validate_table(_table(raw, "scenario", source, required=True), SCENARIO_PARAMS, source, "scenario"))
+    reg.load("backends", meta.backend, source, "scenario.backend")
+
+    # world and chemicals
+    world_raw = _table(raw, "world", source, required=True)
+    world_head = validate_table({k: v for k, v in world_raw.items() if k != "chemicals"}, WORLD_PARAMS, source, "world")
+    chem_raw = world_raw.get("chemicals")
+    if not isinstance(chem_raw, list) or not chem_raw:
+        raise ScenarioError(source, "world.chemicals", "expected at least one [[world.chemicals]] table")
+    chemicals = []
+    for i, table in enumerate(chem_raw):
+        key = f"world.chemicals[{i}]"
+        if not isinstance(table, dict):
+            raise ScenarioError(source, key, "expected a table")
+        head, own = _plugin_table(table, CHEMICAL_COMMON, "fields", source, key, reg)
+        if head["name"] in {c.name for c in chemicals}:
+            raise ScenarioError(source, f"{key}.name", f"duplicate chemical name {head['name']!r}")
+        if "/" in head["name"] or not head["name"].strip():
+            raise ScenarioError(source, f"{key}.name", f"expected a name without '/', got {head['name']!r}")
+        chemicals.append(Chemical(head["name"], PluginSpec(head["field"], MappingProxyType(own))))
+    world = World(world_head["target"], tuple(chemicals))
+    names = [c.name for c in chemicals]
+
+    def need_chemical(name: str, key: str) -> None:
+        if name not in names:
+            raise ScenarioError(source, key, f"expected the name of a chemical ({', '.join(names)}), got {name!r}")
+
+    # sensors
+    sensors_raw = raw.get("sensors", [])
+    if not isinstance(sensors_raw, list):
+        raise ScenarioError(source, "sensors", "expected [[sensors]] tables")
+    sensors = []
+    for i, table in enumerate(sensors_raw):
+        key = f"sensors[{i}]"
+        if not isinstance(table, dict):
+            raise ScenarioError(source, key, "expected a table")
+        head = validate_table({k: v for k, v in table.items() if k != "faults"}, SENSOR_PARAMS, source, key)
+        need_chemical(head["chemical"], f"{key}.chemical")
+        if head["chemical"] in {s.chemical for s in sensors}:
+            raise ScenarioError(source, f"{key}.chemical", f"a second detector for {head['chemical']!r}")
+        faults_raw = table.get("faults", [])
+        if not isinstance(faults_raw, list):
+            raise ScenarioError(source, f"{key}.faults", "expected a list of fault tables")
+        faults = tuple(Fault(**validate_table(f, FAULT_PARAMS, source, f"{key}.faults[{j}]"))
+                       for j, f in enumerate(faults_raw))
+        sensors.append(Sensor(faults=faults, **head))
+
+    robot = RobotSpec.from_table(validate_table(_table(raw, "robot", source), ROBOT_PARAMS, source, "robot"))
+
+    head, own = _plugin_table(_table(raw, "cpg", source), CPG_COMMON, "cpg", source, "cpg", reg)
+    cpg = CPGSpec(head["plugin"], head["gait"], head["cycle_s"], MappingProxyType(own))
+
+    locomotion = Locomotion(**validate_table(_table(raw, "locomotion", source), LOCOMOTION_PARAMS, source, "locomotion"))
+
+    head, own = _plugin_table(_table(raw, "behavior", source, required=True), BEHAVIOR_COMMON, "behaviors", source, "behavior", reg)
+    if not head["inputs"]:
+        raise ScenarioError(source, "behavior.inputs", "expected at least one chemical name")
+    for i, name in enumerate(head["inputs"]):
+        need_chemical(name, f"behavior.inputs[{i}]")
+    behavior = BehaviorSpec(head["plugin"], head["inputs"], MappingProxyType(own))
+
+    reward = _build_reward(_table(raw, "reward", source, required=True), names, source)
+
+    head, own = _plugin_table(_table(raw, "learner", source), LEARNER_COMMON, "learners", source, "learner", reg)
+    learner = LearnerSpec(head["plugin"], head["stop_probability"], MappingProxyType(own))
+
+    head, own = _plugin_table(_table(raw, "critic", source), CRITIC_COMMON, "critics", source, "critic", reg)
+    critic = PluginSpec(head["plugin"], MappingProxyType(own))
+
+    protocol = Protocol(**validate_table(_table(raw, "protocol", source), PROTOCOL_PARAMS, source, "protocol"))
+
+    backends = {}
+    for name, table in _table(raw, "backend", source).items():
+        params = reg.params("backends", name, source, f"backend.{name}")
+        backends[name] = MappingProxyType(validate_table(table, params, source, f"backend.{name}"))
+
+    return Scenario(meta, world, tuple(sensors), robot, cpg, locomotion, behavior, reward, learner,
+                    critic, protocol, MappingProxyType(backends), source)
+
+
+def _build_reward(table: dict, chemicals: list[str], source: str) -> RewardSpec:
+    from .learning.reward import exclusivity_violation, parse_unit
+
+    head = validate_table({k: v for k, v in table.items() if k != "instantiations"}, REWARD_PARAMS, source, "reward")
+    units = head["units"]
+    if not units:
+        raise ScenarioError(source, "reward.units", "expected at least one basic reward unit")
+    for i, unit in enumerate(units):
+        key = f"reward.units[{i}]"
+        try:
+            chem, _ = parse_unit(unit)
+        except ValueError as exc:
+            raise ScenarioError(source, key, str(exc)) from None
+        if chem not in chemicals:
+            raise ScenarioError(source, key, f"unit {unit!r} names no chemical (chemicals: {', '.join(chemicals)})")
+    if len(set(units)) != len(units):
+        raise ScenarioError(source, "reward.units", "expected distinct units")
+    inst = None
+    if "instantiations" in table:
+        rows = table["instantiations"]
+        if not isinstance(rows, list) or not rows:
+            raise ScenarioError(source, "reward.instantiations", "expected a non-empty list of 0/1 vectors")
+        out = []
+        for i, row in enumerate(rows):
+            key = f"reward.instantiations[{i}]"
+            if (not isinstance(row, list) or len(row) != len(units)
+                    or any(isinstance(a, bool) or a not in (0, 1) for a in row)):
+                raise ScenarioError(source, key, f"expected a list of {len(units)} zeros and ones (one per unit), got {row!r}")
+            row = tuple(int(a) for a in row)
+            if not any(row):
+                raise ScenarioError(source, key, "the all-zero instantiation carries no reward signal")
+            clash = exclusivity_violation(units, row)
+            if clash:
+                raise ScenarioError(source, key, f"violates the exclusivity rule: {clash[0]!r} and {clash[1]!r} together")
+            if row in out:
+                raise ScenarioError(source, key, f"duplicate instantiation {list(row)}")
+            out.append(row)
+        inst = tuple(out)
+    return RewardSpec(units, head["intensity_floor"], inst)
+
+
+# --------------------------------------------------------------------------- writing
+
+def _plain(v: Any) -> Any:
+    if isinstance(v, (tuple, list)):
+        return [_plain(x) for x in v]
+    if isinstance(v, Mapping):
+        return {k: _plain(x) for k, x in v.items() if x is not None}
+    return v
+
+
+def _to_dict(sc: Scenario) -> dict[str, Any]:
+    d: dict[str, Any] = {
+        "scenario": vars(sc.scenario).copy(),
+        "world": {
+            "target": list(sc.world.target),
+            "chemicals": [{"name": c.name, "field": c.field.plugin, **c.field.params} for c in sc.world.chemicals],
+        },
+        "sensors": [
+            {"chemical": s.chemical, "noise_std": s.noise_std, "relative_noise": s.relative_noise,
+             "faults": [vars(f).copy() for f in s.faults]}
+            for s in sc.sensors
+        ],
+        "robot": vars(sc.robot).copy(),
+        "cpg": {"plugin": sc.cpg.plugin, "gait": sc.cpg.gait, "cycle_s": sc.cpg.cycle_s, **sc.cpg.params},
+        "locomotion": vars(sc.locomotion).copy(),
+        "behavior": {"plugin": sc.behavior.plugin, "inputs": list(sc.behavior.inputs), **sc.behavior.params},
+        "reward": {"units": list(sc.reward.units), "intensity_floor": sc.reward.intensity_floor},
+        "learner": {"plugin": sc.learner.plugin, "stop_probability": sc.learner.stop_probability, **sc.learner.params},
+        "critic": {"plugin": sc.critic.plugin, **sc.critic.params},
+        "protocol": vars(sc.protocol).copy(),
+        "backend": {k: dict(v) for k, v in sc.backends.items()},
+    }
+    if sc.reward.instantiations is not None:
+        d["reward"]["instantiations"] = [list(r) for r in sc.reward.instantiations]
+    for s in d["sensors"]:
+        if not s["faults"]:
+            del s["faults"]
+    if not d["sensors"]:
+        del d["sensors"]
+    if not d["backend"]:
+        del d["backend"]
+    return _plain(d)
+

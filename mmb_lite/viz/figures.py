@@ -1,0 +1,182 @@
+"""Figures of a run directory: the paper's Fig. 2, evaluation paths, the learned map.
+
+All functions draw with matplotlib's object API on the Agg canvas (no display needed)
+and close their figures. :func:`draw_run` redraws everything of a run directory.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+VIOLET = "#7b2fbe"
+GREY = "#b8b8b8"
+OK, FAIL = "#1a9850", "#d73027"
+
+
+def _figure(**kw):
+    from matplotlib.figure import Figure
+
+    return Figure(**kw)
+
+
+def _save(fig, path: Path) -> Path:
+    from .._atomic import save_figure
+
+    save_figure(fig, path)
+    return path
+
+
+def probabilities(events: list[dict], summary: dict, path: Path, ncols: int = 10) -> Path:
+    """Fig. 2: the probability vector at every cycle, the selected instantiation violet.
+
+    Panel c shows p *before* cycle c's selection (uniform at cycle 1); the bar of the
+    instantiation drawn is violet, edged green on success and red on failure. The
+    last panel is the final vector, the winner marked with a star.
+    """
+    M = len(summary["instantiations"])
+    before = [np.full(M, 1.0 / M)] + [np.asarray(e["probabilities"]) for e in events[:-1]]
+    n = len(events) + 1
+    ncols = min(ncols, n)
+    nrows = math.ceil(n / ncols)
+    fig = _figure(figsize=(1.6 * ncols, 1.35 * nrows + 0.8), layout="constrained")
+    axes = fig.subplots(nrows, ncols, squeeze=False, sharey=True)
+    ks = np.arange(1, M + 1)
+    for i, ax in enumerate(axes.flat):
+        ax.set_ylim(0, 1)
+        ax.set_xticks(ks)
+        ax.tick_params(labelsize=6, length=2)
+        if i >= n:
+            ax.set_visible(False)
+            continue
+        if i < len(events):
+            e = events[i]
+            colors = [VIOLET if k == e["k"] else GREY for k in ks]
+            edges = [(OK if e["success"] else FAIL) if k == e["k"] else "none" for k in ks]
+            ax.bar(ks, before[i], color=colors, edgecolor=edges, linewidth=1.5)
+            ax.set_title(f"cycle {e['cycle']}: k={e['k']}", fontsize=7)
+        else:
+            p = np.asarray(summary["probabilities"])
+            ax.bar(ks, p, color=GREY)
+            if summary.get("winner"):
+                w = summary["winner"]
+                ax.bar([w], [p[w - 1]], color=VIOLET)
+                ax.plot([w], [min(p[w - 1] + 0.06, 0.97)], marker="*", color="k", ms=7)
+                ax.set_title(f"final: winner k={w}", fontsize=7, fontweight="bold")
+            else:
+                ax.set_title("final: not converged", fontsize=7)
+        ax.axhline(0.9, color="k", lw=0.5, ls=":")
+    fig.suptitle(f"{summary['scenario']} ({summary['backend']}, seed {summary['seed']}): "
+                 "probability vector per cycle (violet: selected; edge green = success)", fontsize=9)
+    return _save(fig, Path(path))
+
+
+def _split_paths(arrays) -> list[np.ndarray]:
+    ends = np.cumsum(arrays["path_lengths"])
+    return np.split(arrays["paths"], ends[:-1]) if len(ends) else []
+
+
+def trajectories(scenario, arrays, path: Path) -> Path:
+    """Evaluation paths over a heat map of the first input's field, by success."""
+    from .. import assembly
+
+    fields = assembly.fields(scenario)
+    name = scenario.behavior.inputs[0]
+    tx, ty = scenario.world.target
+    paths = _split_paths(arrays)
+    pts = np.concatenate(paths + [np.array([[tx, ty]]), arrays["start"][:, :2]])
+    lo, hi = pts.min(axis=0) - 0.6, pts.max(axis=0) + 0.6
+    gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], 160), np.linspace(lo[1], hi[1], 160))
+    fig = _figure(figsize=(6.5, 5.5), layout="constrained")
+    ax = fig.subplots()
+    im = ax.pcolormesh(gx, gy, fields[name](gx, gy), cmap="Blues", shading="auto")
+    fig.colorbar(im, ax=ax, label=f"{name} intensity")
+    for p, ok in zip(paths, arrays["success"]):
+        ax.plot(p[:, 0], p[:, 1], color=OK if ok else FAIL, lw=0.9, alpha=0.8)
+    ax.plot(arrays["start"][:, 0], arrays["start"][:, 1], "k.", ms=3, label="starts")
+    circ = np.linspace(0, 2 * np.pi, 100)
+    d = scenario.protocol.d_threshold_m
+    ax.plot(tx + d * np.cos(circ), ty + d * np.sin(circ), "k--", lw=0.8, label="d_threshold")
+    ax.plot([tx], [ty], marker="*", color="gold", mec="k", ms=14, label="target")
+    ax.plot([], [], color=OK, label="success")
+    ax.plot([], [], color=FAIL, label="failure")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.legend(fontsize=7, loc="upper left")
+    ax.set_title(f"{scenario.name}: evaluation paths of every cycle")
+    return _save(fig, Path(path))
+
+
+def motor_map(scenario, arrays, events: list[dict], path: Path, cycle: int | None = None) -> Path:
+    """The trained Motor Map of one cycle (default: the last successful one, else the last).
+
+    Left: neurons' input weights over the input plane, an arrow per neuron showing its
+    output yaw (world frame). Right: the heading the map commands at every position of
+    the world (greedy, exact readings), over the first input's field.
+    """
+    from .. import assembly
+
+    if "input_weights" not in arrays:
+        raise ValueError("the run's behaviour has no Motor Map weights")
+    if cycle is None:
+        ok = np.flatnonzero(arrays["success"])
+        idx = int(ok[-1]) if len(ok) else len(arrays["k"]) - 1
+    else:
+        idx = cycle - 1
+    W, V = arrays["input_weights"][idx], arrays["output_weights"][idx]
+    k = int(arrays["k"][idx])
+    fig = _figure(figsize=(11, 4.8), layout="constrained")
+    ax1, ax2 = fig.subplots(1, 2)
+    sc = ax1.scatter(W[:, 0], W[:, 1] if W.shape[1] > 1 else np.zeros(len(W)), c=np.degrees(V),
+                     cmap="twilight", vmin=-180, vmax=180, s=40, zorder=3)
+    span = np.ptp(W, axis=0).max() if len(W) > 1 else 0.1
+    L = 0.12 * max(span, 0.05)
+    y = W[:, 1] if W.shape[1] > 1 else np.zeros(len(W))
+    ax1.quiver(W[:, 0], y, np.cos(V), np.sin(V), angles="xy", scale_units="xy", scale=1 / L, width=0.004)
+    fig.colorbar(sc, ax=ax1, label="output yaw (deg, world frame)")
+    names = scenario.behavior.inputs
+    ax1.set_xlabel(f"{names[0]} / peak")
+    ax1.set_ylabel(f"{names[1]} / peak" if len(names) > 1 else "")
+    ax1.set_title(f"cycle {idx + 1} (k = {k}): neurons' input weights and yaw", fontsize=9)
+
+    fields = assembly.fields(scenario)
+    tx, ty = scenario.world.target
+    sx, sy = arrays["start"][idx, :2]
+    lo = np.minimum([tx, ty], [sx, sy]) - 1.5
+    hi = np.maximum([tx, ty], [sx, sy]) + 1.5
+    gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], 15), np.linspace(lo[1], hi[1], 15))
+    X = np.stack([fields[n](gx, gy) / fields[n].scale for n in names], axis=-1)
+    d = np.sum((X[..., None, :] - W[None, None, :, :]) ** 2, axis=-1)
+    yaw = V[np.argmin(d, axis=-1)]
+    bg = np.meshgrid(np.linspace(lo[0], hi[0], 120), np.linspace(lo[1], hi[1], 120))
+    ax2.pcolormesh(bg[0], bg[1], fields[names[0]](*bg), cmap="Blues", shading="auto")
+    ax2.quiver(gx, gy, np.cos(yaw), np.sin(yaw), color="k", width=0.003)
+    ax2.plot([tx], [ty], marker="*", color="gold", mec="k", ms=14)
+    ax2.plot([sx], [sy], "ko", ms=5)
+    ax2.set_aspect("equal")
+    ax2.set_title("commanded heading over the world (greedy)", fontsize=9)
+    ax2.set_xlabel("x (m)")
+    ax2.set_ylabel("y (m)")
+    return _save(fig, Path(path))
+
+
+def draw_run(rundir) -> list[Path]:
+    """Draw every figure of a run directory into it; returns the paths written."""
+    from ..runlog import read_events, read_summary
+    from ..scenario import load
+
+    rundir = Path(rundir)
+    events, summary = read_events(rundir), read_summary(rundir)
+    scenario = load(rundir / "scenario.toml")
+    out = [probabilities(events, summary, rundir / "probabilities.png")]
+    npz = rundir / "arrays.npz"
+    if npz.is_file() and events:
+        with np.load(npz) as arrays:
+            arrays = dict(arrays)
+        out.append(trajectories(scenario, arrays, rundir / "trajectories.png"))
+        if "input_weights" in arrays:
+            out.append(motor_map(scenario, arrays, events, rundir / "motor_map.png"))
+    return out
