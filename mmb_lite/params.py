@@ -113,6 +113,7 @@ def validate_table(
     source: str,
     prefix: str,
     ignore: Iterable[str] = (),
+    owner: str = "",
 ) -> dict[str, Any]:
     """Check a TOML table against declared parameters; fill defaults; reject unknown keys."""
     if not isinstance(table, Mapping):
@@ -123,7 +124,7 @@ def validate_table(
     for key in table:
         if key not in known and key not in ignore:
             names = ", ".join(sorted(known)) or "none"
-            raise ScenarioError(source, _join(prefix, key), f"unknown key (known keys: {names})")
+            raise ScenarioError(source, _join(prefix, key), f"unknown key{owner} (known keys: {names})")
     out: dict[str, Any] = {}
     for p in params:
         if p.name in table:

@@ -278,7 +278,7 @@ def from_dict(raw: Mapping[str, Any], source: str = "<dict>", overrides: Sequenc
     except ScenarioError as exc:
         for key, ov in applied.items():
             if exc.key == key or exc.key.startswith(key + ".") or exc.key.startswith(key + "["):
-                raise ScenarioError(f"{source} (--set {ov})", exc.key, exc.expected) from None
+                raise type(exc)(f"{source} (--set {ov})", exc.key, exc.expected) from None
         raise
 
 
@@ -360,7 +360,8 @@ def _plugin_table(table: dict, common: tuple[Param, ...], group: str, source: st
     name_key = "plugin" if "plugin" in head else "field"
     cls = reg.load(group, head[name_key], source, f"{key}.{name_key}")
     params = tuple(getattr(cls, "PARAMS", ()))
-    own = validate_table({k: v for k, v in table.items() if k not in plugin_keys}, params, source, key)
+    own = validate_table({k: v for k, v in table.items() if k not in plugin_keys}, params, source, key,
+                         owner=f" for {group} plugin {head[name_key]!r}")
     check = getattr(cls, "check_params", None)
     if check is not None:       # a plugin's own consistency check, e.g. "no limit cycle"
         try:

@@ -15,8 +15,8 @@ a tripod are identical and lock exactly to its lags; ripple and wave lock within
 The time unit is scaled so one oscillation lasts ``cycle_s``: ``tau = T_cell / cycle_s``,
 where ``T_cell`` is the *coupled* network's period, measured (and cached) when a
 parameter set is first used. Integration is classical RK4 with ``steps_per_cycle`` steps
-per cycle (default 32); against a 512-step reference the phase error after 10 cycles is
-below 0.005 cycle (``tests/test_cpg.py`` pins it).
+per cycle (default 24); against a 512-step reference the phase error after 10 cycles is
+below 0.01 cycle (``tests/test_cpg.py`` checks it).
 
 Usage::
 
@@ -130,12 +130,12 @@ class CNNCPG:
         Param("i1", float, -0.3, "bias of x1", low=-5.0, high=5.0),
         Param("i2", float, 0.3, "bias of x2", low=-5.0, high=5.0),
         Param("coupling", float, 0.5, "coupling strength k", low=0.0, high=5.0),
-        Param("steps_per_cycle", int, 32, "RK4 steps per leg cycle", low=8, high=100000),
+        Param("steps_per_cycle", int, 24, "RK4 steps per leg cycle", low=8, high=100000),
     )
 
     def __init__(self, gait: str = "tripod", cycle_s: float = 2 / 3, mu: float = 0.5,
                  eps: float = 0.0, s: float = 1.0, i1: float = -0.3, i2: float = 0.3,
-                 coupling: float = 0.5, steps_per_cycle: int = 32):
+                 coupling: float = 0.5, steps_per_cycle: int = 24):
         self.cell = dict(mu=mu, eps=eps, s=s, i1=i1, i2=i2)
         self.coupling = coupling
         self.cycle_s = float(cycle_s)

@@ -67,6 +67,8 @@ class MotorMap:
         Param("neighbourhood_width", float, 1.0, "lattice neighbourhood width (neurons)", low=0.0, high=1e4, low_open=True),
         Param("input_init", str, "first_input", "input weights at reset", choices=("first_input", "random")),
         Param("output_init", str, "random", "output weights at reset", choices=("random", "zero")),
+        Param("tie_break", str, "random", "winner among equally near neurons: random, or the most trained (smallest amplitude)",
+              choices=("random", "most_trained")),
     )
 
     def __init__(self, n_inputs: int, rng: np.random.Generator, neurons: int = 12,
@@ -74,7 +76,7 @@ class MotorMap:
                  amplitude_decay: float = 0.02, initial_amplitude: float = 1.0,
                  reward_average_rate: float = 0.1, neighbourhood: str = "winner_take_all",
                  neighbourhood_width: float = 1.0, input_init: str = "first_input",
-                 output_init: str = "random"):
+                 output_init: str = "random", tie_break: str = "random"):
         self.n_inputs = int(n_inputs)
         self.rng = rng
         self.neurons = int(neurons)
@@ -87,6 +89,7 @@ class MotorMap:
         self.neighbourhood_width = neighbourhood_width
         self.input_init = input_init
         self.output_init = output_init
+        self.tie_break = tie_break
         self.reset(np.zeros(self.n_inputs))
 
     def reset(self, first_input: np.ndarray) -> None:
@@ -108,6 +111,9 @@ class MotorMap:
         """Index of the neuron whose input weight is nearest ``x`` (random among ties)."""
         d = np.sum((self.input_weights - np.asarray(x, dtype=float)) ** 2, axis=1)
         ties = np.flatnonzero(d <= d.min() + 1e-12)
+        if len(ties) > 1 and self.tie_break == "most_trained":
+            amp = self.amplitudes[ties]
+            ties = ties[amp <= amp.min() + 1e-12]
         return int(ties[0]) if len(ties) == 1 else int(ties[self.rng.integers(len(ties))])
 
     def act(self, x: np.ndarray, explore: bool = True) -> tuple[float, int]:

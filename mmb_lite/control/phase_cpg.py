@@ -21,11 +21,11 @@ class PhaseCPG:
     PARAMS = (
         Param("coupling", float, 4.0, "coupling weight w (1/s)", low=0.0, high=1000.0),
         Param("swing_fraction", float, 0.28, "fraction of the cycle in swing", low=0.05, high=0.95),
-        Param("steps_per_cycle", int, 32, "RK4 steps per leg cycle", low=8, high=100000),
+        Param("steps_per_cycle", int, 24, "RK4 steps per leg cycle", low=8, high=100000),
     )
 
     def __init__(self, gait: str = "tripod", cycle_s: float = 2 / 3, coupling: float = 4.0,
-                 swing_fraction: float = 0.28, steps_per_cycle: int = 32):
+                 swing_fraction: float = 0.28, steps_per_cycle: int = 24):
         self.cycle_s = float(cycle_s)
         self.coupling = coupling
         self.swing_fraction = swing_fraction

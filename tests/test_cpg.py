@@ -1,0 +1,126 @@
+"""CNN cell and CPG networks: limit cycles, phase locking to gait templates, switching."""
+
+import numpy as np
+import pytest
+
+from mmb_lite.control import cnn_cell
+from mmb_lite.control.cnn_cpg import CNNCPG
+from mmb_lite.control.gaits import GAITS, lag_error, measure_lags
+from mmb_lite.control.phase_cpg import PhaseCPG
+
+CHECKED = dict(mu=0.5, eps=0.0, s=1.0, i1=-0.3, i2=0.3)
+
+
+def test_output_is_piecewise_linear():
+    x = np.array([-3.0, -1.0, -0.4, 0.0, 0.7, 1.0, 2.5])
+    assert np.allclose(cnn_cell.output(x), [-1, -1, -0.4, 0, 0.7, 1, 1])
+
+
+def test_derivative_matches_the_cell_equations():
+    x = np.array([0.3, -1.7])
+    y1, y2 = 0.3, -1.0
+    mu, eps, s, i1, i2 = 0.5, 0.1, 1.2, -0.3, 0.3
+    want = [-0.3 + (1 + mu + eps) * y1 - s * y2 + i1, 1.7 + s * y1 + (1 + mu - eps) * y2 + i2]
+    assert np.allclose(cnn_cell.derivative(x, mu, eps, s, i1, i2), want)
+
+
+def _cycle_signature(x0):
+    xs = cnn_cell.simulate(x0, 300.0, h=0.01, **CHECKED)[-8000:]
+    up = np.flatnonzero((xs[:-1, 0] < 0) & (xs[1:, 0] >= 0))
+    period = np.mean(np.diff(up)) * 0.01
+    return period, xs[:, 0].min(), xs[:, 0].max(), xs[:, 1].min(), xs[:, 1].max(), np.mean(xs[up[-2]:up[-1], 0] > 0)
+
+
+@pytest.mark.parametrize("x0", [(0.05, 0.0), (2.5, -2.0), (-3.0, 3.0), (0.0, -0.9)])
+def test_lone_cell_reaches_the_same_limit_cycle_from_any_start(x0):
+    ref = _cycle_signature((0.1, 0.1))
+    sig = _cycle_signature(x0)
+    assert np.allclose(sig, ref, rtol=0.01, atol=0.01)
+    assert 0.25 < sig[-1] < 0.31           # x1 > 0 about 28% of the period
+
+
+def test_a_parameter_set_without_limit_cycle_is_detected():
+    assert cnn_cell.has_limit_cycle(**CHECKED)
+    assert not cnn_cell.has_limit_cycle(0.7, 0.0, 1.0, -0.3, 0.3)
+    with pytest.raises(ValueError, match="no limit cycle"):
+        CNNCPG(mu=0.7)
+
+
+def _record(cpg, cycles):
+    n = int(round(cycles * cpg.cycle_s / cpg.dt))
+    ts, sw = np.empty(n), np.empty((n, 6), dtype=bool)
+    for i in range(n):
+        cpg.advance(cpg.dt)
+        ts[i], sw[i] = cpg.time, cpg.swing()
+    return ts, sw
+
+
+@pytest.mark.parametrize("cls", [CNNCPG, PhaseCPG])
+@pytest.mark.parametrize("gait", list(GAITS))
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_network_locks_to_the_gait_template_within_ten_cycles(cls, gait, seed):
+    cpg = cls(gait=gait, cycle_s=0.5)
+    cpg.reset(np.random.default_rng(seed))
+    ts, sw = _record(cpg, 10)
+    period, lags = measure_lags(ts, sw)
+    assert period == pytest.approx(0.5, rel=0.02)           # time unit scaled to cycle_s
+    assert lag_error(lags, gait).max() < 0.03
+
+
+@pytest.mark.parametrize("cls", [CNNCPG, PhaseCPG])
+def test_gait_switch_relocks_within_ten_cycles(cls):
+    cpg = cls(gait="tripod", cycle_s=0.5)
+    cpg.reset(np.random.default_rng(7))
+    _record(cpg, 10)
+    for new in ("wave", "ripple", "tripod"):
+        cpg.set_gait(new)
+        ts, sw = _record(cpg, 10)
+        assert lag_error(measure_lags(ts, sw)[1], new).max() < 0.03, new
+
+
+def test_phase_is_zero_at_swing_onset_and_advances_uniformly():
+    cpg = CNNCPG(gait="tripod", cycle_s=1.0)
+    cpg.reset(np.random.default_rng(0))
+    _record(cpg, 10)
+    phases, swings = [], []
+    for _ in range(240):
+        cpg.advance(cpg.dt / 10)
+        phases.append(cpg.phase()[0])
+        swings.append(cpg.swing()[0])
+    phases, swings = np.array(phases), np.array(swings)
+    onset = np.flatnonzero(~swings[:-1] & swings[1:])[0] + 1
+    assert min(phases[onset], 1 - phases[onset]) < 0.02
+    steps = np.diff(np.unwrap(phases * 2 * np.pi)) / (2 * np.pi)
+    assert np.allclose(steps, 1 / 240, atol=0.6 / 240)     # uniform in time within 60%
+    # swing is the first part of the phase
+    assert np.mean(swings) == pytest.approx(cpg.swing_fraction, abs=0.03)
+
+
+def test_rk4_step_accuracy_against_a_fine_reference():
+    def run(steps):
+        cpg = CNNCPG(gait="ripple", cycle_s=1.0, steps_per_cycle=steps)
+        cpg.reset(np.random.default_rng(0))
+        for _ in range(10 * steps):
+            cpg.advance(1.0 / steps)
+        return cpg.phase()
+
+    ref = run(512)
+    for steps in (24, 32):
+        err = np.abs((run(steps) - ref + 0.5) % 1 - 0.5)
+        assert err.max() < 0.01, steps
+
+
+def test_regression_state_after_ten_seconds():
+    cpg = CNNCPG(gait="tripod", cycle_s=0.5)
+    cpg.reset()
+    for _ in range(int(round(10 / cpg.dt))):
+        cpg.advance(cpg.dt)
+    pinned = np.array([
+        [-1.5496669200471238, 1.202496337682181],
+        [0.4855862857612082, -1.4045245487182914],
+        [-1.5496669200471238, 1.202496337682181],
+        [0.4855862857612082, -1.4045245487182914],
+        [-1.549666920047124, 1.2024963376821807],
+        [0.4855862857612082, -1.4045245487182914]
+    ])
+    assert np.allclose(cpg.state, pinned, atol=1e-9)
