@@ -120,7 +120,11 @@ def test_learning_rate_zero_freezes_the_map_and_reset_starts_at_the_first_input(
 
 
 def test_ties_are_broken_at_random_so_every_neuron_can_win():
-    mm = MotorMap(n_inputs=2, rng=np.random.default_rng(0))
+    mm = MotorMap(n_inputs=2, rng=np.random.default_rng(0), tie_break="random")
     mm.reset(first_input=np.array([0.2, 1.0]))
     winners = {mm.winner(np.array([0.2, 1.0])) for _ in range(300)}
     assert winners == set(range(12))
+    mm = MotorMap(n_inputs=2, rng=np.random.default_rng(0), tie_break="most_trained")
+    mm.reset(first_input=np.array([0.2, 1.0]))
+    mm.amplitudes[7] = 0.5
+    assert {mm.winner(np.array([0.2, 1.0])) for _ in range(50)} == {7}

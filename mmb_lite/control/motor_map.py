@@ -10,7 +10,7 @@ A Motor Map is a Kohonen network whose neurons also carry an output. Neuron i ha
 One decision and its learning step (the paper does not print the equations; this is
 the reading that reproduced its results in FINDINGS.md)::
 
-    c   = argmin_i ||x - w_i||                      winner (ties broken at random)
+    c   = argmin_i ||x - w_i||                      winner (ties: see below)
     y   = wrap(v_c + pi sigma_c xi),  xi ~ U(-1, 1)  action: output plus exploration
     ... the robot acts; the behaviour measures dR = R(after) - R(before) (eq. 1)
     if dR > b_c:                                     accepted: move towards what worked
@@ -29,6 +29,14 @@ froze wrong headings in the prototype study).
 Initialisation at :meth:`reset`: all input weights at the first input of the learning
 example (so every neuron can win; random ones let untrained neurons take over), output
 weights uniform over +-180 deg (or zero), amplitudes ``initial_amplitude``, averages 0.
+
+Ties. With all input weights equal, the start input is equally near to many neurons.
+``tie_break = "most_trained"`` (default) gives it to the one with the smallest
+amplitude (the most accepted moves), random among equals, so one neuron keeps serving
+the start configuration and the greedy evaluation uses the trained one;
+``"random"`` spreads it over all of them. Measured on the planar robot (paper_exp1,
+k = 2 and 6, 2 seeds x 10 cycles): evaluation success 0.85 with most_trained and
+rho = 0.3, 0.75 with random and rho = 0.1.
 
 Usage, in MiniSom's spirit::
 
@@ -62,21 +70,21 @@ class MotorMap:
         Param("learning_threshold", float, 0.01, "a: floor of the exploration amplitude (paper: 0.01)", low=0.0, high=1.0),
         Param("amplitude_decay", float, 0.02, "lambda: shrink of the amplitude toward a per accepted move", low=0.0, high=1.0),
         Param("initial_amplitude", float, 1.0, "exploration amplitude at reset (1 = +-180 deg)", low=0.0, high=1.0),
-        Param("reward_average_rate", float, 0.1, "rho: rate of the running average of dR", low=0.0, high=1.0),
+        Param("reward_average_rate", float, 0.3, "rho: rate of the running average of dR", low=0.0, high=1.0),
         Param("neighbourhood", str, "winner_take_all", "who learns with the winner", choices=("winner_take_all", "lattice")),
         Param("neighbourhood_width", float, 1.0, "lattice neighbourhood width (neurons)", low=0.0, high=1e4, low_open=True),
         Param("input_init", str, "first_input", "input weights at reset", choices=("first_input", "random")),
         Param("output_init", str, "random", "output weights at reset", choices=("random", "zero")),
-        Param("tie_break", str, "random", "winner among equally near neurons: random, or the most trained (smallest amplitude)",
+        Param("tie_break", str, "most_trained", "winner among equally near neurons: the most trained (smallest amplitude), or random",
               choices=("random", "most_trained")),
     )
 
     def __init__(self, n_inputs: int, rng: np.random.Generator, neurons: int = 12,
                  learning_rate: float = 0.5, learning_threshold: float = 0.01,
                  amplitude_decay: float = 0.02, initial_amplitude: float = 1.0,
-                 reward_average_rate: float = 0.1, neighbourhood: str = "winner_take_all",
+                 reward_average_rate: float = 0.3, neighbourhood: str = "winner_take_all",
                  neighbourhood_width: float = 1.0, input_init: str = "first_input",
-                 output_init: str = "random", tie_break: str = "random"):
+                 output_init: str = "random", tie_break: str = "most_trained"):
         self.n_inputs = int(n_inputs)
         self.rng = rng
         self.neurons = int(neurons)
