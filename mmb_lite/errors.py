@@ -30,8 +30,13 @@ class ScenarioError(MMBError, ValueError):
 
     def __init__(self, source: str, key: str, expected: str):
         self.source, self.key, self.expected = source, key, expected
-        where = f"{source}: {key}" if key else source
-        super().__init__(f"{where}: {expected}")
+        where = f"{source}: {_oneline(key)}" if key else source
+        super().__init__(f"{where}: {_oneline(expected)}")
+
+
+def _oneline(text: str) -> str:
+    """Escape control characters (a key may contain a newline) so a message stays one line."""
+    return "".join(ch if ch.isprintable() else ch.encode("unicode_escape").decode("ascii") for ch in str(text))
 
 
 class UnknownPluginError(ScenarioError):

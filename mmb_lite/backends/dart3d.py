@@ -68,6 +68,18 @@ def leg_ik(robot: RobotSpec, lift: float = 0.0) -> tuple[float, float]:
     return femur, -k
 
 
+def _yaw_from_rotvec(rx: float, ry: float, rz: float) -> float:
+    """Heading (yaw) of the rotation with rotation vector r: atan2(R[1,0], R[0,0]) with
+    R from Rodrigues' formula, in plain floats (this runs every communication step)."""
+    th = math.sqrt(rx * rx + ry * ry + rz * rz)
+    if th < 1e-12:
+        return 0.0
+    kx, ky, kz = rx / th, ry / th, rz / th
+    s, c = math.sin(th), math.cos(th)
+    v = 1.0 - c
+    return math.atan2(kz * s + kx * ky * v, c + kx * kx * v)
+
+
 class DartBackend:
     """Articulated 3-D hexapod with gravity and foot contacts. Slower: for full runs."""
 
@@ -223,17 +235,21 @@ class DartBackend:
         q = self.skel.getPositions()
         if not np.isfinite(q[:6]).all():
             check_finite(q[:6], "torso pose", self.time)
+        self._track_heading(q)
+
+    def _track_heading(self, q: np.ndarray) -> float:
+        """Update the unwrapped heading from the free joint's rotation vector (called
+        every step batch, so the heading is never more than a few degrees from the last)."""
+        yaw = _yaw_from_rotvec(q[0], q[1], q[2])
+        self._heading += (yaw - self._heading + math.pi) % (2 * math.pi) - math.pi
+        return self._heading
 
     def _rotation(self, q: np.ndarray) -> np.ndarray:
         return self._dart.math.expMapRot(q[:3])
 
     def pose(self) -> tuple[float, float, float]:
         q = self.skel.getPositions()
-        R = self._rotation(q)
-        yaw = math.atan2(R[1, 0], R[0, 0])
-        # unwrap against the last reading, like the planar torso angle
-        self._heading += (yaw - self._heading + math.pi) % (2 * math.pi) - math.pi
-        return float(q[3]), float(q[4]), self._heading
+        return float(q[3]), float(q[4]), self._track_heading(q)
 
     def state(self) -> dict:
         q = self.skel.getPositions()

@@ -89,8 +89,9 @@ class PlanarBackend:
         c, s = math.cos(heading), math.sin(heading)
         for i, leg in enumerate(self.legs):
             hx, hy = self.hips[i]
-            leg.position = (x + c * hx - s * hy, y + s * hx + c * hy)
+            # angle first: pymunk rotates a body about its centre of gravity
             leg.angle = heading + self._neutral[i]
+            leg.position = (x + c * hx - s * hy, y + s * hx + c * hy)
             leg.velocity = (0.0, 0.0)
             leg.angular_velocity = 0.0
             self.motors[i].rate = 0.0
