@@ -46,11 +46,13 @@ def test_a_parameter_set_without_limit_cycle_is_detected():
         CNNCPG(mu=0.7)
 
 
-def _record(cpg, cycles):
-    n = int(round(cycles * cpg.cycle_s / cpg.dt))
+def _record(cpg, cycles, per_step=4):
+    """Swing states sampled ``per_step`` times per integration step (lag resolution)."""
+    h = cpg.dt / per_step
+    n = int(round(cycles * cpg.cycle_s / h))
     ts, sw = np.empty(n), np.empty((n, 6), dtype=bool)
     for i in range(n):
-        cpg.advance(cpg.dt)
+        cpg.advance(h)
         ts[i], sw[i] = cpg.time, cpg.swing()
     return ts, sw
 
@@ -83,7 +85,8 @@ def test_phase_is_zero_at_swing_onset_and_advances_uniformly():
     cpg.reset(np.random.default_rng(0))
     _record(cpg, 10)
     phases, swings = [], []
-    for _ in range(240):
+    n = 10 * cpg.steps_per_cycle                            # one cycle, 10 samples per step
+    for _ in range(n):
         cpg.advance(cpg.dt / 10)
         phases.append(cpg.phase()[0])
         swings.append(cpg.swing()[0])
@@ -91,23 +94,24 @@ def test_phase_is_zero_at_swing_onset_and_advances_uniformly():
     onset = np.flatnonzero(~swings[:-1] & swings[1:])[0] + 1
     assert min(phases[onset], 1 - phases[onset]) < 0.02
     steps = np.diff(np.unwrap(phases * 2 * np.pi)) / (2 * np.pi)
-    assert np.allclose(steps, 1 / 240, atol=0.6 / 240)     # uniform in time within 60%
+    assert np.allclose(steps, 1 / n, atol=0.6 / n)          # uniform in time within 60%
     # swing is the first part of the phase
     assert np.mean(swings) == pytest.approx(cpg.swing_fraction, abs=0.03)
 
 
 def test_rk4_step_accuracy_against_a_fine_reference():
-    def run(steps):
-        cpg = CNNCPG(gait="ripple", cycle_s=1.0, steps_per_cycle=steps)
+    def run(steps, integrator):
+        cpg = CNNCPG(gait="ripple", cycle_s=1.0, steps_per_cycle=steps, integrator=integrator)
         cpg.reset(np.random.default_rng(0))
         for _ in range(10 * steps):
             cpg.advance(1.0 / steps)
         return cpg.phase()
 
-    ref = run(512)
-    for steps in (24, 32):
-        err = np.abs((run(steps) - ref + 0.5) % 1 - 0.5)
-        assert err.max() < 0.01, steps
+    ref = run(512, "rk4")
+    for integrator, steps, tol in (("exact", 16, 0.02), ("exact", 24, 0.01), ("exact", 32, 0.01),
+                                   ("rk4", 16, 0.02), ("rk4", 24, 0.01)):
+        err = np.abs((run(steps, integrator) - ref + 0.5) % 1 - 0.5)
+        assert err.max() < tol, (integrator, steps, err.max())
 
 
 def test_regression_state_after_ten_seconds():
@@ -116,11 +120,11 @@ def test_regression_state_after_ten_seconds():
     for _ in range(int(round(10 / cpg.dt))):
         cpg.advance(cpg.dt)
     pinned = np.array([
-        [-1.5496669200471238, 1.202496337682181],
-        [0.4855862857612082, -1.4045245487182914],
-        [-1.5496669200471238, 1.202496337682181],
-        [0.4855862857612082, -1.4045245487182914],
-        [-1.549666920047124, 1.2024963376821807],
-        [0.4855862857612082, -1.4045245487182914]
+        [-1.5088283817113708, 1.216506187567532],
+        [0.43316426196221913, -1.4383577071758995],
+        [-1.5088283817113797, 1.2165061875675285],
+        [0.4331642619621997, -1.4383577071759102],
+        [-1.5088283817113737, 1.2165061875675285],
+        [0.4331642619622197, -1.4383577071758995]
     ])
     assert np.allclose(cpg.state, pinned, atol=1e-9)

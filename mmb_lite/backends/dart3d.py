@@ -17,7 +17,8 @@ Actuation: every leg joint is a SERVO (DART: the command is a joint *velocity*,
 reached within the force limits ``robot.hip_torque_nm``). Each communication step the
 backend computes joint targets — coxa from the protraction, femur/tibia by two-link
 inverse kinematics for a foot on the ground (stance) or raised by ``lift_m`` (swing) —
-and commands ``velocity = servo_gain x (target - q)``, clipped to ``max_joint_speed``.
+and commands ``velocity = (target - q) / horizon`` (at most ``servo_gain`` x error),
+clipped to ``max_joint_speed``: targets are reached at the next communication point.
 Commands are set for the whole skeleton in one call and kept over the physics steps
 (``world.step(False)``). Joint position limits are enforced.
 
@@ -223,7 +224,8 @@ class DartBackend:
     def apply(self, commands: LegCommands) -> None:
         q = self.skel.getPositions()
         err = self.joint_targets(commands) - q[6:]
-        v = np.clip(self.servo_gain * err, -self.max_speed, self.max_speed)
+        gain = self.servo_gain if commands.horizon_s <= 0 else min(self.servo_gain, 1.0 / commands.horizon_s)
+        v = np.clip(gain * err, -self.max_speed, self.max_speed)
         self._commands[6:] = v
         self.skel.setCommands(self._commands)
 

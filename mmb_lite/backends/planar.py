@@ -4,8 +4,9 @@ Seen from above there is no gravity and no ground contact, so stance is emulated
 
 * the torso is a rigid box; each leg is a rigid bar from its hip to its foot, hinged to
   the torso by a pivot and driven by a :class:`pymunk.SimpleMotor` used as a servo
-  (rate = ``servo_gain`` x angle error, the commanded angle being the value at the end
-  of the communication interval; torque-limited by ``robot.hip_torque_nm``);
+  (rate = angle error / command horizon, at most ``servo_gain`` x error: the commanded
+  angle is reached at the next communication point; torque-limited by
+  ``robot.hip_torque_nm``);
 * a foot in stance is pinned to the ground (the space's static body) by a pivot whose
   force is limited to the Coulomb friction it could carry (``friction x weight / 3``):
   when the legs fight, feet slip instead of the model exploding;
@@ -104,14 +105,17 @@ class PlanarBackend:
         torso_angle = get_angle(self._torso_ptr)
         rel = np.array([get_angle(p) for p in self._leg_ptrs]) - torso_angle
         target = self._neutral - SIDE * commands.protraction
-        # servo: reach the commanded angle (the end-of-interval value) in `lead` seconds
-        omega = (target - rel) * self.servo_gain
+        # servo: reach the commanded angle by the command's horizon (dead-beat), but no
+        # faster than the gain allows
+        gain = self.servo_gain if commands.horizon_s <= 0 else min(self.servo_gain, 1.0 / commands.horizon_s)
+        omega = (target - rel) * gain
         set_rate = _cp.cpSimpleMotorSetRate
         for ptr, w in zip(self._motor_ptrs, omega.tolist()):
             set_rate(ptr, -w)
-        stance = commands.stance
-        if not np.array_equal(stance, self._stance):
-            for i in np.flatnonzero(stance != self._stance):
+        changed = commands.stance != self._stance
+        if changed.any():
+            stance = commands.stance
+            for i in np.flatnonzero(changed):
                 if stance[i]:
                     self._pin(i)
                 else:

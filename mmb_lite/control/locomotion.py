@@ -2,8 +2,9 @@
 
 Every backend receives the same :class:`LegCommands` with the same meaning and units:
 per leg (L1 L2 L3 R1 R2 R3) a coxa *protraction* angle (rad, positive = foot forward of
-the lateral neutral direction) with its rate, and whether the foot is in *stance*
-(on the ground, carrying the body) or swing.
+the lateral neutral direction), whether the foot is in *stance* (on the ground,
+carrying the body) or swing, and the horizon by which the angles should be reached
+(the next communication point: the commands are the CPG's values there).
 
 Protraction follows each leg's CPG phase p in [0, 1) (0 at swing onset) as a triangle::
 
@@ -49,8 +50,8 @@ class LegCommands:
     """What a backend is asked to do with the six legs; arrays of shape (6,)."""
 
     protraction: np.ndarray        #: coxa angle (rad), positive = foot forward
-    protraction_rate: np.ndarray   #: its time derivative (rad/s), for feed-forward
     stance: np.ndarray             #: True = foot on the ground
+    horizon_s: float = 0.0         #: when the angles should be reached (s from now; 0 = asap)
 
 
 def side_gains(u: float) -> tuple[float, float]:
@@ -90,6 +91,7 @@ class LocomotionMapping:
         self.gains = np.ones(6)
         self._target = np.ones(6)
         self._steer = 0.0
+        self._settled = True
 
     def geometric_speed(self, leg_reach_m: float) -> float:
         """Forward speed (m/s) the stride geometry allows when walking straight:
@@ -102,17 +104,15 @@ class LocomotionMapping:
             gl, gr = side_gains(steer)
             self._target = np.where(_LEFT, gl, gr)
             self._steer = steer
-        gains = self.gains
-        if not np.array_equal(gains, self._target):
+            self._settled = False
+        if not self._settled:
             lim = self.slew * dt
-            step = np.minimum(np.maximum(self._target - gains, -lim), lim)
-            self.gains = gains = gains + step
-        else:
-            step = 0.0
-        q, dq = triangle(phase, self.swing_fraction)
-        amp = self.amplitude
-        rate = amp * (gains * dq / self.cycle_s + q * (step / dt))
-        return LegCommands(amp * gains * q, rate, ~swing)
+            delta = self._target - self.gains
+            self.gains = self.gains + np.minimum(np.maximum(delta, -lim), lim)
+            self._settled = bool(np.abs(delta).max() <= lim)
+        b = self.swing_fraction
+        q = 1.0 + np.where(phase < b, 2.0 / b, -2.0 / (1.0 - b)) * (phase - b)
+        return LegCommands((self.amplitude * self.gains) * q, ~swing, dt)
 
 
 def wrap_angle(a: float) -> float:

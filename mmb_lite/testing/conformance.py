@@ -87,7 +87,7 @@ def test_reset_places_the_robot_at_rest(backend_name):
         x, y, h = cs.backend.pose()
         assert math.hypot(x - pose[0], y - pose[1]) < 1e-3
         assert abs(_angle(h - pose[2])) < math.radians(0.1)
-        stand = LegCommands(np.zeros(6), np.zeros(6), np.ones(6, dtype=bool))
+        stand = LegCommands(np.zeros(6), np.ones(6, dtype=bool), cs.h)
         for _ in range(int(round(0.5 / cs.h))):
             cs.backend.apply(stand)
             cs.backend.step(cs.substeps)

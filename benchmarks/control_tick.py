@@ -1,0 +1,71 @@
+"""Micro-benchmark of one control tick: CPG step + locomotion mapping + a Motor Map
+decision, without physics. Prints JSON (median of repeats, µs per call)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import statistics
+import time
+
+import numpy as np
+
+from mmb_lite.control.cnn_cpg import CNNCPG
+from mmb_lite.control.locomotion import HeadingSetpoint, LocomotionMapping
+from mmb_lite.control.motor_map import MotorMap
+
+
+def bench(fn, n: int, repeats: int) -> float:
+    out = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        for _ in range(n):
+            fn()
+        out.append((time.perf_counter() - t) / n * 1e6)
+    return statistics.median(out)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("-n", type=int, default=20000)
+    ap.add_argument("--repeats", type=int, default=5)
+    args = ap.parse_args()
+    cpg = CNNCPG(cycle_s=2 / 3)
+    cpg.advance(5.0)
+    mapping = LocomotionMapping(math.radians(25), cpg.swing_fraction, cpg.cycle_s)
+    ctrl = HeadingSetpoint(math.radians(3), 4.0, 1.0, 0.5, cpg.cycle_s)
+    mm = MotorMap(2, np.random.default_rng(0))
+    mm.reset(np.array([0.2, 1.0]))
+    x = np.array([0.25, 1.0])
+    h = cpg.dt
+
+    def cpg_step():
+        cpg.advance(h)
+
+    def mapping_call():
+        mapping(cpg.phase(), cpg.swing(), 0.1, h)
+
+    def decision():
+        y, c = mm.act(x)
+        mm.learn(x, c, y, 0.01)
+
+    def tick():
+        u = ctrl.steer(0.3, h) if not ctrl.done else (ctrl.start(1.0) or 0.0)
+        cpg.advance(h)
+        mapping(cpg.phase(), cpg.swing(), u, h)
+
+    res = {
+        "cpg_step_us": bench(cpg_step, args.n, args.repeats),
+        "mapping_us": bench(mapping_call, args.n, args.repeats),
+        "motor_map_decision_us": bench(decision, args.n // 10, args.repeats),
+        "control_tick_us": bench(tick, args.n, args.repeats),
+    }
+    # one tick per communication step; one decision per ~2 s of simulated time
+    res["decisions_per_tick"] = round(h / 2.0, 4)
+    res = {k: round(v, 2) for k, v in res.items()}
+    print(json.dumps(res, indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,106 @@
+"""Closed-loop cost per physics step against the bare physics engine, per backend.
+
+For each backend: the *bare* engine steps the same robot with constant commands and no
+Python controller; the *closed loop* is the co-simulation of paper_exp1 walking and
+turning (CPG + locomotion mapping + heading controller + sensors + Motor Map decisions +
+physics). Both are timed in this process on this machine, median of repeats; the ratio
+is closed / bare. Prints JSON::
+
+    {"planar": {"bare_step_us": .., "closed_loop_step_us": .., "ratio": ..}, "dart": {...}}
+
+Usage: python benchmarks/engine_overhead.py [--backends planar dart] [--repeats 5] [--seconds 20]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import platform
+import statistics
+import time
+
+import numpy as np
+
+from mmb_lite import assembly, load
+from mmb_lite.control.locomotion import LegCommands
+from mmb_lite.rng import Streams
+
+SCENARIO = "scenarios/paper_exp1.toml"
+
+
+def bare(name: str, sim_seconds: float) -> float:
+    """µs per physics step of the engine alone (constant commands, no controller)."""
+    sc = load(SCENARIO)
+    backend = assembly.backend(sc, name)
+    backend.reset((0.0, 0.0, 0.0))
+    backend.apply(LegCommands(np.zeros(6), np.ones(6, dtype=bool)))
+    n = int(sim_seconds / backend.dt)
+    if name == "planar":
+        step, dt = backend.space.step, backend.dt
+        t = time.perf_counter()
+        for _ in range(n):
+            step(dt)
+    elif name == "dart":
+        step = backend.world.step
+        t = time.perf_counter()
+        for _ in range(n):
+            step(False)
+    else:
+        t = time.perf_counter()
+        backend.step(n)
+    return (time.perf_counter() - t) / n * 1e6
+
+
+def closed_loop(name: str, sim_seconds: float) -> float:
+    """µs per physics step of the whole co-simulation driven by Motor Map decisions."""
+    sc = load(SCENARIO)
+    streams = Streams(1)
+    cosim = assembly.cosimulation(sc, name, streams=streams)
+    senses = assembly.senses(sc, streams)
+    mm = assembly.behavior(sc, streams)
+    rewards = assembly.reward_set(sc)
+    cosim.place((0.0, 0.0, 0.0))
+    x0, y0, _ = cosim.backend.pose()
+    z = senses.read(x0, y0)
+    mm.reset(first_input=z / senses.scales)
+    steps0, t = cosim.time, time.perf_counter()
+    r = rewards.reward(1, z)
+    while cosim.time - steps0 < sim_seconds:
+        x = z / senses.scales
+        y, c = mm.act(x)
+        cosim.reach(y)
+        px, py, _ = cosim.backend.pose()
+        z = senses.read(px, py)
+        r_new = rewards.reward(1, z)
+        mm.learn(x, c, y, r_new - r)
+        r = r_new
+    elapsed = time.perf_counter() - t
+    steps = (cosim.time - steps0) / cosim.backend.dt
+    return elapsed / steps * 1e6
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--backends", nargs="+", default=["planar", "dart"])
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per repeat")
+    args = ap.parse_args()
+    out = {}
+    for name in args.backends:
+        try:
+            b = [bare(name, args.seconds) for _ in range(args.repeats)]
+            c = [closed_loop(name, args.seconds) for _ in range(args.repeats)]
+        except Exception as exc:  # noqa: BLE001 - report, do not hide, a backend that cannot run
+            out[name] = {"error": f"{type(exc).__name__}: {exc}"}
+            continue
+        bm, cm = statistics.median(b), statistics.median(c)
+        out[name] = {"bare_step_us": round(bm, 2), "closed_loop_step_us": round(cm, 2),
+                     "ratio": round(cm / bm, 2), "repeats": args.repeats, "sim_seconds": args.seconds,
+                     "bare_all_us": [round(v, 2) for v in b], "closed_all_us": [round(v, 2) for v in c]}
+    out["machine"] = {"python": platform.python_version(), "processor": platform.machine()}
+    print(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    main()
