@@ -84,6 +84,7 @@ class Experiment:
         self.target = np.asarray(scenario.world.target, dtype=float)
         self.results: list[CycleResult] = []
         self.converged_mode = False
+        self.current_k: int | None = None      # instantiation of the cycle under way (0-based)
 
     # ------------------------------------------------------------------ pieces
     def read(self, cycle: int) -> np.ndarray:
@@ -153,6 +154,7 @@ class Experiment:
         sim0 = self.cosim.time
         mode = "converged" if self.converged_mode else "learning"
         k = int(np.argmax(self.learner.p)) if self.converged_mode else self.learner.select()
+        self.current_k = k
         start = self.draw_start()
         accepted = self.train(k, start, cycle)
         times, poses = self.evaluate(start, cycle)
