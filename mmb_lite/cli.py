@@ -43,6 +43,23 @@ def _parser() -> argparse.ArgumentParser:
 
     pl = sub.add_parser("plot", help="(re)draw the figures of a run directory")
     pl.add_argument("rundir")
+
+    c = sub.add_parser("compare", help="run two backends on the same command stream; plot the paths and their divergence")
+    c.add_argument("scenario")
+    c.add_argument("--backends", nargs=2, default=["planar", "dart"], metavar="NAME")
+    c.add_argument("--seconds", type=float, default=30.0, help="about this much simulated time")
+    c.add_argument("--seed", type=int)
+    c.add_argument("--out", default="runs/compare", help="folder for compare.png and compare.json")
+    c.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+
+    w = sub.add_parser("walk", help="draw the robot walking: snapshots, footfall pattern, a GIF")
+    w.add_argument("scenario")
+    w.add_argument("--backend")
+    w.add_argument("--seconds", type=float, default=4.0)
+    w.add_argument("--steer", type=float, default=0.0, help="constant steering in [-1, 1] (1 = turn left in place)")
+    w.add_argument("--gif", action="store_true", help="also write walk.gif")
+    w.add_argument("--out", default="runs/walk")
+    w.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     return p
 
 
@@ -149,4 +166,50 @@ def cmd_plot(args) -> int:
     return 0
 
 
-_COMMANDS = {"run": cmd_run, "validate": cmd_validate, "plugins": cmd_plugins, "plot": cmd_plot}
+def _positive(value: float, flag: str) -> None:
+    if not value > 0 or value != value:
+        raise ScenarioError(flag, "", f"expected a positive number of seconds, got {value}")
+
+
+def cmd_compare(args) -> int:
+    import json
+
+    from .compare import compare_backends, summary
+    from .plugins import registry
+    from .runlog import atomic_write
+    from .viz import figures
+
+    sc = _load(args)
+    _positive(args.seconds, "--seconds")
+    for name in args.backends:
+        registry().load("backends", name, "--backends", "")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    result = compare_backends(sc, tuple(args.backends), args.seconds, args.seed)
+    s = summary(result)
+    atomic_write(out / "compare.json", (json.dumps(s, indent=2) + "\n").encode())
+    path = figures.comparison(result, out / "compare.png")
+    print(json.dumps(s, indent=2))
+    print(f"wrote {path}")
+    return 0
+
+
+def cmd_walk(args) -> int:
+    from .viz import walk
+
+    sc = _load(args)
+    _positive(args.seconds, "--seconds")
+    if not -1.0 <= args.steer <= 1.0:
+        raise ScenarioError("--steer", "", f"expected a number in [-1, 1], got {args.steer}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    backend = args.backend or sc.scenario.backend
+    rec = walk.record_walk(sc, backend, args.seconds, args.steer)
+    print(f"wrote {walk.walk_figure(rec, out / f'walk-{backend}.png')}")
+    if args.gif:
+        print(f"wrote {walk.walk_gif(rec, out / f'walk-{backend}.gif')}")
+    return 0
+
+
+_COMMANDS = {"run": cmd_run, "validate": cmd_validate, "plugins": cmd_plugins, "plot": cmd_plot,
+             "compare": cmd_compare, "walk": cmd_walk}

@@ -180,3 +180,30 @@ def draw_run(rundir) -> list[Path]:
         if "input_weights" in arrays:
             out.append(motor_map(scenario, arrays, events, rundir / "motor_map.png"))
     return out
+
+
+def comparison(result: dict, path: Path) -> Path:
+    """Both backends' paths for the same command stream, and their divergence in time."""
+    fig = _figure(figsize=(11, 4.6), layout="constrained")
+    ax1, ax2 = fig.subplots(1, 2, width_ratios=[1.1, 1])
+    colors = ["#2166ac", "#b2182b"]
+    for r, c in zip(result["runs"], colors):
+        p = r["pose"]
+        ax1.plot(p[:, 0], p[:, 1], color=c, lw=1.4, label=r["backend"])
+        idx = np.searchsorted(r["t"], r["decision_times"][1:-1])
+        idx = idx[idx < len(p)]
+        ax1.plot(p[idx, 0], p[idx, 1], ".", color=c, ms=4)
+    ax1.plot([0], [0], "ko", ms=5, label="start")
+    ax1.set_aspect("equal")
+    ax1.set_xlabel("x (m)")
+    ax1.set_ylabel("y (m)")
+    ax1.legend(fontsize=8)
+    ax1.set_title("same heading set-points, two physics models (dots: decisions)", fontsize=9)
+    ax2.plot(result["t"], result["divergence_m"], color="k", label="distance between the robots (m)")
+    ax2.set_xlabel("simulated time (s)")
+    ax2.set_ylabel("divergence (m)")
+    ax3 = ax2.twinx()
+    ax3.plot(result["t"], np.abs(result["heading_difference_deg"]), color="#7b2fbe", lw=0.8, alpha=0.7)
+    ax3.set_ylabel("|heading difference| (deg)", color="#7b2fbe")
+    ax2.set_title("how far the 2-D abstraction drifts from the 3-D robot", fontsize=9)
+    return _save(fig, Path(path))
