@@ -1,0 +1,54 @@
+"""Lesson 8 — the same scenario on the 3-D robot.
+
+The idea. Nothing in the scenario file names a physics engine except its default.
+``--backend dart`` builds the hexapod as a 3-D multibody in DART: a box torso on a free
+joint, coxa-femur-tibia legs with sphere feet, gravity, Coulomb friction, joint limits,
+SERVO joint motors. The CPG, the locomotion mapping, the Motor Map, the reward set, the
+automaton and the critic are the very same objects as on the planar backend.
+
+What to look at. ``walk-dart.png`` and ``walk-dart.gif``: the stick-figure robot and its
+footfall pattern. ``run/``: a shortened learning run on the 3-D robot (20 epochs, two
+cycles — a full run is ``mmb-lite run scenarios/paper_exp1.toml --backend dart``).
+
+Question. The 3-D robot strides a little further per cycle than the planar one, but
+turns faster. Which modelling choices of the planar backend explain each difference?
+
+Run: python tutorials/08_dart_backend.py --out DIR   (needs pip install "mmb-lite[dart]")
+"""
+
+import argparse
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+from mmb_lite import Experiment, load  # noqa: E402
+from mmb_lite.viz import figures, walk  # noqa: E402
+
+SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper_exp1.toml"
+
+
+def main(argv=None) -> Path:
+    ap = argparse.ArgumentParser(description="Lesson 8: the 3-D backend")
+    ap.add_argument("--out", default="mmb-lite-lessons/08_dart_backend")
+    ap.add_argument("--fast", action="store_true")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    sc = load(SCENARIO)
+    rec = walk.record_walk(sc, "dart", seconds=2.0 if args.fast else 4.0, steer=0.1, every=2)
+    print(f"wrote {walk.walk_figure(rec, out / 'walk-dart.png')}")
+    print(f"wrote {walk.walk_gif(rec, out / 'walk-dart.gif')}")
+    short = ["protocol.epochs=5", "protocol.max_cycles=1"] if args.fast else ["protocol.epochs=20", "protocol.max_cycles=2"]
+    exp = Experiment(load(SCENARIO, overrides=short), backend="dart", seed=1)
+    summary = exp.run(out=str(out / "run"), quiet=False)
+    for path in figures.draw_run(out / "run"):
+        print(f"wrote {path}")
+    print(f"{summary['cycles']} cycles on dart: successes {summary['successes']}, "
+          f"sim {summary['sim_time_s']:.0f} s in {summary['wall_time_s']:.1f} s wall")
+    return out
+
+
+if __name__ == "__main__":
+    main()
