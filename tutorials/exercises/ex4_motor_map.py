@@ -1,0 +1,34 @@
+"""Exercise 4 — the Motor Map's learning rule.
+
+``learn(mm, x, c, y, delta_reward)`` is called after winner ``c`` acted with heading ``y``
+(rad) on input ``x`` and the reward increased by ``delta_reward``. Update the map's arrays
+(``mm.input_weights`` (N, d), ``mm.output_weights`` (N,), ``mm.amplitudes`` (N,),
+``mm.reward_averages`` (N,)) in place, winner-take-all:
+
+    if delta_reward > b_c:
+        w_c     <- w_c + eta (x - w_c)
+        v_c     <- v_c + eta wrap(y - v_c)          wrap to [-pi, pi)
+        sigma_c <- sigma_c + lambda (a - sigma_c)
+    b_c <- b_c + rho (delta_reward - b_c)
+
+with eta = mm.learning_rate, lambda = mm.amplitude_decay, a = mm.learning_threshold,
+rho = mm.reward_average_rate. Return True if the move was accepted.
+
+The grader trains a Motor Map that uses your rule on the kinematic pursuit task and
+checks that the robot then reaches the target from several bearings.
+Grade: python tutorials/exercises/grade.py ex4 tutorials/exercises/ex4_motor_map.py
+"""
+
+import math
+
+from _gap import gap
+
+
+def wrap(a):
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def learn(mm, x, c, y, delta_reward):
+    accepted = delta_reward > mm.reward_averages[c]
+    # >>> EXERCISE: update the winner's weights when accepted, then the reward average
+    return gap("learn(mm, x, c, y, delta_reward)")
