@@ -540,3 +540,42 @@ def _to_dict(sc: Scenario) -> dict[str, Any]:
         del d["backend"]
     return _plain(d)
 
+
+
+# --------------------------------------------------------------------------- reference
+
+def reference_markdown(reg: Registry | None = None) -> str:
+    """The key reference of docs/scenarios.md, generated from the declarations."""
+    from .robot import ROBOT_PARAMS
+
+    reg = reg or registry()
+
+    def rows(params):
+        out = ["| key | default | expected | meaning |", "|---|---|---|---|"]
+        for p in params:
+            default = "required" if p.required else ("preset" if p.default is None else f"`{p.default!r}`")
+            out.append(f"| `{p.name}` | {default} | {p.describe()} | {p.doc} |")
+        return "\n".join(out)
+
+    sections = [
+        ("[scenario]", SCENARIO_PARAMS), ("[world]", WORLD_PARAMS),
+        ("[[world.chemicals]] (plus the field plugin's keys)", CHEMICAL_COMMON),
+        ("[[sensors]]", SENSOR_PARAMS), ("sensors[].faults[]", FAULT_PARAMS), ("[robot]", ROBOT_PARAMS),
+        ("[cpg] (plus the CPG plugin's keys)", CPG_COMMON), ("[locomotion]", LOCOMOTION_PARAMS),
+        ("[behavior] (plus the behaviour plugin's keys)", BEHAVIOR_COMMON),
+        ("[reward] (plus optional `instantiations`, a list of 0/1 vectors)", REWARD_PARAMS),
+        ("[learner] (plus the learner plugin's keys)", LEARNER_COMMON),
+        ("[critic] (plus the critic plugin's keys)", CRITIC_COMMON), ("[protocol]", PROTOCOL_PARAMS),
+    ]
+    text = [f"### `{title}`\n\n{rows(params)}\n" for title, params in sections]
+    text.append("## Plugin keys\n")
+    groups = {"fields": "[[world.chemicals]]", "cpg": "[cpg]", "behaviors": "[behavior]",
+              "learners": "[learner]", "critics": "[critic]", "backends": "[backend.NAME]"}
+    for group, table in groups.items():
+        for name in reg.names(group):
+            info = reg.info(group, name)
+            if info.distribution not in ("mmb-lite", "mmb_lite"):
+                continue
+            params = reg.params(group, name)
+            text.append(f"### `{table}` — {group} plugin `{name}`\n\n" + (rows(params) if params else "no keys") + "\n")
+    return "\n".join(text)
