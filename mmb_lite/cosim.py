@@ -6,7 +6,9 @@ communication points, every ``h`` seconds of simulated time:
 * the CPG integrates itself over ``h`` with its own step;
 * the locomotion mapping turns the CPG's phases and the steering into leg commands,
   which the backend holds for ``substeps`` physics steps of ``backend.dt``
-  (``h = substeps * backend.dt``, ``substeps = round(cpg.dt / backend.dt)``);
+  (``substeps = round(cpg.dt / dt_nominal)``; a backend with ``set_dt`` gets
+  ``dt = cpg.dt / substeps``, so ``h = cpg.dt`` exactly and the CPG is sampled at the same
+  phases every cycle);
 * the behaviour decides at *decision points*: there the sensors are read and the
   behaviour returns a heading set-point, which :class:`HeadingSetpoint` reaches (turn in
   place, then one leg cycle of stride) before the next decision point.
@@ -52,7 +54,11 @@ class CoSimulation:
     def __init__(self, backend, cpg, locomotion):
         self.backend = backend
         self.cpg = cpg
+        # communication step = the CPG's step = an integer number of physics steps; the
+        # physics step is shortened or lengthened (by at most a third) to fit
         self.substeps = max(1, int(round(cpg.dt / backend.dt)))
+        if hasattr(backend, "set_dt"):
+            backend.set_dt(cpg.dt / self.substeps)
         self.h = self.substeps * backend.dt
         self.mapping = LocomotionMapping(math.radians(locomotion.stride_amplitude_deg),
                                          cpg.swing_fraction, cpg.cycle_s)

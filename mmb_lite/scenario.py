@@ -64,7 +64,7 @@ LOCOMOTION_PARAMS = (
     Param("stride_amplitude_deg", float, 25.0, "coxa protraction amplitude, +/- about lateral (deg)", low=1.0, high=60.0),
     Param("turn_tolerance_deg", float, 3.0, "turn in place until the measured heading is this close (deg)", low=0.1, high=90.0),
     Param("turn_timeout_s", float, 4.0, "longest turn in place before striding anyway (s)", low=0.0, high=60.0),
-    Param("heading_gain", float, 1.0, "stride asymmetry per radian of heading error", low=0.0, high=100.0),
+    Param("heading_gain", float, 4.0, "steering per radian of heading error while striding", low=0.0, high=100.0),
     Param("max_stride_asymmetry", float, 0.5, "largest left/right stride difference while striding (fraction)", low=0.0, high=1.0),
 )
 BEHAVIOR_COMMON = (

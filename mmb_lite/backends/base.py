@@ -35,6 +35,11 @@ class Backend(Protocol):
 
     dt: float   #: physics step (s)
 
+    def set_dt(self, dt: float) -> None:
+        """Optional: change the physics step. The co-simulation calls it once, with a step
+        within a third of the nominal one, so a communication step is an integer number
+        of physics steps."""
+
     def reset(self, pose: tuple[float, float, float]) -> None:
         """Place the robot at rest at (x, y, heading in rad), legs neutral, feet down."""
 

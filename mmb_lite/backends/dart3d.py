@@ -199,6 +199,11 @@ class DartBackend:
         self._tibia = self._coxa + 2
 
     # -- protocol -------------------------------------------------------------------
+    def set_dt(self, dt: float) -> None:
+        """Use physics step ``dt`` (the co-simulation makes it commensurate with the CPG)."""
+        self.dt = float(dt)
+        self.world.setTimeStep(self.dt)
+
     def joint_targets(self, commands: LegCommands) -> np.ndarray:
         """Target angles of every leg dof (18,) ordered as the skeleton's dofs 6.."""
         q = np.empty(18)

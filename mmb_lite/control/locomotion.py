@@ -75,12 +75,12 @@ class LocomotionMapping:
     amplitude_rad : coxa protraction amplitude A (rad)
     swing_fraction : the CPG's fraction of the cycle in swing (b)
     cycle_s : leg cycle time (s)
-    slew_per_cycle : largest change of a side gain per leg cycle (4 = a full reversal
-        in half a cycle)
+    slew_per_cycle : largest change of a side gain per leg cycle (12 = a full reversal,
+        -1 to +1, in a sixth of a cycle: less overshoot when a turn ends)
     """
 
     def __init__(self, amplitude_rad: float, swing_fraction: float, cycle_s: float,
-                 slew_per_cycle: float = 6.0):
+                 slew_per_cycle: float = 12.0):
         self.amplitude = float(amplitude_rad)
         self.swing_fraction = float(swing_fraction)
         self.cycle_s = float(cycle_s)
