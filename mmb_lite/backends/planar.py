@@ -36,14 +36,14 @@ class PlanarBackend:
     """Top-down pymunk hexapod. Fast: for teaching, tests and sweeps."""
 
     PARAMS = (
-        Param("dt_s", float, 0.02, "nominal physics step (s); the co-simulation fits it to the CPG step", low=1e-4, high=0.05),
+        Param("dt_s", float, 0.01, "nominal physics step (s); the co-simulation fits it to the CPG step", low=1e-4, high=0.05),
         Param("servo_gain", float, 50.0, "hip servo gain (1/s): rate = gain x angle error", low=0.0, high=1e4),
         Param("damping", float, 0.3, "velocity kept per second by every body (pymunk damping)", low=0.0, high=1.0),
         Param("iterations", int, 10, "pymunk solver iterations", low=1, high=1000),
     )
     CONFORMANCE = {"speed_fraction": 0.9, "heading_error_deg": 8.0, "turn_rate_min_deg_s": 30.0}
 
-    def __init__(self, robot: RobotSpec, dt_s: float = 0.02, servo_gain: float = 50.0,
+    def __init__(self, robot: RobotSpec, dt_s: float = 0.01, servo_gain: float = 50.0,
                  damping: float = 0.3, iterations: int = 10):
         self.robot = robot
         self.dt = float(dt_s)

@@ -28,9 +28,10 @@ Integration (``integrator``), with ``steps_per_cycle`` steps per cycle:
 * ``"rk4"``: classical Runge-Kutta, about 15 us per step; below 0.02 cycle at 16 and
   below 0.01 at 24 steps per cycle.
 
-The default, 16 steps per cycle, is also the robot's communication step (the
-co-simulation makes it an integer number of physics steps); with the planar backend's
-20 ms physics step it keeps straight walking at 96% of the stride geometry's speed.
+The default, 32 steps per cycle, is also the robot's communication step (the
+co-simulation makes it an integer number of physics steps) and is chosen for the robot,
+not for the CPG: on the planar robot, paper_exp1's suitable instantiations reached the
+target in 0.80 of evaluations with 32 steps and 0.69 with 16 (2 seeds x 8-10 cycles).
 
 ``tests/test_cpg.py`` checks both against the fine reference.
 
@@ -203,13 +204,13 @@ class CNNCPG:
         Param("i1", float, -0.3, "bias of x1", low=-5.0, high=5.0),
         Param("i2", float, 0.3, "bias of x2", low=-5.0, high=5.0),
         Param("coupling", float, 0.5, "coupling strength k", low=0.0, high=5.0),
-        Param("steps_per_cycle", int, 16, "integration steps per leg cycle", low=4, high=100000),
+        Param("steps_per_cycle", int, 32, "integration steps per leg cycle", low=4, high=100000),
         Param("integrator", str, "exact", "exact piece-wise affine propagation, or rk4", choices=("exact", "rk4")),
     )
 
     def __init__(self, gait: str = "tripod", cycle_s: float = 2 / 3, mu: float = 0.5,
                  eps: float = 0.0, s: float = 1.0, i1: float = -0.3, i2: float = 0.3,
-                 coupling: float = 0.5, steps_per_cycle: int = 16, integrator: str = "exact"):
+                 coupling: float = 0.5, steps_per_cycle: int = 32, integrator: str = "exact"):
         self.cell = dict(mu=mu, eps=eps, s=s, i1=i1, i2=i2)
         self.coupling = coupling
         self.cycle_s = float(cycle_s)
