@@ -68,6 +68,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
+        scen = sorted(Path("scenarios").glob("*.toml"))
+        if scen:
+            print("\nscenarios here: " + ", ".join(str(p) for p in scen))
+        print("lessons: tutorials/01_cnn_cell.py ... (see tutorials/README.md)")
         return 0
     try:
         return _COMMANDS[args.command](args)

@@ -66,6 +66,9 @@ class LearningAutomaton(ABC):
         self.p /= self.p.sum()
 
 
+_BETA = Param("beta", float, 0.5, "reward step of eq. (2)", low=0.0, high=1.0, low_open=True, high_open=True)
+
+
 def lrp_update(p: np.ndarray, k: int, success: bool, beta: float, gamma: float) -> np.ndarray:
     """One L_R-P step, eqs. (2)-(3), on a copy of ``p``."""
     M = len(p)
@@ -84,7 +87,7 @@ class LinearRewardPenalty(LearningAutomaton):
     """L_R-P, the paper's rule, eqs. (2)-(3) (``learners`` plugin ``lrp``)."""
 
     PARAMS = (
-        Param("beta", float, 0.5, "reward step of eq. (2)", low=0.0, high=1.0, low_open=True, high_open=True),
+        _BETA,
         Param("gamma", float, 0.6, "penalty step of eq. (3)", low=0.0, high=1.0, high_open=True),
     )
 
@@ -101,7 +104,7 @@ class LinearRewardPenalty(LearningAutomaton):
 class LinearRewardInaction(LinearRewardPenalty):
     """L_R-I: eq. (2) on success, no change on failure (``learners`` plugin ``lri``)."""
 
-    PARAMS = (Param("beta", float, 0.5, "reward step of eq. (2)", low=0.0, high=1.0, low_open=True, high_open=True),)
+    PARAMS = (_BETA,)
 
     def __init__(self, M: int, rng: np.random.Generator, stop_probability: float = 0.9, beta: float = 0.5):
         super().__init__(M, rng, stop_probability, beta=beta, gamma=0.0)
@@ -111,7 +114,7 @@ class LinearRewardEpsilonPenalty(LinearRewardPenalty):
     """L_R-epsilonP: eq. (3) with gamma = epsilon * beta (``learners`` plugin ``lrep``)."""
 
     PARAMS = (
-        Param("beta", float, 0.5, "reward step of eq. (2)", low=0.0, high=1.0, low_open=True, high_open=True),
+        _BETA,
         Param("epsilon", float, 0.1, "penalty as a fraction of beta", low=0.0, high=1.0, high_open=True),
     )
 

@@ -1,0 +1,61 @@
+"""Reduced reproductions of the paper's claims: the full protocol, a few seeds (the
+20-seed tables are written by benchmarks/reproduce.py into docs/reproduction.md).
+
+* Experiment 1: runs converge into {2, 5, 6}; the other instantiations succeed in at most
+  15% of their evaluations (pooled); with the Motor Map's learning switched off the critic
+  says success in well under a quarter of evaluations.
+* Experiment 2: runs converge to k = 2.
+
+The seeds are the first ones (1, 2, ...), never chosen by outcome. Runs go in parallel on
+two processes.
+"""
+
+from concurrent.futures import ProcessPoolExecutor
+
+import pytest
+
+from conftest import SCENARIOS
+
+
+def _run(args):
+    name, seed, overrides = args
+    from mmb_lite import Experiment, load
+
+    exp = Experiment(load(SCENARIOS / name, overrides=overrides), seed=seed)
+    summary = exp.run(quiet=True)
+    return summary, [(r.k + 1, r.success) for r in exp.results]
+
+
+def _runs(name, seeds, overrides=()):
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        return list(pool.map(_run, [(name, s, list(overrides)) for s in seeds]))
+
+
+@pytest.fixture(scope="module")
+def exp1_runs():
+    return _runs("paper_exp1.toml", [1, 2, 3, 4])
+
+
+def test_exp1_converges_to_an_instantiation_that_maximises_I1(exp1_runs):
+    winners = [s["winner"] for s, _ in exp1_runs]
+    assert all(s["converged"] for s, _ in exp1_runs), winners
+    assert all(w in (2, 5, 6) for w in winners), winners
+
+
+def test_exp1_unsuitable_instantiations_rarely_succeed(exp1_runs):
+    trials = [(k, ok) for _, cycles in exp1_runs for k, ok in cycles if k not in (2, 5, 6)]
+    assert len(trials) >= 8
+    assert sum(ok for _, ok in trials) / len(trials) <= 0.15
+
+
+def test_exp1_with_learning_switched_off_luck_rarely_passes_the_critic():
+    runs = _runs("paper_exp1.toml", [1, 2, 3, 4], ["behavior.learning_rate=0.0", "protocol.max_cycles=5"])
+    evaluations = [ok for _, cycles in runs for _, ok in cycles]
+    assert len(evaluations) == 20
+    assert sum(evaluations) / len(evaluations) <= 0.15          # "well under a quarter"
+
+
+def test_exp2_learns_to_disregard_the_noisy_detector():
+    runs = _runs("paper_exp2.toml", [1, 2, 3])
+    winners = [s["winner"] for s, _ in runs]
+    assert winners.count(2) >= 3 * 0.8, winners
