@@ -90,7 +90,7 @@ def main() -> None:
     ap.add_argument("--first-seed", type=int, default=1)
     ap.add_argument("--experiments", nargs="+", default=["exp1", "exp2"], choices=sorted(EXPERIMENTS))
     ap.add_argument("--control-cycles", type=int, default=10,
-                    help="cycles per seed of the learning-switched-off control (exp1)")
+                    help="cycles per seed of the learning-switched-off control (exp1; 0 skips it)")
     ap.add_argument("--jobs", type=int, default=os.cpu_count())
     ap.add_argument("--out", default=str(ROOT / "docs" / "reproduction.md"))
     args = ap.parse_args()
@@ -98,7 +98,7 @@ def main() -> None:
     jobs = []
     for e in args.experiments:
         jobs += [(e, (EXPERIMENTS[e][0], args.backend, s, [])) for s in seeds]
-    if "exp1" in args.experiments:
+    if "exp1" in args.experiments and args.control_cycles > 0:
         ov = ["behavior.learning_rate=0.0", f"protocol.max_cycles={args.control_cycles}"]
         jobs += [("exp1-off", (EXPERIMENTS["exp1"][0], args.backend, s, ov)) for s in seeds]
     t0 = time.perf_counter()
