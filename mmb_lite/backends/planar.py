@@ -74,7 +74,10 @@ class PlanarBackend:
         self._torso_ptr = self.torso._body
         self._leg_ptrs = [leg._body for leg in self.legs]
         self._motor_ptrs = [m._constraint for m in self.motors]
-        self._stance = np.zeros(6, dtype=bool)
+        self._pinned = [False] * 6
+        self._space_ptr = self.space._space
+        self._neutral_list = (SIDE * math.pi / 2.0).tolist()
+        self._side_list = SIDE.tolist()
         self._neutral = SIDE * math.pi / 2.0
         self.reset((0.0, 0.0, 0.0))
 
@@ -105,38 +108,39 @@ class PlanarBackend:
             self._pin(i)
 
     def apply(self, commands: LegCommands) -> None:
-        get_angle = _cp.cpBodyGetAngle
+        # plain floats over six legs: cheaper than numpy on arrays this small
+        get_angle, set_rate = _cp.cpBodyGetAngle, _cp.cpSimpleMotorSetRate
         torso_angle = get_angle(self._torso_ptr)
-        rel = np.array([get_angle(p) for p in self._leg_ptrs]) - torso_angle
-        target = self._neutral - SIDE * commands.protraction
-        # servo: reach the commanded angle by the command's horizon (dead-beat), but no
-        # faster than the gain allows
         gain = self.servo_gain if commands.horizon_s <= 0 else min(self.servo_gain, 1.0 / commands.horizon_s)
-        omega = (target - rel) * gain
-        set_rate = _cp.cpSimpleMotorSetRate
-        for ptr, w in zip(self._motor_ptrs, omega.tolist()):
-            set_rate(ptr, -w)
-        changed = commands.stance != self._stance
-        if changed.any():
-            stance = commands.stance
-            for i in np.flatnonzero(changed):
+        prot = commands.protraction.tolist()
+        stance = commands.stance.tolist()
+        pinned = self._pinned
+        for i in range(6):
+            rel = get_angle(self._leg_ptrs[i]) - torso_angle
+            target = self._neutral_list[i] - self._side_list[i] * prot[i]
+            # servo: reach the commanded angle by the command's horizon (dead-beat),
+            # but no faster than the gain allows; pymunk's rate sign is reversed
+            set_rate(self._motor_ptrs[i], (rel - target) * gain)
+            if stance[i] != pinned[i]:
                 if stance[i]:
                     self._pin(i)
                 else:
                     self._unpin(i)
 
     def step(self, n: int = 1) -> None:
-        step = self.space.step
+        # cpSpaceStep directly: no callbacks are registered, so pymunk's wrapper (which
+        # runs post-step callbacks) has nothing to do
+        step, space, dt = _cp.cpSpaceStep, self._space_ptr, self.dt
         for _ in range(n):
-            step(self.dt)
-        self.time += n * self.dt
-        p = self.torso.position
-        if not (math.isfinite(p.x) and math.isfinite(p.y) and math.isfinite(self.torso.angle)):
-            check_finite((p.x, p.y, self.torso.angle), "torso pose", self.time)
+            step(space, dt)
+        self.time += n * dt
+        x, y, a = self.pose()
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(a)):
+            check_finite((x, y, a), "torso pose", self.time)
 
     def pose(self) -> tuple[float, float, float]:
-        p = self.torso.position
-        return p.x, p.y, self.torso.angle
+        p = _cp.cpBodyGetPosition(self._torso_ptr)
+        return p.x, p.y, _cp.cpBodyGetAngle(self._torso_ptr)
 
     def state(self) -> dict:
         rel = np.array([leg.angle - self.torso.angle for leg in self.legs])
@@ -155,10 +159,10 @@ class PlanarBackend:
         pin.max_force = self.pin_force
         self.space.add(pin)
         self.pins[i] = pin
-        self._stance[i] = True
+        self._pinned[i] = True
 
     def _unpin(self, i: int) -> None:
         if self.pins[i] is not None:
             self.space.remove(self.pins[i])
             self.pins[i] = None
-        self._stance[i] = False
+        self._pinned[i] = False

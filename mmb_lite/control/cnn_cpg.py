@@ -153,20 +153,22 @@ class _PiecewiseAffine:
     def __init__(self, W: np.ndarray, b: np.ndarray, tau: float, max_halvings: int = 1):
         self.W, self.b, self.tau = W, b, tau
         self.max_halvings = max_halvings
-        self._cache: dict[tuple[bytes, float], tuple[np.ndarray, np.ndarray]] = {}
+        self._cache: dict[float, dict[bytes, tuple[np.ndarray, np.ndarray]]] = {}
 
     _EDGES = np.array([-1.0, 1.0])
 
     @classmethod
     def region(cls, x: np.ndarray) -> bytes:
         # 0 saturated at -1, 1 linear, 2 saturated at +1 (one searchsorted call)
-        return np.searchsorted(cls._EDGES, x).astype(np.int8).tobytes()
+        return cls._EDGES.searchsorted(x).tobytes()
 
     def propagator(self, code: bytes, h: float) -> tuple[np.ndarray, np.ndarray]:
-        key = (code, h)
-        hit = self._cache.get(key)
+        by_code = self._cache.get(h)
+        if by_code is None:
+            by_code = self._cache[h] = {}
+        hit = by_code.get(code)
         if hit is None:
-            r = np.frombuffer(code, dtype=np.int8)
+            r = np.frombuffer(code, dtype=np.intp)
             linear = (r == 1).astype(float)
             sat = np.where(r == 2, 1.0, np.where(r == 0, -1.0, 0.0))
             n = len(r)
@@ -174,7 +176,7 @@ class _PiecewiseAffine:
             aug[:n, :n] = self.tau * (self.W * linear[None, :] - np.eye(n))
             aug[:n, n] = self.tau * (self.W @ sat + self.b)
             E = expm(aug * h)
-            hit = self._cache[key] = (np.ascontiguousarray(E[:n, :n]), E[:n, n].copy())
+            hit = by_code[code] = (np.ascontiguousarray(E[:n, :n]), E[:n, n].copy())
         return hit
 
     def step(self, x: np.ndarray, h: float, code: bytes, depth: int = 0) -> tuple[np.ndarray, bytes]:

@@ -43,6 +43,7 @@ import numpy as np
 from ..robot import SIDE
 
 _LEFT = SIDE > 0
+_TRIANGLE = np.array([-1.0, 1.0, -1.0])      # q at phase 0, b, 1
 
 
 @dataclass
@@ -85,6 +86,7 @@ class LocomotionMapping:
         self.swing_fraction = float(swing_fraction)
         self.cycle_s = float(cycle_s)
         self.slew = slew_per_cycle / cycle_s
+        self._knots = np.array([0.0, self.swing_fraction, 1.0])
         self.reset()
 
     def reset(self) -> None:
@@ -110,8 +112,7 @@ class LocomotionMapping:
             delta = self._target - self.gains
             self.gains = self.gains + np.minimum(np.maximum(delta, -lim), lim)
             self._settled = bool(np.abs(delta).max() <= lim)
-        b = self.swing_fraction
-        q = 1.0 + np.where(phase < b, 2.0 / b, -2.0 / (1.0 - b)) * (phase - b)
+        q = np.interp(phase, self._knots, _TRIANGLE)        # the triangle q(p), one call
         return LegCommands((self.amplitude * self.gains) * q, ~swing, dt)
 
 
