@@ -101,9 +101,11 @@ def main() -> None:
     if "exp1" in args.experiments and args.control_cycles > 0:
         ov = ["behavior.learning_rate=0.0", f"protocol.max_cycles={args.control_cycles}"]
         jobs += [("exp1-off", (EXPERIMENTS["exp1"][0], args.backend, s, ov)) for s in seeds]
+    from tqdm import tqdm
+
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        results = list(pool.map(one_run, [j[1] for j in jobs]))
+        results = list(tqdm(pool.map(one_run, [j[1] for j in jobs]), total=len(jobs), desc="runs", unit="run"))
     total = time.perf_counter() - t0
     by: dict[str, list[dict]] = {}
     for (name, _), res in zip(jobs, results):
