@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from mmb_lite.control.locomotion import HeadingSetpoint, LocomotionMapping, side_gains, triangle
-from mmb_lite.robot import SIDE
 
 MIRROR = [3, 4, 5, 0, 1, 2]   # L1 <-> R1, ...
 

@@ -12,7 +12,7 @@ import tomli_w
 from mmb_lite import cli
 from mmb_lite.errors import ScenarioError, UnknownPluginError
 from mmb_lite.plugins import Registry
-from mmb_lite.scenario import from_dict, load, loads
+from mmb_lite.scenario import load, loads
 
 
 def test_round_trip_of_a_full_scenario(exp1_path, tmp_path):

@@ -110,7 +110,7 @@ def trajectories(scenario, arrays, path: Path) -> Path:
     return _save(fig, Path(path))
 
 
-def motor_map(scenario, arrays, events: list[dict], path: Path, cycle: int | None = None) -> Path:
+def motor_map(scenario, arrays, path: Path, cycle: int | None = None) -> Path:
     """The trained Motor Map of one cycle (default: the last successful one, else the last).
 
     Left: neurons' input weights over the input plane, an arrow per neuron showing its
@@ -178,7 +178,7 @@ def draw_run(rundir) -> list[Path]:
             arrays = dict(arrays)
         out.append(trajectories(scenario, arrays, rundir / "trajectories.png"))
         if "input_weights" in arrays:
-            out.append(motor_map(scenario, arrays, events, rundir / "motor_map.png"))
+            out.append(motor_map(scenario, arrays, rundir / "motor_map.png"))
     return out
 
 

@@ -101,7 +101,6 @@ def walk_figure(rec: dict, path: Path) -> Path:
 
 def walk_gif(rec: dict, path: Path, fps: int = 15) -> Path:
     """A short animation of the walk (Pillow writer; written atomically)."""
-    import io
     import tempfile
 
     from matplotlib.animation import FuncAnimation, PillowWriter
