@@ -90,11 +90,19 @@ class CoSimulation:
         """
         ctrl = self.heading
         ctrl.start(heading)
-        backend = self.backend
-        pose = backend.pose()
-        while not ctrl.done:
-            self.tick(ctrl.steer(pose[2], self.h))
-            pose = backend.pose()
+        backend, cpg, mapping = self.backend, self.cpg, self.mapping
+        # the body of tick(), with the lookups hoisted: this loop is where runs spend their time
+        advance, phase, swing, steer = cpg.advance, cpg.phase, cpg.swing, ctrl.steer
+        apply, step, get_pose = backend.apply, backend.step, backend.pose
+        h, n = self.h, self.substeps
+        pose = get_pose()
+        while ctrl.mode != "idle":
+            u = steer(pose[2], h)
+            advance(h)
+            apply(mapping(phase(), swing(), u, h))
+            step(n)
+            self.time += h
+            pose = get_pose()
             if record is not None:
                 record.duration += self.h
                 record.times.append(record.duration)
