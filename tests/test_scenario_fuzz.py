@@ -1,6 +1,7 @@
 """Property test: random mutations of a valid scenario never raise anything but
 ScenarioError (and a valid result is a Scenario)."""
 
+import contextlib
 import copy
 import tomllib
 
@@ -51,19 +52,20 @@ def mutations(draw):
     data = copy.deepcopy(BASE)
     for _ in range(draw(st.integers(1, 3))):
         path = draw(st.sampled_from(PATHS))
-        node = data
-        try:
+        action = draw(st.sampled_from(["replace", "delete", "add"]))
+        value = _clean(draw(values))
+        key = draw(st.text(max_size=6))
+        # an earlier mutation may have removed or retyped part of this path: skip it then
+        with contextlib.suppress(KeyError, IndexError, TypeError):
+            node = data
             for p in path[:-1]:
                 node = node[p]
-            action = draw(st.sampled_from(["replace", "delete", "add"]))
             if action == "replace":
-                node[path[-1]] = _clean(draw(values))
+                node[path[-1]] = value
             elif action == "delete":
                 del node[path[-1]]
             elif isinstance(node, dict):
-                node[draw(st.text(max_size=6))] = _clean(draw(values))
-        except (KeyError, IndexError, TypeError):
-            pass
+                node[key] = value
     return data
 
 
