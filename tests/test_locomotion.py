@@ -54,6 +54,12 @@ def test_triangle_sweeps_forward_in_swing_and_back_at_constant_rate_in_stance():
     assert q[0] == pytest.approx(-1) and q[300] == pytest.approx(1, abs=0.01)
 
 
+def test_mapping_is_amplitude_times_the_triangle_when_straight():
+    ph = np.linspace(0.0, 0.99, 6)
+    cmd = _commands(0.0, ph, ph < 0.4)
+    assert np.allclose(cmd.protraction, math.radians(25) * triangle(ph, 0.4)[0])
+
+
 def test_stance_is_the_cpg_lift_signal_negated():
     sw = np.array([True, False, True, False, True, False])
     cmd = _commands(0.0, np.full(6, 0.5), sw, ticks=1)

@@ -61,11 +61,15 @@ def side_gains(u: float) -> tuple[float, float]:
 
 
 def triangle(phase: np.ndarray, swing_fraction: float) -> tuple[np.ndarray, np.ndarray]:
-    """The protraction waveform q(p) in [-1, 1] and dq/dp; arrays like ``phase``."""
+    """The protraction waveform q(p) in [-1, 1] and dq/dp; arrays like ``phase``.
+
+    q is the piece-wise linear interpolation of (0, -1), (b, 1), (1, -1): the same table
+    :class:`LocomotionMapping` interpolates on every tick.
+    """
     b = swing_fraction
+    q = np.interp(phase, np.array([0.0, b, 1.0]), _TRIANGLE)
     dq = np.where(phase < b, 2.0 / b, -2.0 / (1.0 - b))
-    # both branches are lines through q(b) = 1 with slope dq
-    return 1.0 + dq * (phase - b), dq
+    return q, dq
 
 
 class LocomotionMapping:
