@@ -128,3 +128,48 @@ def test_regression_state_after_ten_seconds():
         [0.642227675171199, -1.3316550306971173]
     ])
     assert np.allclose(cpg.state, pinned, atol=1e-9)
+
+
+def _plain(cpg):
+    """Switch off the orbit replay: every step integrated."""
+    cpg._orbit.max_period = 0
+    return cpg
+
+
+@pytest.mark.parametrize("gait, cycles", [("tripod", 700), ("ripple", 2000)])
+def test_replayed_orbit_is_bit_identical_to_integration(gait, cycles):
+    fast, plain = CNNCPG(gait=gait, cycle_s=0.6667), _plain(CNNCPG(gait=gait, cycle_s=0.6667))
+    for cpg in (fast, plain):
+        cpg.reset(np.random.default_rng(3))
+    replayed = 0
+    for _ in range(32 * cycles):
+        fast.advance(fast.dt)
+        plain.advance(plain.dt)
+        replayed += fast._orbit.replaying
+        assert fast.x.tobytes() == plain.x.tobytes()
+        assert fast.phase().tobytes() == plain.phase().tobytes()
+        assert fast.swing().tobytes() == plain.swing().tobytes()
+    assert replayed > 32 * 100              # the orbit did become periodic and was replayed
+    assert not plain._orbit.replaying
+    assert not fast.phase().flags.writeable  # what is replayed cannot be changed by a caller
+
+
+def test_replay_stops_when_the_state_or_the_step_changes():
+    cpg = CNNCPG(gait="tripod", cycle_s=0.6667)
+    cpg.reset(np.random.default_rng(3))
+    for _ in range(32 * 700):
+        cpg.advance(cpg.dt)
+    assert cpg._orbit.replaying
+    cpg.advance(cpg.dt / 2)                 # another step size: integrated again
+    assert not cpg._orbit.replaying
+    for _ in range(32 * 700):
+        cpg.advance(cpg.dt)
+    assert cpg._orbit.replaying
+    cpg.x = cpg.x + 0.1                     # a perturbed state is integrated, not replayed
+    assert not cpg._orbit.replaying
+    cpg.advance(cpg.dt)
+    assert not cpg._orbit.replaying
+    cpg.set_gait("wave")
+    assert not cpg._orbit.replaying
+    cpg.reset()
+    assert not cpg._orbit.replaying and cpg.x.flags.writeable

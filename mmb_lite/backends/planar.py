@@ -12,6 +12,11 @@ Seen from above there is no gravity and no ground contact, so stance is emulated
   when the legs fight, feet slip instead of the model exploding;
 * feet in swing are free. Stance pivots are added and removed only between steps.
 
+The six stance pivots are made once and re-used: touchdown re-initialises a pivot at the
+foot (``cpPivotJointInit``: new anchor, no accumulated impulse, exactly a new joint) and
+adds it to the space, lift-off removes it. Both go straight to Chipmunk, so the pivots
+do not appear in ``space.constraints``; the space still frees them correctly.
+
 Motor sign: pymunk's ``SimpleMotor`` drives ``b.angular_velocity - a.angular_velocity``
 to ``-rate``, so the servo sets ``rate = -(desired relative angular velocity)``.
 """
@@ -22,6 +27,7 @@ import math
 
 import numpy as np
 import pymunk
+from pymunk._chipmunk import ffi as _ffi
 from pymunk._chipmunk import lib as _cp  # direct calls on the per-step path (pymunk 7)
 
 from ..control.locomotion import LegCommands
@@ -59,7 +65,7 @@ class PlanarBackend:
         r = robot.leg_reach_m
         self.reach = r
         m = robot.leg_mass_kg
-        self.legs, self.motors, self.pins = [], [], [None] * 6
+        self.legs, self.motors = [], []
         for i in range(6):
             leg = pymunk.Body(m, m * r * r / 12.0)
             leg.center_of_gravity = (r / 2.0, 0.0)
@@ -71,6 +77,12 @@ class PlanarBackend:
             self.legs.append(leg)
             self.motors.append(motor)
         self.pin_force = robot.friction * robot.total_mass_kg * G / 3.0
+        # the stance pivots, kept alive here; in the space only while their foot is in stance
+        self.pins = [pymunk.PivotJoint(self.space.static_body, leg, (0.0, 0.0), (r, 0.0)) for leg in self.legs]
+        self._pin_ptrs = [p._constraint for p in self.pins]
+        self._pin_joints = [_ffi.cast("cpPivotJoint *", p) for p in self._pin_ptrs]
+        self._static_ptr = self.space.static_body._body
+        self._foot_local = (r, 0.0)
         self._torso_ptr = self.torso._body
         self._leg_ptrs = [leg._body for leg in self.legs]
         self._motor_ptrs = [m._constraint for m in self.motors]
@@ -147,22 +159,20 @@ class PlanarBackend:
         return {
             "pose": self.pose(),
             "protraction": -SIDE * (rel - self._neutral),
-            "stance": np.array([p is not None for p in self.pins]),
+            "stance": np.array(self._pinned),
             "feet": np.array([tuple(leg.local_to_world((self.reach, 0.0))) for leg in self.legs]),
         }
 
     # -- stance emulation -------------------------------------------------------------
     def _pin(self, i: int) -> None:
-        leg = self.legs[i]
-        foot = leg.local_to_world((self.reach, 0.0))
-        pin = pymunk.PivotJoint(self.space.static_body, leg, tuple(foot), (self.reach, 0.0))
-        pin.max_force = self.pin_force
-        self.space.add(pin)
-        self.pins[i] = pin
+        leg = self._leg_ptrs[i]
+        foot = _cp.cpBodyLocalToWorld(leg, self._foot_local)
+        _cp.cpPivotJointInit(self._pin_joints[i], self._static_ptr, leg, foot, self._foot_local)
+        _cp.cpConstraintSetMaxForce(self._pin_ptrs[i], self.pin_force)
+        _cp.cpSpaceAddConstraint(self._space_ptr, self._pin_ptrs[i])
         self._pinned[i] = True
 
     def _unpin(self, i: int) -> None:
-        if self.pins[i] is not None:
-            self.space.remove(self.pins[i])
-            self.pins[i] = None
+        if self._pinned[i]:
+            _cp.cpSpaceRemoveConstraint(self._space_ptr, self._pin_ptrs[i])
         self._pinned[i] = False

@@ -35,6 +35,11 @@ target in 0.80 of evaluations with 32 steps and 0.69 with 16 (2 seeds x 8-10 cyc
 
 ``tests/test_cpg.py`` checks both against the fine reference.
 
+The network has no inputs, so with the exact integrator its float orbit becomes periodic
+after a few hundred cycles; from then on :mod:`~mmb_lite.control.orbit` replays the
+recorded period instead of integrating it again — the same numbers, bit for bit, for
+about a tenth of the cost (a step and the phase look-up: 0.9 us instead of 7 us).
+
 Usage::
 
     cpg = CNNCPG(gait="tripod", cycle_s=0.5)
@@ -52,6 +57,7 @@ import numpy as np
 from ..params import Param
 from . import cnn_cell
 from .gaits import EDGES, GAITS, template
+from .orbit import Orbit
 
 
 def _rotation(angle: float) -> np.ndarray:
@@ -253,6 +259,7 @@ class CNNCPG:
         self._ang_rel = self._ang - self._ang[0]
         self._tab = np.asarray(table[:-2])
         self._centre = np.asarray(table[-2:])
+        self._orbit = Orbit(self.steps_per_cycle)
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
         if rng is None:
@@ -262,9 +269,19 @@ class CNNCPG:
         self.time = 0.0
 
     @property
+    def x(self) -> np.ndarray:
+        """The network state [x1_L1, x2_L1, x1_L2, ...], shape (12,)."""
+        return self._x
+
+    @x.setter
+    def x(self, value) -> None:
+        self._x = np.array(value, dtype=float).reshape(12)
+        self._orbit.clear()
+
+    @property
     def state(self) -> np.ndarray:
         """Cell states, shape (6, 2): column 0 is x1, column 1 is x2."""
-        return self.x.reshape(6, 2)
+        return self._x.reshape(6, 2)
 
     def outputs(self) -> np.ndarray:
         """Cell outputs y, shape (6, 2)."""
@@ -272,26 +289,54 @@ class CNNCPG:
 
     def advance(self, duration: float) -> None:
         n = max(1, int(round(duration / self.dt)))
-        x = self.x
-        if self.integrator == "exact":
-            h = round(duration / n, 12)          # a stable cache key
-            pwa = self._pwa
-            code = pwa.region(x)
-            for _ in range(n):
-                x, code = pwa.step(x, h, code)
-        else:
+        if self.integrator != "exact":
             h = self.tau * duration / n
-            W, b = self._W, self._b
+            x, W, b = self._x, self._W, self._b
             for _ in range(n):
                 x = _rk4_network(x, W, b, h)
-        self.x = x
+            self._x = x
+            self.time += duration
+            return
+        h = round(duration / n, 12)          # a stable cache key
+        orbit = self._orbit
         self.time += duration
+        if orbit.period and h == orbit.h:    # replaying the periodic orbit
+            orbit.index = i = (orbit.index + n) % orbit.period
+            self._x = orbit.states[i]
+            return
+        if h != orbit.h:
+            orbit.clear(h)
+        pwa, x = self._pwa, self._x
+        code = pwa.region(x)
+        stride = orbit.stride
+        for k in range(n):
+            x, code = pwa.step(x, h, code)
+            orbit.count += 1
+            if orbit.count == stride:
+                period = orbit.checkpoint(x)
+                if period and orbit.record(x, period, lambda y: pwa.step(y, h, pwa.region(y))[0],
+                                           self._phase_and_swing):
+                    orbit.index = i = (n - 1 - k) % period
+                    x = orbit.states[i]
+                    break
+        self._x = x
 
-    def phase(self) -> np.ndarray:
-        st = self.x.reshape(6, 2) - self._centre
+    def _phase_and_swing(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        st = x.reshape(6, 2) - self._centre
         a0 = self._ang[0]
         ang = (np.arctan2(st[:, 1], st[:, 0]) - a0) % (2 * np.pi)
-        return np.interp(ang, self._ang_rel, self._tab, right=0.0)
+        return np.interp(ang, self._ang_rel, self._tab, right=0.0), x[0::2] > 0.0
+
+    def phase(self) -> np.ndarray:
+        """Each leg's phase in [0, 1); read-only while the periodic orbit is replayed."""
+        orbit = self._orbit
+        if orbit.period:
+            return orbit.views[orbit.index][0]
+        return self._phase_and_swing(self._x)[0]
 
     def swing(self) -> np.ndarray:
-        return self.x[0::2] > 0.0
+        """True for legs in swing (x1 > 0); read-only while the orbit is replayed."""
+        orbit = self._orbit
+        if orbit.period:
+            return orbit.views[orbit.index][1]
+        return self._x[0::2] > 0.0
