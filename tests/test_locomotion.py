@@ -92,3 +92,25 @@ def test_heading_setpoint_times_out():
         ctrl.steer(0.0, 0.01)                        # a robot that cannot turn
         t += 0.01
     assert t == pytest.approx(1.5, abs=0.03)
+
+
+def test_commands_for_replayed_read_only_rhythm_equal_those_for_fresh_arrays():
+    rng = np.random.default_rng(5)
+    rows = [(rng.uniform(0, 1, 6), rng.uniform(0, 1, 6) < 0.4) for _ in range(7)]
+    for p, s in rows:
+        p.flags.writeable = s.flags.writeable = False
+    cached, fresh = LocomotionMapping(0.4, 0.4, 0.5), LocomotionMapping(0.4, 0.4, 0.5)
+    for tick in range(60):
+        steer = (0.0, 1.0, -0.3)[tick // 20]
+        p, s = rows[tick % len(rows)]                       # the same objects come back
+        a = cached(p, s, steer, 0.02)
+        b = fresh(p.copy(), s.copy(), steer, 0.02)          # new arrays every tick
+        assert a.protraction.tobytes() == b.protraction.tobytes()
+        assert a.stance.tobytes() == b.stance.tobytes()
+        assert not a.stance.flags.writeable                 # shared: nobody may change it
+    p, s = rows[0]
+    before = cached(p, s, -0.3, 0.02).protraction.copy()
+    p.flags.writeable = True                                # made writeable again and changed:
+    p[:] = 0.5 * p                                          # not served from the cache
+    assert np.array_equal(cached(p, s, -0.3, 0.02).protraction, fresh(p.copy(), s.copy(), -0.3, 0.02).protraction)
+    assert not np.array_equal(cached(p, s, -0.3, 0.02).protraction, before)

@@ -125,19 +125,19 @@ class PlanarBackend:
         torso_angle = get_angle(self._torso_ptr)
         gain = self.servo_gain if commands.horizon_s <= 0 else min(self.servo_gain, 1.0 / commands.horizon_s)
         prot = commands.protraction.tolist()
+        # servo: reach the commanded angle by the command's horizon (dead-beat), but no
+        # faster than the gain allows; pymunk's rate sign is reversed
+        for leg, motor, neutral, side, p in zip(self._leg_ptrs, self._motor_ptrs, self._neutral_list,
+                                                self._side_list, prot):
+            set_rate(motor, (get_angle(leg) - torso_angle - (neutral - side * p)) * gain)
         stance = commands.stance.tolist()
-        pinned = self._pinned
-        for i in range(6):
-            rel = get_angle(self._leg_ptrs[i]) - torso_angle
-            target = self._neutral_list[i] - self._side_list[i] * prot[i]
-            # servo: reach the commanded angle by the command's horizon (dead-beat),
-            # but no faster than the gain allows; pymunk's rate sign is reversed
-            set_rate(self._motor_ptrs[i], (rel - target) * gain)
-            if stance[i] != pinned[i]:
-                if stance[i]:
-                    self._pin(i)
-                else:
-                    self._unpin(i)
+        if stance != self._pinned:           # touchdown or lift-off somewhere
+            for i in range(6):
+                if stance[i] != self._pinned[i]:
+                    if stance[i]:
+                        self._pin(i)
+                    else:
+                        self._unpin(i)
 
     def step(self, n: int = 1) -> None:
         # cpSpaceStep directly: no callbacks are registered, so pymunk's wrapper (which

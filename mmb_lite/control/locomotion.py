@@ -91,10 +91,12 @@ class LocomotionMapping:
         self.cycle_s = float(cycle_s)
         self.slew = slew_per_cycle / cycle_s
         self._knots = np.array([0.0, self.swing_fraction, 1.0])
+        self._memo: dict[int, tuple] = {}      # read-only phase array -> its commands' parts
         self.reset()
 
     def reset(self) -> None:
         self.gains = np.ones(6)
+        self._amp_gains = self.amplitude * self.gains
         self._target = np.ones(6)
         self._steer = 0.0
         self._settled = True
@@ -115,9 +117,22 @@ class LocomotionMapping:
             lim = self.slew * dt
             delta = self._target - self.gains
             self.gains = self.gains + np.minimum(np.maximum(delta, -lim), lim)
+            self._amp_gains = self.amplitude * self.gains
             self._settled = bool(np.abs(delta).max() <= lim)
-        q = np.interp(phase, self._knots, _TRIANGLE)        # the triangle q(p), one call
-        return LegCommands((self.amplitude * self.gains) * q, ~swing, dt)
+        memo = self._memo.get(id(phase))
+        if memo is not None and memo[0] is phase and memo[1] is swing and not phase.flags.writeable:
+            q, stance = memo[2], memo[3]
+        else:
+            q = np.interp(phase, self._knots, _TRIANGLE)    # the triangle q(p), one call
+            stance = ~swing
+            if not (phase.flags.writeable or swing.flags.writeable):
+                # a CPG replaying its orbit hands out the same read-only arrays every
+                # period: keep what they map to (holding them keeps their ids unique)
+                if len(self._memo) >= 8192:
+                    self._memo.clear()
+                stance.flags.writeable = False
+                self._memo[id(phase)] = (phase, swing, q, stance)
+        return LegCommands(self._amp_gains * q, stance, dt)
 
 
 def wrap_angle(a: float) -> float:
