@@ -550,10 +550,15 @@ def reference_markdown(reg: Registry | None = None) -> str:
 
     reg = reg or registry()
 
+    def toml(v) -> str:                     # a default as it is written in a scenario file
+        if isinstance(v, (list, tuple)):
+            return "[" + ", ".join(toml(e) for e in v) + "]"
+        return tomli_w.dumps({"v": v}).split("=", 1)[1].strip()
+
     def rows(params):
         out = ["| key | default | expected | meaning |", "|---|---|---|---|"]
         for p in params:
-            default = "required" if p.required else ("preset" if p.default is None else f"`{p.default!r}`")
+            default = "required" if p.required else ("preset" if p.default is None else f"`{toml(p.default)}`")
             out.append(f"| `{p.name}` | {default} | {p.describe()} | {p.doc} |")
         return "\n".join(out)
 

@@ -130,27 +130,21 @@ def test_regression_state_after_ten_seconds():
     assert np.allclose(cpg.state, pinned, atol=1e-9)
 
 
-def _plain(cpg):
-    """Switch off the orbit replay: every step integrated."""
-    cpg._orbit.max_period = 0
-    return cpg
-
-
 @pytest.mark.parametrize("gait, cycles", [("tripod", 700), ("ripple", 2000)])
 def test_replayed_orbit_is_bit_identical_to_integration(gait, cycles):
-    fast, plain = CNNCPG(gait=gait, cycle_s=0.6667), _plain(CNNCPG(gait=gait, cycle_s=0.6667))
+    fast, plain = CNNCPG(gait=gait, cycle_s=0.6667), CNNCPG(gait=gait, cycle_s=0.6667, replay=False)
     for cpg in (fast, plain):
         cpg.reset(np.random.default_rng(3))
     replayed = 0
     for _ in range(32 * cycles):
         fast.advance(fast.dt)
         plain.advance(plain.dt)
-        replayed += fast._orbit.replaying
+        replayed += fast.replaying
         assert fast.x.tobytes() == plain.x.tobytes()
         assert fast.phase().tobytes() == plain.phase().tobytes()
         assert fast.swing().tobytes() == plain.swing().tobytes()
     assert replayed > 32 * 100              # the orbit did become periodic and was replayed
-    assert not plain._orbit.replaying
+    assert not plain.replaying
     assert not fast.phase().flags.writeable  # what is replayed cannot be changed by a caller
 
 
@@ -159,17 +153,17 @@ def test_replay_stops_when_the_state_or_the_step_changes():
     cpg.reset(np.random.default_rng(3))
     for _ in range(32 * 700):
         cpg.advance(cpg.dt)
-    assert cpg._orbit.replaying
+    assert cpg.replaying
     cpg.advance(cpg.dt / 2)                 # another step size: integrated again
-    assert not cpg._orbit.replaying
+    assert not cpg.replaying
     for _ in range(32 * 700):
         cpg.advance(cpg.dt)
-    assert cpg._orbit.replaying
+    assert cpg.replaying
     cpg.x = cpg.x + 0.1                     # a perturbed state is integrated, not replayed
-    assert not cpg._orbit.replaying
+    assert not cpg.replaying
     cpg.advance(cpg.dt)
-    assert not cpg._orbit.replaying
+    assert not cpg.replaying
     cpg.set_gait("wave")
-    assert not cpg._orbit.replaying
+    assert not cpg.replaying
     cpg.reset()
-    assert not cpg._orbit.replaying and cpg.x.flags.writeable
+    assert not cpg.replaying and cpg.x.flags.writeable

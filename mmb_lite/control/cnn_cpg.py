@@ -214,16 +214,19 @@ class CNNCPG:
         Param("coupling", float, 0.5, "coupling strength k", low=0.0, high=5.0),
         Param("steps_per_cycle", int, 32, "integration steps per leg cycle", low=4, high=100000),
         Param("integrator", str, "exact", "exact piece-wise affine propagation, or rk4", choices=("exact", "rk4")),
+        Param("replay", bool, True, "exact integrator: replay the float orbit once it repeats (the same numbers, ~8x cheaper)"),
     )
 
     def __init__(self, gait: str = "tripod", cycle_s: float = 2 / 3, mu: float = 0.5,
                  eps: float = 0.0, s: float = 1.0, i1: float = -0.3, i2: float = 0.3,
-                 coupling: float = 0.5, steps_per_cycle: int = 32, integrator: str = "exact"):
+                 coupling: float = 0.5, steps_per_cycle: int = 32, integrator: str = "exact",
+                 replay: bool = True):
         self.cell = dict(mu=mu, eps=eps, s=s, i1=i1, i2=i2)
         self.coupling = coupling
         self.cycle_s = float(cycle_s)
         self.steps_per_cycle = int(steps_per_cycle)
         self.integrator = integrator
+        self.replay = bool(replay)
         self.dt = self.cycle_s / self.steps_per_cycle
         self.time = 0.0
         self.check_params({**self.cell, "coupling": coupling, "gait": gait})
@@ -259,7 +262,7 @@ class CNNCPG:
         self._ang_rel = self._ang - self._ang[0]
         self._tab = np.asarray(table[:-2])
         self._centre = np.asarray(table[-2:])
-        self._orbit = Orbit(self.steps_per_cycle)
+        self._orbit = Orbit(self.steps_per_cycle, max_period=16384 if self.replay else 0)
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
         if rng is None:
@@ -267,6 +270,11 @@ class CNNCPG:
         else:
             self.x = rng.uniform(-1.5, 1.5, 12)
         self.time = 0.0
+
+    @property
+    def replaying(self) -> bool:
+        """True while the periodic float orbit is replayed rather than integrated."""
+        return self._orbit.replaying
 
     @property
     def x(self) -> np.ndarray:

@@ -33,7 +33,12 @@ class CPG(Protocol):
         """Switch the phase template at run time; the network re-locks by itself."""
 
     def phase(self) -> np.ndarray:
-        """Each leg's phase in [0, 1), 0 at swing onset; shape (6,)."""
+        """Each leg's phase in [0, 1), 0 at swing onset; shape (6,).
+
+        May be a read-only array. A CPG that hands out the *same* read-only arrays again
+        (as the CNN CPG does when it replays its periodic orbit) lets the locomotion
+        mapping re-use what it computed from them; never change such an array afterwards.
+        """
 
     def swing(self) -> np.ndarray:
-        """True for legs in swing (lifted); shape (6,)."""
+        """True for legs in swing (lifted); shape (6,); may be read-only, like ``phase``."""

@@ -54,6 +54,8 @@ class Orbit:
     def checkpoint(self, x: np.ndarray) -> int:
         """Record the state at a checkpoint; the period (steps) if it was seen before, else 0."""
         self.count = 0
+        if not self.max_period:
+            return 0
         key = x.tobytes()
         n = len(self._checkpoints)
         seen = self._checkpoints.get(key)
