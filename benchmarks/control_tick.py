@@ -1,5 +1,9 @@
 """Micro-benchmark of one control tick: CPG step + locomotion mapping + a Motor Map
-decision, without physics. Prints JSON (median of repeats, µs per call)."""
+decision, without physics. Prints JSON (median of repeats, µs per call).
+
+The CNN CPG is timed twice: integrating every step (``replay = false``, as in a run's
+first few hundred leg cycles) and replaying its periodic orbit (the rest of a run).
+"""
 
 from __future__ import annotations
 
@@ -31,39 +35,43 @@ def main() -> None:
     ap.add_argument("-n", type=int, default=20000)
     ap.add_argument("--repeats", type=int, default=5)
     args = ap.parse_args()
-    cpg = CNNCPG(cycle_s=2 / 3)
-    cpg.advance(5.0)
-    mapping = LocomotionMapping(math.radians(25), cpg.swing_fraction, cpg.cycle_s)
-    ctrl = HeadingSetpoint(math.radians(3), 4.0, 1.0, 0.5, cpg.cycle_s)
+    integrating = CNNCPG(cycle_s=2 / 3, replay=False)
+    replaying = CNNCPG(cycle_s=2 / 3)
+    for cpg in (integrating, replaying):
+        cpg.advance(1000 * cpg.cycle_s)           # long enough for the orbit to repeat
+    assert replaying.replaying and not integrating.replaying
     mm = MotorMap(2, np.random.default_rng(0))
     mm.reset(np.array([0.2, 1.0]))
     x = np.array([0.25, 1.0])
-    h = cpg.dt
-
-    def cpg_step():
-        cpg.advance(h)
-
-    def mapping_call():
-        mapping(cpg.phase(), cpg.swing(), 0.1, h)
+    h = replaying.dt
 
     def decision():
         y, c = mm.act(x)
         mm.learn(x, c, y, 0.01)
 
-    def tick():
-        u = ctrl.steer(0.3, h) if not ctrl.done else (ctrl.start(1.0) or 0.0)
-        cpg.advance(h)
-        mapping(cpg.phase(), cpg.swing(), u, h)
+    res = {}
+    for label, cpg in (("integrating", integrating), ("replaying", replaying)):
+        mapping = LocomotionMapping(math.radians(25), cpg.swing_fraction, cpg.cycle_s)
+        ctrl = HeadingSetpoint(math.radians(3), 4.0, 1.0, 0.5, cpg.cycle_s)
 
-    res = {
-        "cpg_step_us": bench(cpg_step, args.n, args.repeats),
-        "mapping_us": bench(mapping_call, args.n, args.repeats),
-        "motor_map_decision_us": bench(decision, args.n // 10, args.repeats),
-        "control_tick_us": bench(tick, args.n, args.repeats),
-    }
+        def cpg_step():
+            cpg.advance(h)
+
+        def phase_and_mapping():
+            mapping(cpg.phase(), cpg.swing(), 0.1, h)
+
+        def tick():
+            u = ctrl.steer(0.3, h) if not ctrl.done else (ctrl.start(1.0) or 0.0)
+            cpg.advance(h)
+            mapping(cpg.phase(), cpg.swing(), u, h)
+
+        res[label] = {k: round(v, 2) for k, v in {
+            "cpg_step_us": bench(cpg_step, args.n, args.repeats),
+            "phase_and_mapping_us": bench(phase_and_mapping, args.n, args.repeats),
+            "control_tick_us": bench(tick, args.n, args.repeats)}.items()}
+    res["motor_map_decision_us"] = round(bench(decision, args.n // 10, args.repeats), 2)
     # one tick per communication step; one decision per ~2 s of simulated time
     res["decisions_per_tick"] = round(h / 2.0, 4)
-    res = {k: round(v, 2) for k, v in res.items()}
     print(json.dumps(res, indent=2))
 
 

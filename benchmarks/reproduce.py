@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import statistics
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -147,16 +148,16 @@ def write_markdown(path: Path, args, out: dict, rows: list[str]) -> None:
         s = out[name]
         body += (f"\n{name}: trials per instantiation {s['trials']}; median simulated time per run "
                  f"{s['median_sim_s']:.0f} s.\n")
-    section_start = f"## Backend `{args.backend}`"
     old = path.read_text() if path.exists() else "# Reproduction of the paper's experiments\n\nWritten by `benchmarks/reproduce.py`; one section per backend.\n\n"
-    kept = []
-    skip = False
-    for line in old.splitlines(keepends=True):
-        if line.startswith("## Backend "):
-            skip = line.startswith(section_start)
-        if not skip:
-            kept.append(line)
-    text = "".join(kept).rstrip("\n") + "\n\n" + body
+    # preamble, then one section per backend: this backend's is replaced where it stands
+    parts = re.split(r"(?m)^(?=## Backend `)", old)
+    preamble, sections = parts[0], parts[1:]
+    mine = f"## Backend `{args.backend}`"
+    if any(sec.startswith(mine) for sec in sections):
+        sections = [body + "\n" if sec.startswith(mine) else sec for sec in sections]
+    else:
+        sections.append(body + "\n")
+    text = (preamble.rstrip("\n") + "\n\n" + "".join(sec.rstrip("\n") + "\n\n" for sec in sections)).rstrip("\n") + "\n"
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write(path, text.encode("utf-8"))
 
