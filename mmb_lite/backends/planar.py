@@ -100,6 +100,7 @@ class PlanarBackend:
 
     def reset(self, pose) -> None:
         x, y, heading = (float(v) for v in pose)
+        self._pose = None
         for i in range(6):
             self._unpin(i)
         self.torso.position = (x, y)
@@ -146,13 +147,18 @@ class PlanarBackend:
         for _ in range(n):
             step(space, dt)
         self.time += n * dt
-        x, y, a = self.pose()
+        p = _cp.cpBodyGetPosition(self._torso_ptr)
+        # the pose is read once per step: checked here, handed out by pose() until the next
+        self._pose = x, y, a = p.x, p.y, _cp.cpBodyGetAngle(self._torso_ptr)
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(a)):
             check_finite((x, y, a), "torso pose", self.time)
 
     def pose(self) -> tuple[float, float, float]:
-        p = _cp.cpBodyGetPosition(self._torso_ptr)
-        return p.x, p.y, _cp.cpBodyGetAngle(self._torso_ptr)
+        pose = self._pose
+        if pose is None:
+            p = _cp.cpBodyGetPosition(self._torso_ptr)
+            pose = self._pose = p.x, p.y, _cp.cpBodyGetAngle(self._torso_ptr)
+        return pose
 
     def state(self) -> dict:
         rel = np.array([leg.angle - self.torso.angle for leg in self.legs])

@@ -95,11 +95,16 @@ class LocomotionMapping:
         self.reset()
 
     def reset(self) -> None:
-        self.gains = np.ones(6)
+        self._gl = self._gr = 1.0           # the side gains, left and right
+        self._target_l = self._target_r = 1.0
         self._amp_gains = self.amplitude * self.gains
-        self._target = np.ones(6)
         self._steer = 0.0
         self._settled = True
+
+    @property
+    def gains(self) -> np.ndarray:
+        """Each leg's stride gain (its side's), shape (6,)."""
+        return np.where(_LEFT, self._gl, self._gr)
 
     def geometric_speed(self, leg_reach_m: float) -> float:
         """Forward speed (m/s) the stride geometry allows when walking straight:
@@ -109,16 +114,17 @@ class LocomotionMapping:
 
     def __call__(self, phase: np.ndarray, swing: np.ndarray, steer: float, dt: float) -> LegCommands:
         if steer != self._steer:
-            gl, gr = side_gains(steer)
-            self._target = np.where(_LEFT, gl, gr)
+            self._target_l, self._target_r = side_gains(steer)
             self._steer = steer
             self._settled = False
         if not self._settled:
+            # plain floats: two gains, stepped toward their targets at the slew rate
             lim = self.slew * dt
-            delta = self._target - self.gains
-            self.gains = self.gains + np.minimum(np.maximum(delta, -lim), lim)
-            self._amp_gains = self.amplitude * self.gains
-            self._settled = bool(np.abs(delta).max() <= lim)
+            dl, dr = self._target_l - self._gl, self._target_r - self._gr
+            self._gl += min(max(dl, -lim), lim)
+            self._gr += min(max(dr, -lim), lim)
+            self._amp_gains = np.where(_LEFT, self.amplitude * self._gl, self.amplitude * self._gr)
+            self._settled = max(abs(dl), abs(dr)) <= lim
         memo = self._memo.get(id(phase))
         if memo is not None and memo[0] is phase and memo[1] is swing and not phase.flags.writeable:
             q, stance = memo[2], memo[3]
