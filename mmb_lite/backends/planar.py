@@ -123,7 +123,7 @@ class PlanarBackend:
     def apply(self, commands: LegCommands) -> None:
         # plain floats over six legs: cheaper than numpy on arrays this small
         get_angle, set_rate = _cp.cpBodyGetAngle, _cp.cpSimpleMotorSetRate
-        torso_angle = get_angle(self._torso_ptr)
+        torso_angle = self.pose()[2]
         gain = self.servo_gain if commands.horizon_s <= 0 else min(self.servo_gain, 1.0 / commands.horizon_s)
         prot = commands.protraction.tolist()
         # servo: reach the commanded angle by the command's horizon (dead-beat), but no

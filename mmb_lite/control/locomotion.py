@@ -46,7 +46,7 @@ _LEFT = SIDE > 0
 _TRIANGLE = np.array([-1.0, 1.0, -1.0])      # q at phase 0, b, 1
 
 
-@dataclass
+@dataclass(slots=True)
 class LegCommands:
     """What a backend is asked to do with the six legs; arrays of shape (6,)."""
 
