@@ -57,7 +57,7 @@ import numpy as np
 from ..params import Param
 from . import cnn_cell
 from .gaits import EDGES, GAITS, template
-from .orbit import Orbit
+from .orbit import MAX_PERIOD, Orbit
 
 
 def _rotation(angle: float) -> np.ndarray:
@@ -262,7 +262,7 @@ class CNNCPG:
         self._ang_rel = self._ang - self._ang[0]
         self._tab = np.asarray(table[:-2])
         self._centre = np.asarray(table[-2:])
-        self._orbit = Orbit(self.steps_per_cycle, max_period=16384 if self.replay else 0)
+        self._orbit = Orbit(self.steps_per_cycle, max_period=MAX_PERIOD if self.replay else 0)
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
         if rng is None:

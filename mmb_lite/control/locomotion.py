@@ -41,6 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..robot import SIDE
+from .orbit import MAX_PERIOD
 
 _LEFT = SIDE > 0
 _TRIANGLE = np.array([-1.0, 1.0, -1.0])      # q at phase 0, b, 1
@@ -134,7 +135,7 @@ class LocomotionMapping:
             if not (phase.flags.writeable or swing.flags.writeable):
                 # a CPG replaying its orbit hands out the same read-only arrays every
                 # period: keep what they map to (holding them keeps their ids unique)
-                if len(self._memo) >= 8192:
+                if len(self._memo) >= MAX_PERIOD:
                     self._memo.clear()
                 stance.flags.writeable = False
                 self._memo[id(phase)] = (phase, swing, q, stance)

@@ -4,8 +4,9 @@ A CPG network without sensory feedback is an *autonomous* system: its next state
 on its present state alone. Integrated with a fixed step, it is a deterministic map of a
 finite set (the float64 vectors) onto itself, so its orbit is eventually periodic. For
 the exact piece-wise affine integrator of the locked CNN network this happens early: after
-a few hundred leg cycles the states repeat bit for bit, with a period of 32, 96 or a few
-thousand steps (measured: tripod and ripple, 32 steps per cycle).
+a few hundred leg cycles the states repeat bit for bit (measured at 32 steps per cycle:
+tripod after 270-320 cycles with a period of 32 or 96 steps; ripple about 2800 steps; wave
+608 or 27744 steps, found after 850 and 6600 cycles).
 
 :class:`Orbit` notices the repeat from checkpoints every ``stride`` steps (one dictionary
 look-up of the state's bytes per checkpoint), then records one period; from then on the
@@ -21,17 +22,21 @@ from typing import Callable
 import numpy as np
 
 
+MAX_PERIOD = 32768
+
+
 class Orbit:
     """Detects and replays a periodic float orbit of a fixed-step autonomous map.
 
     Parameters
     ----------
     stride : steps between checkpoints (the CPG's steps per cycle)
-    max_period : longest period (steps) worth recording
+    max_period : longest period (steps) worth recording (32768 steps, about 20 MB with
+        what the CPG and the mapping keep per step)
     max_checkpoints : checkpoints remembered before the search starts over
     """
 
-    def __init__(self, stride: int, max_period: int = 16384, max_checkpoints: int = 100_000):
+    def __init__(self, stride: int, max_period: int = MAX_PERIOD, max_checkpoints: int = 100_000):
         self.stride = int(stride)
         self.max_period = int(max_period)
         self.max_checkpoints = int(max_checkpoints)
