@@ -52,16 +52,33 @@ def rk4(f, x: np.ndarray, h: float) -> np.ndarray:
     return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
-def simulate(x0, duration: float, h: float = 0.02, **params) -> np.ndarray:
-    """States of one cell every ``h`` (cell time units) for ``duration``; shape (n, 2)."""
+def simulate(x0, duration: float, h: float = 0.02, mu: float = 0.5, eps: float = 0.0,
+             s: float = 1.0, i1: float = -0.3, i2: float = 0.3) -> np.ndarray:
+    """States of one cell every ``h`` (cell time units) for ``duration``; shape (n + 1, 2).
+
+    Classical RK4 (:func:`rk4`) on :func:`derivative`, written out on plain floats: a
+    lone cell has two states, and numpy's cost per call would be most of the work.
+    """
+    (a11, a12), (a21, a22) = template_matrix(mu, eps, s).tolist()
+
+    def f(x1: float, x2: float) -> tuple[float, float]:
+        y1 = 0.5 * (abs(x1 + 1.0) - abs(x1 - 1.0))
+        y2 = 0.5 * (abs(x2 + 1.0) - abs(x2 - 1.0))
+        return -x1 + a11 * y1 + a12 * y2 + i1, -x2 + a21 * y1 + a22 * y2 + i2
+
     n = int(round(duration / h))
-    out = np.empty((n + 1, 2))
-    x = np.asarray(x0, dtype=float)
-    out[0] = x
-    for k in range(n):
-        x = rk4(lambda z: derivative(z, **params), x, h)
-        out[k + 1] = x
-    return out
+    x1, x2 = (float(v) for v in np.asarray(x0, dtype=float).reshape(2))
+    out = [(x1, x2)]
+    half, sixth = 0.5 * h, h / 6.0
+    for _ in range(n):
+        k1 = f(x1, x2)
+        k2 = f(x1 + half * k1[0], x2 + half * k1[1])
+        k3 = f(x1 + half * k2[0], x2 + half * k2[1])
+        k4 = f(x1 + h * k3[0], x2 + h * k3[1])
+        x1 += sixth * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+        x2 += sixth * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
+        out.append((x1, x2))
+    return np.array(out)
 
 
 @lru_cache(maxsize=256)
