@@ -7,7 +7,10 @@ physics). Both are timed in this process on this machine, median of repeats; the
 is closed / bare. The closed loop is timed in the state a run spends its time in: after
 ``--warmup`` simulated seconds (less than one learning cycle of paper_exp1), by which the
 CNN CPG replays its periodic orbit (``cpg_replaying``); ``cold_start_step_us`` is the
-first ``--seconds`` from a fresh start, before that. Prints JSON::
+first ``--seconds`` from a fresh start, before that. For the planar backend the engine is
+also timed through ``cpSpaceStep`` directly, as the backend calls it (``bare_raw_step_us``,
+``ratio_vs_raw``): pymunk's ``Space.step`` wrapper costs about 0.5 us of the bare step.
+Prints JSON::
 
     {"planar": {"bare_step_us": .., "closed_loop_step_us": .., "ratio": ..}, "dart": {...}}
 
@@ -32,14 +35,25 @@ from mmb_lite.rng import Streams
 SCENARIO = "scenarios/paper_exp1.toml"
 
 
-def bare(name: str, sim_seconds: float) -> float:
-    """µs per physics step of the engine alone (constant commands, no controller)."""
+def bare(name: str, sim_seconds: float, raw: bool = False) -> float:
+    """µs per physics step of the engine alone (constant commands, no controller).
+
+    Through the engine's public Python API; ``raw`` (planar only) calls Chipmunk's
+    ``cpSpaceStep`` directly, as the planar backend does, without pymunk's wrapper.
+    """
     sc = load(SCENARIO)
     backend = assembly.backend(sc, name)
     backend.reset((0.0, 0.0, 0.0))
     backend.apply(LegCommands(np.zeros(6), np.ones(6, dtype=bool)))
     n = int(sim_seconds / backend.dt)
-    if name == "planar":
+    if name == "planar" and raw:
+        from pymunk._chipmunk import lib
+
+        step, space, dt = lib.cpSpaceStep, backend.space._space, backend.dt
+        t = time.perf_counter()
+        for _ in range(n):
+            step(space, dt)
+    elif name == "planar":
         step, dt = backend.space.step, backend.dt
         t = time.perf_counter()
         for _ in range(n):
@@ -105,12 +119,17 @@ def main() -> None:
     out = {}
     for name in args.backends:
         try:
-            b = [bare(name, args.seconds) for _ in range(args.repeats)]
             loop = ClosedLoop(name)
             cold = loop.run(args.seconds)
             loop.run(args.warmup)
-            c = [loop.run(args.seconds) for _ in range(args.repeats)]
+            b, c, r = [], [], []
+            for _ in range(args.repeats):    # interleaved: a slow spell of the machine hits both
+                b.append(bare(name, args.seconds))
+                c.append(loop.run(args.seconds))
+                if name == "planar":
+                    r.append(bare(name, args.seconds, raw=True))
             replaying = getattr(loop.cosim.cpg, "replaying", None)
+            raw = statistics.median(r) if r else None
         except Exception as exc:  # noqa: BLE001 - report, do not hide, a backend that cannot run
             out[name] = {"error": f"{type(exc).__name__}: {exc}"}
             continue
@@ -120,6 +139,8 @@ def main() -> None:
                      "warmup_sim_s": args.warmup, "cpg_replaying": replaying,
                      "cold_start_step_us": round(cold, 2),
                      "bare_all_us": [round(v, 2) for v in b], "closed_all_us": [round(v, 2) for v in c]}
+        if raw is not None:
+            out[name].update(bare_raw_step_us=round(raw, 2), ratio_vs_raw=round(cm / raw, 2))
     out["machine"] = {"python": platform.python_version(), "processor": platform.machine()}
     print(json.dumps(out, indent=2))
 
