@@ -167,3 +167,18 @@ def test_replay_stops_when_the_state_or_the_step_changes():
     assert not cpg.replaying
     cpg.reset()
     assert not cpg.replaying and cpg.x.flags.writeable
+
+
+def test_one_long_advance_equals_many_single_steps_across_the_replay_start():
+    long, steps = CNNCPG(gait="tripod", cycle_s=0.6667), CNNCPG(gait="tripod", cycle_s=0.6667, replay=False)
+    for cpg in (long, steps):
+        cpg.reset(np.random.default_rng(3))
+    replaying = []
+    for chunk in (32 * 250 + 7, 32 * 200 + 13, 5):
+        long.advance(chunk * long.dt)
+        for _ in range(chunk):
+            steps.advance(steps.dt)
+        assert long.x.tobytes() == steps.x.tobytes(), chunk
+        assert long.phase().tobytes() == steps.phase().tobytes()
+        replaying.append(long.replaying)
+    assert replaying == [False, True, True]                 # the repeat was found inside a chunk
