@@ -154,6 +154,7 @@ class PlanarBackend:
             check_finite((x, y, a), "torso pose", self.time)
 
     def pose(self) -> tuple[float, float, float]:
+        """Torso (x, y, heading) after the last step or reset (move bodies only by those)."""
         pose = self._pose
         if pose is None:
             p = _cp.cpBodyGetPosition(self._torso_ptr)

@@ -296,6 +296,7 @@ class CNNCPG:
         return cnn_cell.output(self.state)
 
     def advance(self, duration: float) -> None:
+        """Integrate for ``duration`` s in steps of about ``dt`` (or replay, once periodic)."""
         n = max(1, int(round(duration / self.dt)))
         if self.integrator != "exact":
             h = self.tau * duration / n
