@@ -1,7 +1,7 @@
 """Reduced reproductions of the paper's claims: the full protocol, a few seeds (the
 20-seed tables are written by benchmarks/reproduce.py into docs/reproduction.md).
 
-* Experiment 1: runs converge into {2, 5, 6} (at least 3 of 4 within the 60-cycle cap,
+* Experiment 1: runs converge into {2, 5, 6} (at least 5 of 6 within the 60-cycle cap,
   every converged one suitable); the other instantiations succeed in at most
   15% of their evaluations (pooled); with the Motor Map's learning switched off the critic
   says success in well under a quarter of evaluations.
@@ -34,14 +34,14 @@ def _runs(name, seeds, overrides=()):
 
 @pytest.fixture(scope="module")
 def exp1_runs():
-    return _runs("paper_exp1.toml", [1, 2, 3, 4])
+    return _runs("paper_exp1.toml", [1, 2, 3, 4, 5, 6])
 
 
 def test_exp1_converges_to_an_instantiation_that_maximises_I1(exp1_runs):
-    # 20 seeds: 19 converged, all into {2, 5, 6} (docs/reproduction.md). With four seeds
+    # 20 seeds: 19 converged, all into {2, 5, 6} (docs/reproduction.md). With six seeds
     # one run may hit the 60-cycle cap unconverged; every converged one must be suitable.
     winners = [s["winner"] for s, _ in exp1_runs]
-    assert sum(w is not None for w in winners) >= 3, winners
+    assert sum(w is not None for w in winners) >= 5, winners
     assert all(w in (2, 5, 6) for w in winners if w is not None), winners
 
 
@@ -59,6 +59,6 @@ def test_exp1_with_learning_switched_off_luck_rarely_passes_the_critic():
 
 
 def test_exp2_learns_to_disregard_the_noisy_detector():
-    runs = _runs("paper_exp2.toml", [1, 2, 3])
+    runs = _runs("paper_exp2.toml", [1, 2, 3, 4, 5])
     winners = [s["winner"] for s, _ in runs]
-    assert winners.count(2) >= 3 * 0.8, winners
+    assert winners.count(2) >= 5 * 0.8, winners
