@@ -1,7 +1,7 @@
 """Reduced reproductions of the paper's claims: the full protocol, a few seeds (the
 20-seed tables are written by benchmarks/reproduce.py into docs/reproduction.md).
 
-* Experiment 1: runs converge into {2, 5, 6} (at least 5 of 6 within the 60-cycle cap,
+* Experiment 1: runs converge into {2, 5, 6} (at least 5 of 6 within the 100-cycle cap,
   every converged one suitable); the other instantiations succeed in at most
   15% of their evaluations (pooled); with the Motor Map's learning switched off the critic
   says success in well under a quarter of evaluations.
@@ -38,8 +38,9 @@ def exp1_runs():
 
 
 def test_exp1_converges_to_an_instantiation_that_maximises_I1(exp1_runs):
-    # 20 seeds: 19 converged, all into {2, 5, 6} (docs/reproduction.md). With six seeds
-    # one run may hit the 60-cycle cap unconverged; every converged one must be suitable.
+    # 20 seeds: all converged into {2, 5, 6} (docs/reproduction.md), the slowest in 65
+    # cycles. Another CPU's floats can change a trajectory, so one of six may stay
+    # unconverged (the issue asks for 90% of seeds); every converged one must be suitable.
     winners = [s["winner"] for s, _ in exp1_runs]
     assert sum(w is not None for w in winners) >= 5, winners
     assert all(w in (2, 5, 6) for w in winners if w is not None), winners
