@@ -182,3 +182,12 @@ def test_one_long_advance_equals_many_single_steps_across_the_replay_start():
         assert long.phase().tobytes() == steps.phase().tobytes()
         replaying.append(long.replaying)
     assert replaying == [False, True, True]                 # the repeat was found inside a chunk
+
+
+def test_plain_float_simulation_is_rk4_on_the_cell_equations():
+    params = dict(mu=0.6, eps=0.1, s=1.2, i1=-0.2, i2=0.4)
+    xs = cnn_cell.simulate((0.3, -0.8), 20.0, h=0.05, **params)
+    x = np.array([0.3, -0.8])
+    for k in range(1, len(xs)):
+        x = cnn_cell.rk4(lambda z: cnn_cell.derivative(z, **params), x, 0.05)
+        assert np.allclose(xs[k], x, rtol=0, atol=1e-12), k
