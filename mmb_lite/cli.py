@@ -60,6 +60,7 @@ def _parser() -> argparse.ArgumentParser:
     w.add_argument("--gif", action="store_true", help="also write walk.gif")
     w.add_argument("--out", default="runs/walk")
     w.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    _add_study_parsers(sub)
     return p
 
 
@@ -217,3 +218,85 @@ def cmd_walk(args) -> int:
 
 _COMMANDS = {"run": cmd_run, "validate": cmd_validate, "plugins": cmd_plugins, "plot": cmd_plot,
              "compare": cmd_compare, "walk": cmd_walk}
+
+
+# --------------------------------------------------------------------------- studies (docs/studies.md)
+
+def _add_study_parsers(sub) -> None:
+    s = sub.add_parser("sweep", help="run a study: seeds x grid x backends, on all cores or a Dask cluster",
+                       description="Run every cell of seeds x grid x backends as an ordinary run directory "
+                                   "under OUT/runs/, skipping cells already finished; write OUT/results.csv "
+                                   "(a row per run) and OUT/cycles.csv (a row per cycle). See docs/studies.md.")
+    s.add_argument("target", metavar="SCENARIO|STUDY", help="a scenario file, or a study file (studies/NAME.toml)")
+    s.add_argument("--seeds", metavar="SPEC", help="seeds like 1-20 or 1,4,9 (default: the scenario's or the study's)")
+    s.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2,...",
+                   help="sweep a scenario key over TOML values (repeatable; the product is swept)")
+    s.add_argument("--backend", metavar="B1,B2", help="backends (for a study file: run only these)")
+    s.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scenario value in every cell (repeatable)")
+    s.add_argument("--part", metavar="P1,P2", help="run only these parts of a study file")
+    s.add_argument("--name", help="the study's name (default: the scenario's or the study file's)")
+    s.add_argument("--out", required=True, help="the study directory (on a cluster: a shared file system)")
+    s.add_argument("--jobs", type=int, help="worker processes (default: every core; with --scheduler local: workers)")
+    s.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run on a Dask cluster: a scheduler address (tcp://host:8786) or 'local' (needs [cluster])")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    r = sub.add_parser("report", help="write a study's report.md and figures from its tables",
+                       description="Summarise OUT/results.csv and OUT/cycles.csv: converged fractions, "
+                                   "winners, success rates with Wilson 95%% intervals, cycles to convergence.")
+    r.add_argument("studydir", help="a directory written by mmb-lite sweep")
+    r.add_argument("--out", help="the report file (default STUDYDIR/report.md; figures beside it)")
+    r.add_argument("--suitable", metavar="K1,K2",
+                   help="check a claim: the fraction of seeds converging into these instantiations")
+
+
+def cmd_sweep(args) -> int:
+    from .study import load_study, parse_grid, parse_seeds, study_from_scenario, sweep
+    from .study.spec import is_study_file
+
+    seeds = parse_seeds(args.seeds) if args.seeds is not None else None
+    grid = [parse_grid(g) for g in args.grid]
+    backends = [b.strip() for b in args.backend.split(",") if b.strip()] if args.backend else None
+    if args.backend is not None and not backends:
+        raise ScenarioError("--backend", "", f"expected backend names like planar,dart, got {args.backend!r}")
+    if is_study_file(args.target):
+        study = load_study(args.target)
+        parts = [p.strip() for p in args.part.split(",")] if args.part else None
+        study = study.with_options(seeds, backends, grid, args.overrides, parts)
+        if args.name:
+            from dataclasses import replace
+
+            study = replace(study, name=args.name)
+    else:
+        if args.part:
+            raise ScenarioError("--part", "", "parts belong to study files; this is a scenario file")
+        study = study_from_scenario(args.target, seeds, grid, backends, args.overrides, args.name)
+    done = sweep(study, args.out, jobs=args.jobs, scheduler=args.scheduler, quiet=args.quiet,
+                 argv=["mmb-lite", "sweep", *sys.argv[2:]] if sys.argv[1:2] == ["sweep"] else None)
+    finished = done.cells - len(done.failed)
+    print(f"{done.cells} runs on {done.engine}: {finished} finished ({done.skipped} already were), "
+          f"{len(done.failed)} failed; {done.wall_s:.1f} s")
+    for cid in done.failed[:10]:
+        print(f"  failed: {cid} (see {done.out / 'runs' / cid})", file=sys.stderr)
+    print(f"tables: {done.results} {done.cycles}")
+    return 1 if done.failed else 0
+
+
+def cmd_report(args) -> int:
+    from .study.report import write_report
+    from .study.spec import parse_seeds
+
+    suitable = None
+    if args.suitable is not None:
+        suitable = parse_seeds(args.suitable, "--suitable")
+        if 0 in suitable:
+            raise ScenarioError("--suitable", "", "expected instantiation numbers k >= 1")
+    path, claims = write_report(args.studydir, out=args.out, suitable=suitable)
+    for line in claims:
+        print(line)
+    print(f"wrote {path}")
+    return 0
+
+
+_COMMANDS.update(sweep=cmd_sweep, report=cmd_report)

@@ -1,0 +1,202 @@
+"""Where a study's runs go: a local process pool, or a Dask distributed cluster.
+
+Both engines call the same :func:`run_cell` in a worker process. It loads the cell's
+scenario (from the text the driver ships: a worker need not have the study's files),
+builds the :class:`~mmb_lite.experiment.Experiment` exactly as ``mmb-lite run`` does and
+runs it into the run directory the driver named. **Workers write the run directories
+themselves**, cycle by cycle, with atomic renames: so a killed worker or driver loses at
+most the cycle in flight of each run in flight, a study's files never cross the network
+twice, and the driver holds only small outcome records. On a cluster, the output
+directory must therefore be on a file system every worker and the driver share (NFS,
+Lustre, GPFS, ...); the driver checks that it sees each finished run's files and fails
+the run with that advice if it does not.
+
+:class:`LocalPool`  ``--jobs N`` processes on this machine (default: every core).
+:class:`DaskCluster`  ``--scheduler ADDRESS`` (a running scheduler) or ``--scheduler local``
+    (a ``distributed.LocalCluster`` of ``--jobs`` single-threaded worker processes).
+    Needs the ``[cluster]`` extra (``pip install "mmb-lite[cluster]"``).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+import threading
+import time
+import traceback
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
+from typing import Iterable, Iterator
+
+from ..errors import ScenarioError
+
+CONNECT_TIMEOUT_S = 10.0
+
+
+def run_cell(task: dict) -> dict:
+    """Run one cell in this process; never raises for a failed run (it is an outcome)."""
+    from ..experiment import Experiment
+    from ..scenario import loads
+    from .rundirs import write_error
+
+    t0 = time.perf_counter()
+    out = Path(task["out"])
+    if out.exists():                    # a stale or half-written run of this cell: start afresh
+        shutil.rmtree(out)
+    outcome = {"id": task["id"], "host": socket.gethostname(), "pid": os.getpid(), "status": "finished",
+               "error": "", "run_wall_s": 0.0}
+    try:
+        sc = loads(task["text"], source=task["source"], overrides=task["overrides"])
+        exp = Experiment(sc, backend=task["backend"], seed=task["seed"])
+        t1 = time.perf_counter()
+        exp.run(out=str(out), quiet=True)
+        outcome["run_wall_s"] = time.perf_counter() - t1
+    except Exception as exc:            # noqa: BLE001 -- a failed run is recorded, the study goes on
+        outcome["status"] = "failed"
+        outcome["error"] = f"{type(exc).__name__}: {exc}".splitlines()[0]
+        try:
+            write_error(out, traceback.format_exc())
+        except OSError:
+            pass
+    outcome["cell_wall_s"] = time.perf_counter() - t0
+    return outcome
+
+
+def lost(task: dict, why: str) -> dict:
+    """The outcome of a run whose worker died under it."""
+    return {"id": task["id"], "host": "", "pid": 0, "status": "failed", "error": why,
+            "run_wall_s": 0.0, "cell_wall_s": 0.0}
+
+
+def _watch_driver(pid: int) -> None:
+    """Worker initializer: exit when the driver is gone (``kill -9`` of the driver leaves no orphans)."""
+    def watch():
+        while True:
+            time.sleep(1.0)
+            try:
+                os.kill(pid, 0)
+            except ProcessLookupError:
+                os._exit(1)
+            except PermissionError:
+                pass
+    threading.Thread(target=watch, daemon=True, name="mmb-lite-driver-watch").start()
+
+
+class LocalPool:
+    """``jobs`` worker processes on this machine, at most ``jobs`` runs in flight.
+
+    A worker that dies (``kill -9``, out of memory) breaks the pool: the runs then in
+    flight are recorded as failed, a new pool takes the rest.
+    """
+
+    name = "local pool"
+
+    def __init__(self, jobs: int | None = None):
+        self.jobs = max(1, int(jobs or os.cpu_count() or 1))
+
+    def __enter__(self) -> "LocalPool":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        pass
+
+    def describe(self) -> str:
+        return f"{self.jobs} local process{'es' if self.jobs > 1 else ''}"
+
+    def _pool(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(max_workers=self.jobs, initializer=_watch_driver, initargs=(os.getpid(),))
+
+    def run(self, tasks: Iterable[dict]) -> Iterator[dict]:
+        todo = list(tasks)[::-1]
+        inflight: dict = {}
+        pool = self._pool()
+        try:
+            while todo or inflight:
+                while todo and len(inflight) < self.jobs:
+                    t = todo.pop()
+                    inflight[pool.submit(run_cell, t)] = t
+                done, _ = wait(inflight, return_when=FIRST_COMPLETED)
+                broken = False
+                for fut in done:
+                    t = inflight.pop(fut)
+                    try:
+                        yield fut.result()
+                    except BrokenProcessPool:
+                        broken = True
+                        yield lost(t, "the worker process died (killed, or out of memory)")
+                if broken:
+                    for t in inflight.values():
+                        yield lost(t, "the worker process died (killed, or out of memory)")
+                    inflight.clear()
+                    pool.shutdown(wait=False, cancel_futures=True)
+                    pool = self._pool()
+        finally:
+            pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _distributed():
+    try:
+        import distributed
+    except ImportError:
+        raise ScenarioError("--scheduler", "", "needs Dask distributed: pip install \"mmb-lite[cluster]\"") from None
+    return distributed
+
+
+class DaskCluster:
+    """Runs on a Dask distributed cluster: ``address`` of a running scheduler
+    (``tcp://host:8786``, or a ``dask-jobqueue`` cluster's ``scheduler_address``), or
+    ``"local"`` for a ``LocalCluster`` of ``jobs`` single-threaded worker processes on
+    loopback. Dask reschedules the run of a worker that dies."""
+
+    name = "Dask"
+
+    def __init__(self, address: str, jobs: int | None = None, timeout: float = CONNECT_TIMEOUT_S):
+        self.address, self.jobs, self.timeout = address, jobs, timeout
+        self.cluster = self.client = None
+
+    def __enter__(self) -> "DaskCluster":
+        import logging
+
+        distributed = _distributed()
+        if self.address == "local":
+            n = max(1, int(self.jobs or os.cpu_count() or 1))
+            self.cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                                    host="127.0.0.1", dashboard_address=None,
+                                                    silence_logs=logging.ERROR)
+            self.client = distributed.Client(self.cluster)
+        else:
+            try:
+                self.client = distributed.Client(self.address, timeout=f"{self.timeout}s")
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise ScenarioError("--scheduler", "", f"cannot reach a Dask scheduler at {self.address} "
+                                    f"within {self.timeout:.0f} s ({type(exc).__name__}: {exc})") from None
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.client is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+    def describe(self) -> str:
+        n = len(self.client.scheduler_info().get("workers", {})) if self.client else 0
+        where = "a local Dask cluster" if self.address == "local" else f"Dask scheduler {self.address}"
+        return f"{where} ({n} workers)"
+
+    def run(self, tasks: Iterable[dict]) -> Iterator[dict]:
+        distributed = _distributed()
+        tasks = list(tasks)
+        token = f"{os.getpid()}-{time.time_ns()}"
+        futures = {self.client.submit(run_cell, t, key=f"mmb-lite-{t['id']}-{token}", pure=False): t
+                   for t in tasks}
+        try:
+            for fut in distributed.as_completed(futures):
+                try:
+                    yield fut.result()
+                except Exception as exc:    # noqa: BLE001 -- KilledWorker, a lost connection, ...
+                    yield lost(futures[fut], f"{type(exc).__name__}: {exc}".splitlines()[0])
+        finally:
+            for fut in futures:
+                fut.cancel()

@@ -1,0 +1,481 @@
+"""What a study is, and its cells.
+
+A study has one or more *parts*; a part is a scenario file swept over
+
+    seeds x backends x grid      (the product of every grid key's values)
+
+with the same ``--set`` overrides applied to every cell. A *cell* is one run: a scenario,
+its overrides, one backend and one seed — exactly the ``mmb-lite run`` it equals
+(:meth:`Cell.command`).
+
+A study file (``studies/NAME.toml``) holds a ``[study]`` table::
+
+    [study]
+    name = "noise"                            # the study column of the tables
+    scenario = "../scenarios/paper_exp2.toml" # relative to the study file
+    seeds = "1-20"                            # or [1, 4, 9], or {planar = "1-20", dart = "1-5"}
+    backends = ["planar"]                     # default: the scenario's backend
+    sets = ["protocol.max_cycles=150"]        # applied to every cell, before the grid
+    suitable = [2]                            # the suitable set the report checks
+    grid = { "sensors[0].noise_std" = [0.0, 0.1, 0.2] }
+
+and optionally named parts, each inheriting the keys above and overriding some of them
+(``[study.parts.exp1]``, ``[study.parts.exp2]``, ...), and claims the report checks
+(``[[study.claims]]``, see :mod:`.report`). On the command line the same study is
+``mmb-lite sweep SCENARIO --seeds 1-20 --grid KEY=V1,V2 --backend B1,B2 --set KEY=VALUE``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import re
+import tomllib
+from dataclasses import dataclass, field, replace
+from itertools import product
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+import tomli_w
+
+from ..errors import ScenarioError
+
+_KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\[\d+\])*(\.[A-Za-z_][A-Za-z0-9_]*(\[\d+\])*)*$")
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+_ID_UNSAFE = re.compile(r"[^A-Za-z0-9._=+-]+")
+_MAX_ID = 150
+
+STUDY_KEYS = ("name", "description", "scenario", "seeds", "backends", "sets", "grid", "suitable",
+              "parts", "claims")
+PART_KEYS = ("scenario", "seeds", "backends", "sets", "grid", "suitable", "description")
+CLAIM_KEYS = ("text", "part", "kind", "of", "suitable", "at_least", "at_most")
+CLAIM_KINDS = ("into_suitable", "converged", "success_rate")
+
+
+# --------------------------------------------------------------------------- values
+
+def parse_seeds(spec: Any, source: str = "--seeds", key: str = "") -> tuple[int, ...]:
+    """Seeds from ``"1-20"``, ``"1,4,9"``, ``"1-5,9"``, an integer or a list of integers.
+
+    Duplicates are dropped; the order is ascending.
+    """
+    want = "expected seeds like 1-20 or 1,4,9 (non-negative integers)"
+    seeds: list[int] = []
+    if isinstance(spec, bool):
+        raise ScenarioError(source, key, f"{want}, got {spec!r}")
+    if isinstance(spec, int):
+        seeds = [spec]
+    elif isinstance(spec, list):
+        if not all(isinstance(s, int) and not isinstance(s, bool) for s in spec):
+            raise ScenarioError(source, key, f"{want}, got {spec!r}")
+        seeds = list(spec)
+    elif isinstance(spec, str):
+        for item in spec.replace(" ", "").split(","):
+            m = re.fullmatch(r"(\d+)(?:-(\d+))?", item)
+            if not m:
+                raise ScenarioError(source, key, f"{want}, got {spec!r}")
+            lo, hi = int(m.group(1)), int(m.group(2) or m.group(1))
+            if hi < lo:
+                raise ScenarioError(source, key, f"{want}; the range {item!r} is empty")
+            seeds.extend(range(lo, hi + 1))
+    else:
+        raise ScenarioError(source, key, f"{want}, got {spec!r}")
+    if not seeds or any(s < 0 for s in seeds):
+        raise ScenarioError(source, key, f"{want}, got {spec!r}")
+    return tuple(sorted(set(seeds)))
+
+
+def toml_value(v: Any) -> str:
+    """``v`` as an inline TOML value (what ``--set key=...`` reads back to ``v``)."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        if isinstance(v, float) and math.isnan(v):
+            return "nan"
+        if isinstance(v, float) and math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if isinstance(v, str):
+        return tomli_w.dumps({"v": v})[4:].rstrip("\n")
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    if isinstance(v, Mapping):
+        return "{" + ", ".join(f"{tomli_w.dumps({k: 0}).split(' = ')[0]} = {toml_value(x)}"
+                               for k, x in v.items()) + "}"
+    raise TypeError(f"not a TOML value: {v!r}")
+
+
+def display_value(v: Any) -> str:
+    """A grid value as it appears in a table cell: numbers and words plain, the rest TOML."""
+    if isinstance(v, str):
+        return v
+    return "True" if v is True else "False" if v is False else toml_value(v)
+
+
+def parse_grid(item: str, source: str = "--grid") -> tuple[str, tuple[Any, ...]]:
+    """``KEY=V1,V2,...`` -> (KEY, values). Values are TOML (``0.5``, ``"x"``, ``[1, 2]``,
+    ``{plugin = "lri"}``); bare words (``lrp,lri``) are strings."""
+    key, sep, text = item.partition("=")
+    key = key.strip()
+    if not sep or not _KEY.match(key):
+        raise ScenarioError(source, "", f"{item!r}: expected KEY=V1,V2,... with a scenario key like protocol.epochs")
+    try:
+        values = tomllib.loads(f"v = [{text}]")["v"]
+    except tomllib.TOMLDecodeError:
+        values = [w.strip() for w in text.split(",")]
+        if not all(values) or any(re.search(r"[\s\"'\[\]{}=]", w) for w in values):
+            raise ScenarioError(source, key, f"{item!r}: expected a comma-separated list of TOML values") from None
+    if not values:
+        raise ScenarioError(source, key, f"{item!r}: expected at least one value")
+    if len({toml_value(v) for v in values}) != len(values):
+        raise ScenarioError(source, key, f"{item!r}: a value is listed twice")
+    return key, tuple(values)
+
+
+# --------------------------------------------------------------------------- the study
+
+@dataclass(frozen=True)
+class Cell:
+    """One run of a study: ``mmb-lite run SOURCE --backend B --seed S --set ...``."""
+
+    id: str
+    part: str
+    scenario: str                       # the scenario's name
+    source: str                         # the scenario file
+    text: str = field(repr=False)       # its contents (shipped to workers, which may lack the file)
+    backend: str = "planar"
+    seed: int = 1
+    grid: tuple[tuple[str, Any], ...] = ()
+    overrides: tuple[str, ...] = ()     # the part's sets, then one per grid key
+    resolved: Mapping[str, Any] = field(default_factory=dict, repr=False, compare=False)
+
+    def command(self) -> str:
+        """The ``mmb-lite run`` command this cell equals."""
+        sets = "".join(f" --set '{o}'" for o in self.overrides)
+        return f"mmb-lite run {self.source} --backend {self.backend} --seed {self.seed}{sets}"
+
+    def task(self, out: str | Path) -> dict:
+        """What a worker needs to run the cell (plain data; no scenario object crosses)."""
+        return {"id": self.id, "source": self.source, "text": self.text, "overrides": list(self.overrides),
+                "backend": self.backend, "seed": self.seed, "out": str(out)}
+
+
+@dataclass(frozen=True)
+class Part:
+    name: str
+    scenario: str                                   # path of the scenario file
+    seeds: tuple[int, ...] | None = None            # None: the scenario's seed
+    seeds_by_backend: Mapping[str, tuple[int, ...]] = field(default_factory=dict)
+    backends: tuple[str, ...] | None = None         # None: the scenario's backend
+    grid: tuple[tuple[str, tuple[Any, ...]], ...] = ()
+    sets: tuple[str, ...] = ()
+    suitable: tuple[int, ...] | None = None
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class Study:
+    """A validated study; :meth:`cells` expands and validates its runs."""
+
+    name: str
+    parts: tuple[Part, ...]
+    description: str = ""
+    claims: tuple[Mapping[str, Any], ...] = ()
+    source: str = "<command line>"
+
+    @property
+    def grid_keys(self) -> list[str]:
+        """Every grid key of every part, in order of first appearance (the tables' columns)."""
+        keys: list[str] = []
+        for p in self.parts:
+            keys += [k for k, _ in p.grid if k not in keys]
+        return keys
+
+    def part(self, name: str) -> Part:
+        return next(p for p in self.parts if p.name == name)
+
+    def with_options(self, seeds: tuple[int, ...] | None = None, backends: Sequence[str] | None = None,
+                     grid: Sequence[tuple[str, tuple]] = (), sets: Sequence[str] = (),
+                     parts: Sequence[str] | None = None) -> "Study":
+        """The study with command-line options applied: ``--seeds`` replaces every part's
+        seeds, ``--backend`` keeps only those backends, ``--grid`` adds (or replaces) a grid
+        key, ``--set`` is appended to every part's overrides, ``--part`` keeps those parts."""
+        chosen = list(self.parts)
+        if parts is not None:
+            names = [p.name for p in self.parts]
+            for n in parts:
+                if n not in names:
+                    raise ScenarioError("--part", "", f"unknown part {n!r} (parts of {self.name}: {', '.join(names)})")
+            chosen = [p for p in chosen if p.name in parts]
+        out = []
+        for p in chosen:
+            if seeds is not None:
+                p = replace(p, seeds=seeds, seeds_by_backend={})
+            if backends is not None:
+                have = p.backends or tuple(p.seeds_by_backend) or None
+                keep = tuple(backends) if have is None else tuple(b for b in backends if b in have)
+                if not keep:
+                    continue
+                p = replace(p, backends=keep)
+            g = dict(p.grid)
+            g.update(dict(grid))
+            p = replace(p, grid=tuple(g.items()), sets=p.sets + tuple(sets))
+            out.append(p)
+        if not out:
+            raise ScenarioError("--backend", "", f"no part of {self.name} runs on {', '.join(backends or ())}")
+        claims = tuple(c for c in self.claims if c["part"] in {p.name for p in out})
+        return replace(self, parts=tuple(out), claims=claims)
+
+    def cells(self, reg=None) -> list[Cell]:
+        """Every cell, each validated (scenario, overrides, backend and its table).
+
+        Raises :class:`ScenarioError` naming the first bad cell; nothing has run then.
+        """
+        from ..plugins import registry
+        from ..scenario import loads
+
+        reg = reg or registry()
+        cells: list[Cell] = []
+        texts: dict[str, str] = {}
+        for part in self.parts:
+            if part.scenario not in texts:
+                try:
+                    texts[part.scenario] = Path(part.scenario).read_text(encoding="utf-8")
+                except FileNotFoundError:
+                    raise ScenarioError(self.source, f"part {part.name}: scenario",
+                                        f"no such scenario file {part.scenario}") from None
+                except (OSError, UnicodeDecodeError) as exc:
+                    raise ScenarioError(part.scenario, "", f"cannot read the file ({exc})") from None
+            text = texts[part.scenario]
+            keys = [k for k, _ in part.grid]
+            for combo in product(*[vals for _, vals in part.grid]):
+                grid = tuple(zip(keys, combo))
+                overrides = part.sets + tuple(f"{k}={toml_value(v)}" for k, v in grid)
+                label = _cell_id(part.name, "*", "*", grid)
+                sc = _validated(lambda: loads(text, source=part.scenario, overrides=overrides, reg=reg), label)
+                base = sc.to_dict()
+                backends = part.backends if part.backends is not None else (
+                    tuple(part.seeds_by_backend) or (base["scenario"]["backend"],))
+                for backend in backends:
+                    label = _cell_id(part.name, backend, "*", grid)
+
+                    def check_backend(backend=backend):
+                        reg.load("backends", backend, "--backend", "")
+                        return sc.backend_params(backend, reg)
+                    _validated(check_backend, label)
+                    seeds = part.seeds_by_backend.get(backend, part.seeds)
+                    if seeds is None:
+                        seeds = (base["scenario"]["seed"],)
+                    for seed in seeds:
+                        resolved = resolved_scenario(base, seed, backend)
+                        cells.append(Cell(_cell_id(part.name, backend, seed, grid), part.name, sc.name,
+                                          part.scenario, text, backend, seed, grid, overrides, resolved))
+        return _unique_ids(cells)
+
+
+def resolved_scenario(d: Mapping[str, Any], seed: int, backend: str) -> dict[str, Any]:
+    """The resolved scenario of a run: the scenario's data with the run's seed and backend."""
+    out = dict(d)
+    out["scenario"] = {**d["scenario"], "seed": int(seed), "backend": backend}
+    return tomllib.loads(tomli_w.dumps(out))          # as a run directory's scenario.toml reads back
+
+
+def _validated(fn, cell_label: str):
+    try:
+        return fn()
+    except ScenarioError as exc:
+        raise ScenarioError(f"cell {cell_label}", "", str(exc)) from None
+
+
+def _cell_id(part: str, backend: str, seed, grid: Iterable[tuple[str, Any]]) -> str:
+    base = f"{part}-{backend}-{seed}"
+    grid = list(grid)
+    if not grid:
+        return base
+    suffix = "-".join(f"{k}={display_value(v)}" for k, v in grid)
+    suffix = _ID_UNSAFE.sub("_", suffix)
+    if len(base) + 1 + len(suffix) > _MAX_ID:
+        suffix = "grid" + hashlib.sha1(suffix.encode()).hexdigest()[:10]
+    return f"{base}-{suffix}"
+
+
+def _unique_ids(cells: list[Cell]) -> list[Cell]:
+    seen: dict[str, int] = {}
+    for c in cells:
+        seen[c.id] = seen.get(c.id, 0) + 1
+    if all(n == 1 for n in seen.values()):
+        return cells
+    out = []
+    for c in cells:
+        if seen[c.id] > 1:
+            h = hashlib.sha1(repr((c.part, c.overrides)).encode()).hexdigest()[:8]
+            c = replace(c, id=f"{c.id}-{h}")
+        out.append(c)
+    return out
+
+
+# --------------------------------------------------------------------------- construction
+
+def study_from_scenario(scenario: str | Path, seeds: tuple[int, ...] | None = None,
+                        grid: Sequence[tuple[str, tuple]] = (), backends: Sequence[str] | None = None,
+                        sets: Sequence[str] = (), name: str | None = None) -> Study:
+    """The study of one scenario file, as the command line describes it."""
+    from ..scenario import load
+
+    sc = load(scenario, overrides=list(sets))
+    label = name or sc.name
+    part = Part(label, str(scenario), seeds, {}, tuple(backends) if backends else None,
+                tuple(grid), tuple(sets))
+    return Study(label, (part,), source=str(scenario))
+
+
+def is_study_file(path: str | Path) -> bool:
+    """Whether ``path`` is a study file (a TOML file with a ``[study]`` table)."""
+    try:
+        raw = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return False
+    return isinstance(raw.get("study"), dict)
+
+
+def load_study(path: str | Path) -> Study:
+    """Read and validate a study file (see the module docstring for its keys)."""
+    path = Path(path)
+    src = str(path)
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ScenarioError(src, "", "no such study file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(src, "", f"cannot read the file ({exc})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(src, "", f"not valid TOML ({exc})") from None
+    for key in raw:
+        if key != "study":
+            raise ScenarioError(src, key, "unknown table (a study file has one [study] table)")
+    st = raw.get("study")
+    if not isinstance(st, dict):
+        raise ScenarioError(src, "study", "expected a [study] table")
+    for key in st:
+        if key not in STUDY_KEYS:
+            raise ScenarioError(src, f"study.{key}", f"unknown key (known: {', '.join(STUDY_KEYS)})")
+    name = st.get("name", path.stem)
+    if not isinstance(name, str) or not _NAME.match(name):
+        raise ScenarioError(src, "study.name", f"expected a name of letters, digits, '_', '.', '-', got {name!r}")
+    description = _string(st.get("description", ""), src, "study.description")
+    defaults = {k: st[k] for k in PART_KEYS if k in st and k != "description"}
+    parts_raw = st.get("parts")
+    if parts_raw is None:
+        parts = [_part(name, defaults, path, "study")]
+    else:
+        if not isinstance(parts_raw, dict) or not parts_raw:
+            raise ScenarioError(src, "study.parts", "expected tables [study.parts.NAME]")
+        parts = []
+        for pname, table in parts_raw.items():
+            key = f"study.parts.{pname}"
+            if not _NAME.match(pname):
+                raise ScenarioError(src, key, "expected a part name of letters, digits, '_', '.', '-'")
+            if not isinstance(table, dict):
+                raise ScenarioError(src, key, "expected a table")
+            for k in table:
+                if k not in PART_KEYS:
+                    raise ScenarioError(src, f"{key}.{k}", f"unknown key (known: {', '.join(PART_KEYS)})")
+            parts.append(_part(pname, {**defaults, **table}, path, key))
+    claims = _claims(st.get("claims", []), parts, src)
+    return Study(name, tuple(parts), description, claims, src)
+
+
+def _string(v: Any, src: str, key: str) -> str:
+    if not isinstance(v, str):
+        raise ScenarioError(src, key, f"expected a string, got {v!r}")
+    return v
+
+
+def _part(name: str, t: Mapping[str, Any], path: Path, key: str) -> Part:
+    src = str(path)
+    if "scenario" not in t:
+        raise ScenarioError(src, f"{key}.scenario", "required: the scenario file (relative to the study file)")
+    scen = _string(t["scenario"], src, f"{key}.scenario")
+    scen_path = Path(scen) if Path(scen).is_absolute() else path.parent / scen
+    scen_path = Path(os.path.normpath(scen_path))
+    try:
+        scen_path = scen_path.relative_to(Path.cwd()) if scen_path.is_absolute() else scen_path
+    except ValueError:
+        pass
+    seeds, by_backend = None, {}
+    if "seeds" in t:
+        if isinstance(t["seeds"], dict):
+            by_backend = {b: parse_seeds(s, src, f"{key}.seeds.{b}") for b, s in t["seeds"].items()}
+            if not by_backend:
+                raise ScenarioError(src, f"{key}.seeds", "expected at least one backend's seeds")
+        else:
+            seeds = parse_seeds(t["seeds"], src, f"{key}.seeds")
+    backends = None
+    if "backends" in t:
+        b = t["backends"]
+        if isinstance(b, str):
+            b = [b]
+        if not isinstance(b, list) or not b or not all(isinstance(x, str) and x for x in b):
+            raise ScenarioError(src, f"{key}.backends", f"expected a list of backend names, got {t['backends']!r}")
+        backends = tuple(dict.fromkeys(b))
+        missing = [x for x in backends if by_backend and x not in by_backend]
+        if missing:
+            raise ScenarioError(src, f"{key}.seeds", f"no seeds for backend {missing[0]!r}")
+    sets = t.get("sets", [])
+    if not isinstance(sets, list) or not all(isinstance(s, str) and "=" in s for s in sets):
+        raise ScenarioError(src, f"{key}.sets", f"expected a list of \"key=value\" strings, got {sets!r}")
+    grid_raw = t.get("grid", {})
+    if not isinstance(grid_raw, dict):
+        raise ScenarioError(src, f"{key}.grid", "expected a table of key = [values]")
+    grid = []
+    for gk, vals in grid_raw.items():
+        if not _KEY.match(gk):
+            raise ScenarioError(src, f"{key}.grid", f"{gk!r} is not a scenario key like protocol.epochs")
+        if not isinstance(vals, list) or not vals:
+            raise ScenarioError(src, f"{key}.grid.{gk}", f"expected a non-empty list of values, got {vals!r}")
+        if len({toml_value(v) for v in vals}) != len(vals):
+            raise ScenarioError(src, f"{key}.grid.{gk}", "a value is listed twice")
+        grid.append((gk, tuple(vals)))
+    suitable = t.get("suitable")
+    if suitable is not None:
+        if not isinstance(suitable, list) or not suitable or not all(
+                isinstance(k, int) and not isinstance(k, bool) and k >= 1 for k in suitable):
+            raise ScenarioError(src, f"{key}.suitable", f"expected a list of instantiation numbers k >= 1, got {suitable!r}")
+        suitable = tuple(sorted(set(suitable)))
+    return Part(name, str(scen_path), seeds, by_backend, backends, tuple(grid), tuple(sets), suitable,
+                _string(t.get("description", ""), src, f"{key}.description"))
+
+
+def _claims(raw: Any, parts: list[Part], src: str) -> tuple[Mapping[str, Any], ...]:
+    if not isinstance(raw, list):
+        raise ScenarioError(src, "study.claims", "expected [[study.claims]] tables")
+    names = {p.name: p for p in parts}
+    out = []
+    for i, c in enumerate(raw):
+        key = f"study.claims[{i}]"
+        if not isinstance(c, dict):
+            raise ScenarioError(src, key, "expected a table")
+        for k in c:
+            if k not in CLAIM_KEYS:
+                raise ScenarioError(src, f"{key}.{k}", f"unknown key (known: {', '.join(CLAIM_KEYS)})")
+        for k in ("text", "part", "kind"):
+            if not isinstance(c.get(k), str):
+                raise ScenarioError(src, f"{key}.{k}", "required: a string")
+        if c["part"] not in names:
+            raise ScenarioError(src, f"{key}.part", f"unknown part {c['part']!r} (parts: {', '.join(names)})")
+        if c["kind"] not in CLAIM_KINDS:
+            raise ScenarioError(src, f"{key}.kind", f"expected one of {', '.join(CLAIM_KINDS)}, got {c['kind']!r}")
+        suitable = c.get("suitable", names[c["part"]].suitable)
+        if c["kind"] == "into_suitable" or c.get("of") in ("suitable", "unsuitable"):
+            if not suitable:
+                raise ScenarioError(src, f"{key}.suitable", "this claim needs a suitable set (here or in its part)")
+        of = c.get("of", "all")
+        if not (of in ("all", "suitable", "unsuitable") or (isinstance(of, list) and of and all(
+                isinstance(k, int) and k >= 1 for k in of))):
+            raise ScenarioError(src, f"{key}.of", f"expected all, suitable, unsuitable or a list of k, got {of!r}")
+        bounds = [b for b in ("at_least", "at_most") if b in c]
+        if len(bounds) != 1 or not isinstance(c[bounds[0]], (int, float)) or not 0 <= c[bounds[0]] <= 1:
+            raise ScenarioError(src, key, "expected exactly one of at_least / at_most, a fraction in [0, 1]")
+        out.append({**c, "suitable": list(suitable) if suitable else None, "of": of})
+    return tuple(out)

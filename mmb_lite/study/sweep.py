@@ -1,0 +1,188 @@
+"""The sweep driver: validate every cell, skip the finished ones, run the rest, write the tables.
+
+``DIR/`` after a sweep::
+
+    study.json     the study as run: parts, claims, every cell and its `mmb-lite run` command
+    runs/<cell>/   one ordinary run directory per cell (written by the workers)
+    results.csv    a row per run        (rewritten after every run that ends)
+    cycles.csv     a row per cycle      (written when the sweep ends or is interrupted)
+
+Resuming is running the same command again: a cell whose directory says *finished* with
+the same resolved scenario (the scenario with the cell's overrides, seed and backend) is
+skipped; every other cell — never started, killed half-way, failed, or run with another
+scenario — is run afresh. A failed run (an exception, non-finite physics, a dead worker)
+is recorded with status ``failed`` and its error, and the others go on.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import platform
+import socket
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+from ..errors import ScenarioError
+from ..runlog import atomic_write
+from . import tables
+from .engines import DaskCluster, LocalPool
+from .rundirs import RunRecord, read_run, write_error
+from .spec import Cell, Study
+
+
+@dataclass
+class SweepOutcome:
+    """What a sweep did (the tables hold what it found)."""
+
+    out: Path
+    cells: int
+    skipped: int                    # already finished with the same resolved scenario
+    ran: int
+    failed: list[str] = field(default_factory=list)
+    wall_s: float = 0.0             # the whole sweep, validation to tables
+    run_wall_s: float = 0.0         # the sum of Experiment.run's wall times of the runs made now
+    engine: str = ""
+
+    @property
+    def results(self) -> Path:
+        return self.out / "results.csv"
+
+    @property
+    def cycles(self) -> Path:
+        return self.out / "cycles.csv"
+
+
+def sweep(study: Study, out: str | Path, jobs: int | None = None, scheduler: str | None = None,
+          quiet: bool = False, argv: Sequence[str] | None = None, engine=None) -> SweepOutcome:
+    """Run every cell of ``study`` into ``out`` (see the module docstring); returns what it did.
+
+    Raises :class:`ScenarioError` (bad input: a cell, ``--out``, ``--scheduler``) before
+    anything runs or is written.
+    """
+    from tqdm import tqdm
+
+    t0 = time.perf_counter()
+    cells = study.cells()
+    out = Path(out).resolve()
+    if out.exists() and not out.is_dir():
+        raise ScenarioError("--out", "", f"{out} exists and is not a directory")
+    old = _json(out / "study.json")
+    if old is not None and old.get("study") != study.name:
+        raise ScenarioError("--out", "", f"{out} holds the study {old.get('study')!r}, not {study.name!r}: "
+                            "choose another --out")
+    if jobs is not None and jobs < 1:
+        raise ScenarioError("--jobs", "", f"expected a positive number of processes, got {jobs}")
+    engine = engine or (DaskCluster(scheduler, jobs) if scheduler else LocalPool(jobs))
+    runs = out / "runs"
+    records: dict[str, RunRecord] = {}
+    todo: list[Cell] = []
+    done = SweepOutcome(out, len(cells), 0, 0)
+    with engine:
+        done.engine = engine.describe()
+        runs.mkdir(parents=True, exist_ok=True)
+        _write_study(out / "study.json", study, cells, argv, done.engine)
+        for c in cells:
+            rec = read_run(runs / c.id)
+            if rec.status == "finished" and rec.scenario == c.resolved:
+                records[c.id] = rec
+            else:
+                todo.append(c)
+        done.skipped = len(records)
+        by_id = {c.id: c for c in todo}
+        bar = tqdm(total=len(todo), disable=quiet or not todo, unit="run", desc=study.name, smoothing=0.1)
+        try:
+            for outcome in engine.run(c.task(runs / c.id) for c in todo):
+                cell = by_id[outcome["id"]]
+                rec = _record(runs / cell.id, outcome)
+                records[cell.id] = rec
+                done.ran += 1
+                done.run_wall_s += outcome.get("run_wall_s", 0.0)
+                if rec.status != "finished":
+                    done.failed.append(cell.id)
+                bar.update(1)
+                if done.failed:
+                    bar.set_postfix(failed=len(done.failed))
+                write_results(out, study, cells, records)
+        finally:
+            bar.close()
+            write_results(out, study, cells, records)
+            write_cycles(out, study, cells, records)
+    done.wall_s = time.perf_counter() - t0
+    return done
+
+
+def _record(path: Path, outcome: dict) -> RunRecord:
+    rec = read_run(path)
+    if outcome["status"] == "finished" and rec.status != "finished":
+        rec.status = "failed"
+        rec.error = (f"the worker on {outcome['host']} finished the run but {path} is not complete here: "
+                     "--out must be on a file system shared by the driver and every worker")
+        write_error(path, rec.error + "\n")
+    elif outcome["status"] != "finished":
+        rec.status = "failed"
+        rec.error = rec.error or outcome["error"]
+        if not (path / "error.txt").is_file():
+            write_error(path, outcome["error"] + "\n")
+    return rec
+
+
+def write_results(out: Path, study: Study, cells: list[Cell], records: dict[str, RunRecord]) -> Path:
+    recs = [records[c.id] for c in cells if c.id in records]
+    m = tables.instantiation_count(recs)
+    rows = [tables.result_row(study.name, c, records[c.id], f"runs/{c.id}") for c in cells if c.id in records]
+    return tables.write_csv(out / "results.csv", tables.results_columns(study.grid_keys, m), rows)
+
+
+def write_cycles(out: Path, study: Study, cells: list[Cell], records: dict[str, RunRecord]) -> Path:
+    recs = [records[c.id] for c in cells if c.id in records]
+    m = tables.instantiation_count(recs)
+    rows = [row for c in cells if c.id in records for row in tables.cycle_rows(study.name, c, records[c.id])]
+    return tables.write_csv(out / "cycles.csv", tables.cycles_columns(study.grid_keys, m), rows)
+
+
+def machine() -> dict:
+    """The facts of this machine a timing needs beside it."""
+    try:
+        load = [round(v, 2) for v in os.getloadavg()]
+    except OSError:
+        load = None
+    cpu = platform.processor() or ""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            cpu = next((ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name")), cpu)
+    except OSError:
+        pass
+    return {"host": socket.gethostname(), "cpus": os.cpu_count(), "cpu": cpu, "platform": platform.platform(),
+            "python": platform.python_version(), "load_average": load}
+
+
+def _write_study(path: Path, study: Study, cells: list[Cell], argv, engine: str) -> None:
+    data = {
+        "study": study.name,
+        "description": study.description,
+        "source": study.source,
+        "command": " ".join(argv) if argv else None,
+        "engine": engine,
+        "machine": machine(),
+        "started_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "grid_keys": study.grid_keys,
+        "parts": [{"name": p.name, "scenario": p.scenario, "suitable": list(p.suitable) if p.suitable else None,
+                   "description": p.description, "sets": list(p.sets), "grid": {k: list(v) for k, v in p.grid}}
+                  for p in study.parts],
+        "claims": [dict(c) for c in study.claims],
+        "cells": [{"id": c.id, "part": c.part, "backend": c.backend, "seed": c.seed,
+                   "grid": {k: v for k, v in c.grid}, "overrides": list(c.overrides), "command": c.command()}
+                  for c in cells],
+    }
+    atomic_write(path, (json.dumps(data, indent=1) + "\n").encode("utf-8"))
+
+
+def _json(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None

@@ -1,0 +1,124 @@
+"""The study's tidy tables: ``results.csv`` (a row per run) and ``cycles.csv`` (a row per cycle).
+
+Both start with the run columns ``study, part, cell, scenario, backend, seed`` and one
+column per grid key, named by the key itself (``protocol.epochs``). Booleans are written
+``True``/``False``, missing values as empty cells, so ``pandas.read_csv(path)`` needs no
+options; :func:`read_table` reads them back with the standard library.
+
+``results.csv`` columns after the run columns::
+
+    status                 finished | failed
+    converged, winner      winner is k (1-based), empty if none
+    winner_alpha           the winner's alpha, e.g. "0 0 1 0"
+    cycles                 learning cycles run
+    successes_k1..kM       evaluations passed by instantiation k
+    trials_k1..kM          evaluations of instantiation k
+    sim_time_s, wall_time_s
+    run_dir                the run directory, relative to the study directory
+    error                  the first line of the error of a failed run
+
+``cycles.csv`` columns after the run columns::
+
+    cycle, k, mode, success, min_distance_m, final_distance_m, eval_time_s,
+    sim_time_s, wall_time_s, p_k1..p_kM (the probabilities after the cycle's update)
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+from ..runlog import atomic_write
+from .rundirs import RunRecord
+from .spec import Cell, display_value
+
+RUN_COLUMNS = ("study", "part", "cell", "scenario", "backend", "seed")
+CYCLE_FIELDS = ("cycle", "k", "mode", "success", "min_distance_m", "final_distance_m", "eval_time_s",
+                "sim_time_s", "wall_time_s")
+
+
+def instantiation_count(records: Iterable[RunRecord]) -> int:
+    """The largest number of instantiations of any run (the width of the per-k columns)."""
+    m = 0
+    for r in records:
+        m = max(m, len(r.summary.get("instantiations") or []), len(r.summary.get("trials") or []))
+        for e in r.events[:1]:
+            m = max(m, len(e.get("probabilities") or []))
+    return m
+
+
+def results_columns(grid_keys: Sequence[str], m: int) -> list[str]:
+    return [*RUN_COLUMNS, *grid_keys, "status", "converged", "winner", "winner_alpha", "cycles",
+            *[f"successes_k{k}" for k in range(1, m + 1)], *[f"trials_k{k}" for k in range(1, m + 1)],
+            "sim_time_s", "wall_time_s", "run_dir", "error"]
+
+
+def cycles_columns(grid_keys: Sequence[str], m: int) -> list[str]:
+    return [*RUN_COLUMNS, *grid_keys, *CYCLE_FIELDS, *[f"p_k{k}" for k in range(1, m + 1)]]
+
+
+def _run_part(study: str, cell: Cell) -> dict[str, Any]:
+    row = {"study": study, "part": cell.part, "cell": cell.id, "scenario": cell.scenario,
+           "backend": cell.backend, "seed": cell.seed}
+    row.update({k: display_value(v) for k, v in cell.grid})
+    return row
+
+
+def result_row(study: str, cell: Cell, rec: RunRecord, run_dir: str) -> dict[str, Any]:
+    s = rec.summary
+    row = _run_part(study, cell)
+    row.update(status="finished" if rec.status == "finished" else "failed", run_dir=run_dir,
+               error=rec.error if rec.status != "finished" else "")
+    if s:
+        alpha = s.get("winner_alpha")
+        row.update(converged=bool(s.get("converged")), winner=s.get("winner"),
+                   winner_alpha=" ".join(str(a) for a in alpha) if alpha else None,
+                   cycles=s.get("cycles"), sim_time_s=s.get("sim_time_s"), wall_time_s=s.get("wall_time_s"))
+        for name in ("successes", "trials"):
+            for k, n in enumerate(s.get(name) or [], start=1):
+                row[f"{name}_k{k}"] = n
+    return row
+
+
+def cycle_rows(study: str, cell: Cell, rec: RunRecord) -> list[dict[str, Any]]:
+    base = _run_part(study, cell)
+    rows = []
+    for e in rec.events:
+        row = dict(base)
+        row.update({f: e.get(f) for f in CYCLE_FIELDS})
+        for k, p in enumerate(e.get("probabilities") or [], start=1):
+            row[f"p_k{k}"] = p
+        rows.append(row)
+    return rows
+
+
+def write_csv(path: Path, columns: Sequence[str], rows: Iterable[dict]) -> Path:
+    """Write ``rows`` atomically (a reader never sees half a table)."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(columns), extrasaction="ignore", lineterminator="\n")
+    w.writeheader()
+    for row in rows:
+        w.writerow({k: ("" if v is None else v) for k, v in row.items()})
+    atomic_write(Path(path), buf.getvalue().encode("utf-8"))
+    return Path(path)
+
+
+def read_table(path: str | Path) -> list[dict[str, Any]]:
+    """A table written by :func:`write_csv`, values typed back (bool, int, float, str, None)."""
+    with open(path, newline="", encoding="utf-8") as fh:
+        return [{k: _typed(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+
+
+def _typed(v: str) -> Any:
+    if v == "":
+        return None
+    if v in ("True", "False"):
+        return v == "True"
+    for cast in (int, float):
+        try:
+            return cast(v)
+        except ValueError:
+            pass
+    return v
