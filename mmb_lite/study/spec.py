@@ -46,7 +46,7 @@ _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 _ID_UNSAFE = re.compile(r"[^A-Za-z0-9._=+-]+")
 _MAX_ID = 150
 
-STUDY_KEYS = ("name", "description", "scenario", "seeds", "backends", "sets", "grid", "suitable",
+STUDY_KEYS = ("name", "title", "description", "scenario", "seeds", "backends", "sets", "grid", "suitable",
               "parts", "claims")
 PART_KEYS = ("scenario", "seeds", "backends", "sets", "grid", "suitable", "description")
 CLAIM_KEYS = ("text", "part", "kind", "of", "suitable", "at_least", "at_most")
@@ -183,6 +183,7 @@ class Study:
     description: str = ""
     claims: tuple[Mapping[str, Any], ...] = ()
     source: str = "<command line>"
+    title: str = ""                     # the report's heading (default: "Study `NAME`")
 
     @property
     def grid_keys(self) -> list[str]:
@@ -364,6 +365,7 @@ def load_study(path: str | Path) -> Study:
     if not isinstance(name, str) or not _NAME.match(name):
         raise ScenarioError(src, "study.name", f"expected a name of letters, digits, '_', '.', '-', got {name!r}")
     description = _string(st.get("description", ""), src, "study.description")
+    title = _string(st.get("title", ""), src, "study.title")
     defaults = {k: st[k] for k in PART_KEYS if k in st and k != "description"}
     parts_raw = st.get("parts")
     if parts_raw is None:
@@ -383,7 +385,7 @@ def load_study(path: str | Path) -> Study:
                     raise ScenarioError(src, f"{key}.{k}", f"unknown key (known: {', '.join(PART_KEYS)})")
             parts.append(_part(pname, {**defaults, **table}, path, key))
     claims = _claims(st.get("claims", []), parts, src)
-    return Study(name, tuple(parts), description, claims, src)
+    return Study(name, tuple(parts), description, claims, src, title)
 
 
 def _string(v: Any, src: str, key: str) -> str:

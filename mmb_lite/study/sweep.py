@@ -112,6 +112,9 @@ def sweep(study: Study, out: str | Path, jobs: int | None = None, scheduler: str
             write_results(out, study, cells, records)
             write_cycles(out, study, cells, records)
     done.wall_s = time.perf_counter() - t0
+    _write_study(out / "study.json", study, cells, argv, done.engine,
+                 last_sweep={"wall_s": round(done.wall_s, 3), "ran": done.ran, "skipped": done.skipped,
+                             "failed": len(done.failed), "run_wall_s": round(done.run_wall_s, 3)})
     return done
 
 
@@ -160,9 +163,11 @@ def machine() -> dict:
             "python": platform.python_version(), "load_average": load}
 
 
-def _write_study(path: Path, study: Study, cells: list[Cell], argv, engine: str) -> None:
+def _write_study(path: Path, study: Study, cells: list[Cell], argv, engine: str, **extra) -> None:
+    old = _json(path) or {}
     data = {
         "study": study.name,
+        "title": study.title,
         "description": study.description,
         "source": study.source,
         "command": " ".join(argv) if argv else None,
@@ -177,7 +182,10 @@ def _write_study(path: Path, study: Study, cells: list[Cell], argv, engine: str)
         "cells": [{"id": c.id, "part": c.part, "backend": c.backend, "seed": c.seed,
                    "grid": {k: v for k, v in c.grid}, "overrides": list(c.overrides), "command": c.command()}
                   for c in cells],
+        **extra,
     }
+    if extra:                           # the end of a sweep: keep the machine facts of its start
+        data["machine"], data["started_utc"] = old.get("machine", data["machine"]), old.get("started_utc")
     atomic_write(path, (json.dumps(data, indent=1) + "\n").encode("utf-8"))
 
 

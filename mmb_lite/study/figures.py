@@ -1,0 +1,137 @@
+"""The report's figures: winners (stacked bars), success rates and rates against a grid key
+(with Wilson 95 % intervals), cycles to convergence (one dot per converged run)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+
+from .._atomic import save_figure
+from .stats import wilson
+
+
+def _figure(w: float, h: float):
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=(w, h), layout="constrained")
+
+
+def _short(g) -> str:
+    g_txt = ", ".join(f"{k.rsplit('.', 1)[-1]}={v}" for k, v in g.grid)
+    return f"{g.part}\n{g.backend}" + (f"\n{g_txt}" if g_txt else "")
+
+
+def draw(gs: Sequence, folder: Path, prefix: str, suitable_of: Callable) -> list[tuple[str, Path]]:
+    if not gs:
+        return []
+    out = [("winners", winners(gs, folder / f"{prefix}-winners.png")),
+           ("success rate per instantiation", success(gs, folder / f"{prefix}-success.png")),
+           ("cycles to convergence", cycles(gs, folder / f"{prefix}-cycles.png"))]
+    keys = {k for g in gs for k, _ in g.grid}
+    if len(keys) == 1:
+        key = next(iter(keys))
+        if all(isinstance(v, (int, float)) and not isinstance(v, bool) for g in gs for _, v in g.grid):
+            safe = key.replace("[", "_").replace("]", "").replace(".", "_")
+            out.append((f"rates against {key}", against(gs, key, folder / f"{prefix}-vs-{safe}.png", suitable_of)))
+    return out
+
+
+def winners(gs: Sequence, path: Path) -> Path:
+    """One stacked bar per group: the fraction of seeds won by each k (grey: not converged)."""
+    import matplotlib
+
+    m = max(g.m for g in gs) or 1
+    cmap = matplotlib.colormaps["tab10"]
+    fig = _figure(max(5.5, 0.9 * len(gs) + 3), 3.6)
+    ax = fig.add_subplot()
+    x = np.arange(len(gs))
+    bottom = np.zeros(len(gs))
+    for k in [*range(1, m + 1), None]:
+        frac = np.array([g.winners().get(k, 0) / g.n for g in gs])
+        if not frac.any():
+            continue
+        ax.bar(x, frac, bottom=bottom, color="0.8" if k is None else cmap((k - 1) % 10),
+               label="not converged" if k is None else f"k = {k}", edgecolor="white")
+        bottom += frac
+    ax.set_xticks(x, [_short(g) for g in gs], fontsize=7)
+    ax.set_ylabel("fraction of seeds")
+    ax.set_ylim(0, 1)
+    ax.set_title("Winners (the instantiation each seed converged to)")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    save_figure(fig, path)
+    return path
+
+
+def success(gs: Sequence, path: Path) -> Path:
+    """Per group, each instantiation's pooled success rate with its Wilson 95 % interval."""
+    m = max(g.m for g in gs) or 1
+    fig = _figure(max(5.0, 0.5 * m * len(gs) / 2 + 3), 3.6)
+    ax = fig.add_subplot()
+    width = 0.8 / len(gs)
+    for i, g in enumerate(gs):
+        rate, lo, hi = [], [], []
+        for k in range(1, m + 1):
+            s, n = g.pooled([k])
+            r = s / n if n else np.nan
+            a, b = wilson(s, n)
+            rate.append(r), lo.append(max(0.0, r - a) if n else 0), hi.append(max(0.0, b - r) if n else 0)
+        xs = np.arange(1, m + 1) - 0.4 + width * (i + 0.5)
+        ax.bar(xs, rate, width, yerr=[lo, hi], capsize=2, label=_short(g).replace("\n", " / "))
+    ax.set_xticks(range(1, m + 1))
+    ax.set_xlabel("instantiation k")
+    ax.set_ylabel("success rate (pooled evaluations)")
+    ax.set_ylim(0, 1.05)
+    ax.set_title("Success rate per instantiation, Wilson 95 % intervals")
+    if len(gs) > 1:
+        ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    save_figure(fig, path)
+    return path
+
+
+def cycles(gs: Sequence, path: Path) -> Path:
+    """Cycles to convergence: a dot per converged run, a bar at each group's median."""
+    fig = _figure(max(4.0, 0.9 * len(gs) + 2), 3.6)
+    ax = fig.add_subplot()
+    rng = np.random.Generator(np.random.PCG64(0))       # horizontal jitter only, for visibility
+    for i, g in enumerate(gs):
+        c = np.array(g.cycles_to_convergence(), dtype=float)
+        if c.size:
+            ax.plot(i + rng.uniform(-0.15, 0.15, c.size), c, "o", ms=4, alpha=0.7, color="C0")
+            ax.plot([i - 0.3, i + 0.3], [np.median(c)] * 2, color="C3", lw=2)
+    ax.set_xticks(range(len(gs)), [_short(g) for g in gs], fontsize=7)
+    ax.set_ylabel("learning cycles to convergence")
+    ax.set_ylim(bottom=0)
+    ax.set_title("Cycles to convergence (dots: converged runs; red: median)")
+    save_figure(fig, path)
+    return path
+
+
+def against(gs: Sequence, key: str, path: Path, suitable_of: Callable) -> Path:
+    """Converged (and into-suitable) fraction against the one numeric grid key, per part and backend."""
+    fig = _figure(6.0, 3.6)
+    ax = fig.add_subplot()
+    lines: dict[tuple[str, str], list] = {}
+    for g in gs:
+        lines.setdefault((g.part, g.backend), []).append(g)
+    for (part, backend), mine in lines.items():
+        mine = sorted(mine, key=lambda g: dict(g.grid)[key])
+        xs = np.array([dict(g.grid)[key] for g in mine], dtype=float)
+        suit = suitable_of(part)
+        series = [("converged", lambda g: g.converged)]
+        if suit:
+            series.append((f"into {set(suit)}", lambda g, s=suit: g.into(s)))
+        for name, count in series:
+            p = np.array([count(g) / g.n for g in mine])
+            ci = np.array([wilson(count(g), g.n) for g in mine])
+            err = np.clip([p - ci[:, 0], ci[:, 1] - p], 0, None)
+            ax.errorbar(xs, p, yerr=err, marker="o", capsize=3,
+                        label=f"{part} / {backend}: {name}")
+    ax.set_xlabel(key)
+    ax.set_ylabel("fraction of seeds")
+    ax.set_ylim(0, 1.05)
+    ax.set_title(f"Against {key} (Wilson 95 % intervals)")
+    ax.legend(fontsize=7)
+    save_figure(fig, path)
+    return path

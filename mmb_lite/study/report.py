@@ -1,0 +1,325 @@
+"""``mmb-lite report DIR``: a study's report.md and figures, from its two tables only.
+
+For every group of runs (part x backend x grid values) the report gives
+
+* the converged fraction and, where a suitable set is known (the part's ``suitable``
+  or ``--suitable``), the fraction converging into it, each with its Wilson 95 % interval;
+* the winners' distribution (``{prefix}-winners.png``: stacked bars);
+* each instantiation's success rate pooled over all evaluations of all seeds, with
+  Wilson 95 % intervals (``{prefix}-success.png``);
+* cycles to convergence: median with its bootstrap 95 % interval, the range
+  (``{prefix}-cycles.png``: every converged run a dot);
+* with exactly one numeric grid key, the rates against that key (``{prefix}-vs-KEY.png``).
+
+A study file's ``[[study.claims]]`` are checked and tabulated per backend::
+
+    [[study.claims]]
+    text = "exp. 1 selects an instantiation that maximises I1"
+    part = "exp1"
+    kind = "into_suitable"        # or "converged", or "success_rate"
+    # of = "unsuitable"           # success_rate: "all", "suitable", "unsuitable" or [k, ...]
+    at_least = 0.9                # or at_most = 0.15
+
+A claim *holds* when the measured fraction meets its bound; its interval says how sure
+that is for the number of seeds run.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from collections import OrderedDict
+from pathlib import Path
+from typing import Any, Sequence
+
+from ..errors import ScenarioError
+from ..runlog import atomic_write
+from .stats import bootstrap_median, wilson
+from .tables import RUN_COLUMNS, read_table
+
+
+# --------------------------------------------------------------------------- numbers
+
+class Group:
+    """The runs of one part on one backend at one grid point."""
+
+    def __init__(self, part: str, backend: str, grid: tuple[tuple[str, Any], ...], rows: list[dict]):
+        self.part, self.backend, self.grid, self.rows = part, backend, grid, rows
+
+    @property
+    def label(self) -> str:
+        g = ", ".join(f"{k} = {v}" for k, v in self.grid)
+        return f"{self.part} / {self.backend}" + (f" / {g}" if g else "")
+
+    @property
+    def n(self) -> int:
+        return len(self.rows)
+
+    @property
+    def m(self) -> int:
+        return max([int(k[len("trials_k"):]) for r in self.rows for k, v in r.items()
+                    if k.startswith("trials_k") and v is not None] or [0])
+
+    def count(self, pred) -> int:
+        return sum(1 for r in self.rows if pred(r))
+
+    @property
+    def finished(self) -> int:
+        return self.count(lambda r: r["status"] == "finished")
+
+    @property
+    def converged(self) -> int:
+        return self.count(lambda r: r["status"] == "finished" and r["converged"])
+
+    def into(self, suitable: Sequence[int]) -> int:
+        return self.count(lambda r: r["status"] == "finished" and r["converged"] and r["winner"] in suitable)
+
+    def winners(self) -> dict[int | None, int]:
+        out: dict[int | None, int] = {}
+        for r in self.rows:
+            w = r["winner"] if r["status"] == "finished" and r["converged"] else None
+            out[w] = out.get(w, 0) + 1
+        return out
+
+    def pooled(self, ks: Sequence[int]) -> tuple[int, int]:
+        """(successes, trials) of the instantiations ``ks``, pooled over every run."""
+        s = sum(r.get(f"successes_k{k}") or 0 for r in self.rows for k in ks)
+        t = sum(r.get(f"trials_k{k}") or 0 for r in self.rows for k in ks)
+        return int(s), int(t)
+
+    def cycles_to_convergence(self) -> list[int]:
+        return [r["cycles"] for r in self.rows if r["status"] == "finished" and r["converged"]]
+
+    def median(self, column: str) -> float:
+        v = sorted(r[column] for r in self.rows if r.get(column) is not None)
+        if not v:
+            return math.nan
+        mid = len(v) // 2
+        return float(v[mid]) if len(v) % 2 else (v[mid - 1] + v[mid]) / 2
+
+
+def groups(results: list[dict], parts: Sequence[str], grid_keys: Sequence[str]) -> list[Group]:
+    """The runs grouped by part, backend and grid values, in the study's order."""
+    order = {p: i for i, p in enumerate(parts)}
+    by: "OrderedDict[tuple, list[dict]]" = OrderedDict()
+    for r in results:
+        grid = tuple((k, r.get(k)) for k in grid_keys if r.get(k) is not None)
+        by.setdefault((r["part"], r["backend"], grid), []).append(r)
+    keys = sorted(by, key=lambda k: (order.get(k[0], len(order)), k[0]))     # stable: keeps backend/grid order
+    return [Group(p, b, g, by[(p, b, g)]) for p, b, g in keys]
+
+
+def fmt_rate(s: int, n: int, digits: int = 2) -> str:
+    """``s/n = 0.90 [0.70, 0.97]`` (Wilson 95 %)."""
+    if n == 0:
+        return "–"
+    lo, hi = wilson(s, n)
+    return f"{s}/{n} = {s / n:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def claim_value(claim: dict, g: Group) -> tuple[int, int]:
+    """(count, of) that a claim's fraction is measured as, for one group."""
+    suitable = claim.get("suitable") or []
+    if claim["kind"] == "into_suitable":
+        return g.into(suitable), g.n
+    if claim["kind"] == "converged":
+        return g.converged, g.n
+    of = claim.get("of", "all")
+    m = g.m
+    ks = (list(range(1, m + 1)) if of == "all" else list(suitable) if of == "suitable"
+          else [k for k in range(1, m + 1) if k not in suitable] if of == "unsuitable" else list(of))
+    return g.pooled(ks)
+
+
+def holds(claim: dict, s: int, n: int) -> bool | None:
+    if n == 0:
+        return None
+    p = s / n
+    return p >= claim["at_least"] if "at_least" in claim else p <= claim["at_most"]
+
+
+# --------------------------------------------------------------------------- the report
+
+def write_report(studydir: str | Path, out: str | Path | None = None,
+                 suitable: Sequence[int] | None = None) -> tuple[Path, list[str]]:
+    """Write the report of the study in ``studydir``; returns its path and the claim lines."""
+    d = Path(studydir)
+    if not (d / "results.csv").is_file():
+        raise ScenarioError(str(d), "", "not a study directory (no results.csv; run mmb-lite sweep first)")
+    try:
+        meta = json.loads((d / "study.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        meta = {}
+    results = read_table(d / "results.csv")
+    if not results:
+        raise ScenarioError(str(d / "results.csv"), "", "no runs in the table yet")
+    out = Path(out) if out else d / "report.md"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    prefix = out.stem
+    parts_meta = {p["name"]: p for p in meta.get("parts", [])}
+    part_names = list(parts_meta) or list(dict.fromkeys(r["part"] for r in results))
+    grid_keys = meta.get("grid_keys") or [k for k in results[0] if k not in RUN_COLUMNS and k not in _RESULT_FIELDS
+                                          and not re.match(r"(successes|trials)_k\d+$", k)]
+    gs = groups(results, part_names, grid_keys)
+
+    def suitable_of(part: str):
+        if suitable is not None:
+            return list(suitable)
+        return (parts_meta.get(part) or {}).get("suitable")
+
+    lines: list[str] = []
+    claim_lines: list[str] = []
+    title = meta.get("title") or f"Study `{meta.get('study') or results[0]['study']}`"
+    lines.append(f"# {title}\n")
+    if meta.get("description"):
+        lines.append(meta["description"].strip() + "\n")
+    lines.append(_provenance(meta, results, d, out))
+
+    # claims ------------------------------------------------------------------
+    claims = [dict(c) for c in meta.get("claims", [])]
+    if claims:
+        backends = list(dict.fromkeys(g.backend for g in gs))
+        lines.append("## Claims\n")
+        lines.append("| claim | acceptance | " + " | ".join(f"`{b}`" for b in backends) + " |")
+        lines.append("|---|---|" + "---|" * len(backends))
+        for c in claims:
+            cells = []
+            for b in backends:
+                mine = [g for g in gs if g.part == c["part"] and g.backend == b]
+                if not mine:
+                    cells.append("–")
+                    continue
+                s = sum(claim_value(c, g)[0] for g in mine)
+                n = sum(claim_value(c, g)[1] for g in mine)
+                ok = holds(c, s, n)
+                verdict = "" if ok is None else (" **holds**" if ok else " **does not hold**")
+                cells.append(fmt_rate(s, n) + verdict)
+                claim_lines.append(f"{c['text']} [{b}]: {fmt_rate(s, n)}{verdict.replace('*', '')}")
+            bound = f"≥ {c['at_least']:g}" if "at_least" in c else f"≤ {c['at_most']:g}"
+            what = {"into_suitable": f"of seeds converge into {_set(c.get('suitable'))}",
+                    "converged": "of seeds converge",
+                    "success_rate": f"success rate of {_of(c)}, pooled evaluations"}[c["kind"]]
+            lines.append(f"| {c['text']} | {bound} {what} (part `{c['part']}`) | " + " | ".join(cells) + " |")
+        lines.append("")
+        lines.append("Fractions are `count/n = rate [Wilson 95 % interval]`; a claim holds when the rate meets "
+                     "its bound.\n")
+
+    if suitable is not None:
+        for g in gs:
+            s, n = g.into(suitable), g.n
+            claim_lines.append(f"{g.label}: converged into {_set(suitable)} in {fmt_rate(s, n)} of seeds")
+
+    # per part ----------------------------------------------------------------
+    for part in part_names:
+        pg = [g for g in gs if g.part == part]
+        if not pg:
+            continue
+        pm = parts_meta.get(part, {})
+        scen = pg[0].rows[0]["scenario"]
+        lines.append(f"## Part `{part}` — scenario `{scen}`\n")
+        if pm.get("description"):
+            lines.append(pm["description"].strip() + "\n")
+        if pm.get("sets"):
+            lines.append("Overrides in every run: " + ", ".join(f"`{s}`" for s in pm["sets"]) + ".\n")
+        suit = suitable_of(part)
+        gk = [k for k, _ in pg[0].grid]
+        head = ["backend", *[f"`{k}`" for k in gk], "seeds", "failed", "converged"]
+        if suit:
+            head.append(f"into {_set(suit)}")
+        head += ["winners", "cycles to convergence: median [95 %] (range)", "median sim time per run (s)",
+                 "median wall per run (s)"]
+        lines.append("| " + " | ".join(head) + " |")
+        lines.append("|" + "---|" * len(head))
+        for g in pg:
+            cyc = g.cycles_to_convergence()
+            med, lo, hi = bootstrap_median(cyc)
+            cyc_txt = f"{_num(med)} [{_num(lo)}, {_num(hi)}] ({min(cyc)}–{max(cyc)})" if cyc else "–"
+            w = g.winners()
+            wtxt = ", ".join(f"k{k}: {n}" for k, n in sorted(((k, n) for k, n in w.items() if k is not None)))
+            if None in w:
+                wtxt += (", " if wtxt else "") + f"none: {w[None]}"
+            row = [f"`{g.backend}`", *[str(v) for _, v in g.grid], str(g.n), str(g.n - g.finished),
+                   fmt_rate(g.converged, g.n)]
+            if suit:
+                row.append(fmt_rate(g.into(suit), g.n))
+            row += [wtxt, cyc_txt, _num(g.median("sim_time_s")), f"{g.median('wall_time_s'):.1f}"]
+            lines.append("| " + " | ".join(row) + " |")
+        lines.append("")
+        m = max(g.m for g in pg)
+        if m:
+            lines.append("Success rate of each instantiation, pooled over every evaluation of every seed "
+                         "(successes/evaluations = rate [Wilson 95 %]):\n")
+            head = ["backend", *[f"`{k}`" for k in gk], *[f"k = {k}" for k in range(1, m + 1)]]
+            lines.append("| " + " | ".join(head) + " |")
+            lines.append("|" + "---|" * len(head))
+            for g in pg:
+                rates = []
+                for k in range(1, m + 1):
+                    s, n = g.pooled([k])
+                    rates.append(fmt_rate(s, n))
+                lines.append("| " + " | ".join([f"`{g.backend}`", *[str(v) for _, v in g.grid], *rates]) + " |")
+            lines.append("")
+        failed = [r for g in pg for r in g.rows if r["status"] != "finished"]
+        for r in failed[:20]:
+            lines.append(f"* failed: `{r['cell']}` — {r.get('error') or 'no error recorded'}")
+        if failed:
+            lines.append("")
+
+    # figures -----------------------------------------------------------------
+    from . import figures
+
+    figs = figures.draw(gs, out.parent, prefix, suitable_of)
+    if figs:
+        lines.append("## Figures\n")
+        for title_, path in figs:
+            lines.append(f"![{title_}]({path.name})\n")
+    text = "\n".join(lines).rstrip("\n") + "\n"
+    atomic_write(out, text.encode("utf-8"))
+    return out, claim_lines
+
+
+_RESULT_FIELDS = {"status", "converged", "winner", "winner_alpha", "cycles", "sim_time_s", "wall_time_s",
+                  "run_dir", "error"}
+
+
+def _set(ks) -> str:
+    return "{" + ", ".join(str(k) for k in ks or []) + "}"
+
+
+def _of(c: dict) -> str:
+    of = c.get("of", "all")
+    if of == "all":
+        return "all instantiations"
+    if of == "suitable":
+        return f"k in {_set(c.get('suitable'))}"
+    if of == "unsuitable":
+        return f"k not in {_set(c.get('suitable'))}"
+    return f"k in {_set(of)}"
+
+
+def _num(v: float) -> str:
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "–"
+    return f"{v:.0f}" if abs(v - round(v)) < 1e-9 or abs(v) >= 100 else f"{v:.1f}"
+
+
+def _provenance(meta: dict, results: list[dict], d: Path, out: Path) -> str:
+    n = len(results)
+    failed = sum(r["status"] != "finished" for r in results)
+    walls = [r["wall_time_s"] for r in results if r.get("wall_time_s") is not None]
+    mach = meta.get("machine") or {}
+    cmd = meta.get("command") or f"mmb-lite sweep ... --out {d}"
+    default = out.resolve() == (d / "report.md").resolve()
+    txt = [f"Made by `{cmd}` then `mmb-lite report {d}" + ("" if default else f" --out {out}") + "`.",
+           f"{n} runs ({failed} failed); the runs' wall times sum to {sum(walls):.0f} s"
+           + (f", on {meta.get('engine')}" if meta.get("engine") else "")
+           + (f" ({mach.get('cpus')} cores, {mach.get('cpu')}; load average {mach.get('load_average')} at the start)"
+              if mach else "") + ".",
+           "Seeds are consecutive from the first, never chosen by outcome. Each run directory under "
+           f"`runs/` equals the `mmb-lite run` listed for it in `study.json`.\n"]
+    last = meta.get("last_sweep")
+    if last:
+        txt.insert(2, f"The last sweep took {last['wall_s']:.0f} s of wall time ({last['ran']} runs made, "
+                      f"{last['skipped']} already finished).")
+    return "\n".join(txt)
