@@ -32,7 +32,7 @@ from typing import Iterable, Iterator
 
 from ..errors import ScenarioError
 
-CONNECT_TIMEOUT_S = 10.0
+CONNECT_TIMEOUT_S = 8.0       # with start-up and validation, `--scheduler` fails within ~10 s
 
 
 def run_cell(task: dict) -> dict:

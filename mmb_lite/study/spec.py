@@ -253,7 +253,7 @@ class Study:
             for combo in product(*[vals for _, vals in part.grid]):
                 grid = tuple(zip(keys, combo))
                 overrides = part.sets + tuple(f"{k}={toml_value(v)}" for k, v in grid)
-                label = _cell_id(part.name, "*", "*", grid)
+                label = _first_cell(part, text, grid)
                 sc = _validated(lambda: loads(text, source=part.scenario, overrides=overrides, reg=reg), label)
                 base = sc.to_dict()
                 backends = part.backends if part.backends is not None else (
@@ -280,6 +280,17 @@ def resolved_scenario(d: Mapping[str, Any], seed: int, backend: str) -> dict[str
     out = dict(d)
     out["scenario"] = {**d["scenario"], "seed": int(seed), "backend": backend}
     return tomllib.loads(tomli_w.dumps(out))          # as a run directory's scenario.toml reads back
+
+
+def _first_cell(part: Part, text: str, grid) -> str:
+    """The id of a grid point's first cell, before its scenario is known to load."""
+    try:
+        meta = tomllib.loads(text).get("scenario", {})
+    except tomllib.TOMLDecodeError:
+        meta = {}
+    backends = part.backends or tuple(part.seeds_by_backend) or (meta.get("backend", "*"),)
+    seeds = part.seeds_by_backend.get(backends[0], part.seeds) or (meta.get("seed", "*"),)
+    return _cell_id(part.name, backends[0], seeds[0], grid)
 
 
 def _validated(fn, cell_label: str):

@@ -1,0 +1,301 @@
+"""Studies: `mmb-lite sweep` and `mmb-lite report` on tiny scenarios (2 epochs, 2-3 cycles).
+
+* a cell is exactly the `mmb-lite run` it names (events.jsonl compared), grid cells too;
+* results.csv / cycles.csv: a row per run / per cycle, consistent with each other;
+* resuming skips finished runs with the same resolved scenario and re-runs the others;
+* bad input (a cell, seeds, --scheduler without Dask, an unreachable scheduler) is exit 2
+  before anything is written; a failing run is recorded and the others go on (exit 1);
+* a real 2-worker Dask LocalCluster gives the local pool's results;
+* Wilson intervals and the report's claims on a table with known numbers.
+"""
+
+import csv
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from importlib import metadata
+
+import pytest
+
+from mmb_lite import cli, plugins
+from mmb_lite.errors import ScenarioError
+from mmb_lite.runlog import read_events, strip_wall_times
+from mmb_lite.study import load_study, parse_grid, parse_seeds, study_from_scenario, sweep
+from mmb_lite.study.stats import bootstrap_median, bootstrap_median_difference, wilson
+
+from conftest import ROOT
+
+TINY = ["protocol.epochs=2", "protocol.max_cycles=2"]
+
+
+def _sets(*extra):
+    return [a for ov in (*TINY, *extra) for a in ("--set", ov)]
+
+
+def _csv(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _without_wall(rows):
+    return [{k: v for k, v in r.items() if not k.startswith("wall")} for r in rows]
+
+
+@pytest.fixture(scope="module")
+def pool_study(tmp_path_factory):
+    """Seeds 1-3 x protocol.epochs in {2, 3} on the local pool, one process (runs share it)."""
+    out = tmp_path_factory.mktemp("sweep") / "study"
+    args = ["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "1-3", "--grid", "protocol.epochs=2,3",
+            "--set", "protocol.max_cycles=2", "--out", str(out), "--jobs", "1", "--quiet"]
+    assert cli.main(args) == 0
+    return out
+
+
+def test_a_cell_is_exactly_the_run_it_names(pool_study, tmp_path):
+    # seed 3 ran last in its worker process, after other runs: no state leaks between runs
+    for epochs in (2, 3):
+        run = tmp_path / f"run{epochs}"
+        assert cli.main(["run", str(ROOT / "scenarios/paper_exp1.toml"), "--seed", "3", "--out", str(run),
+                         "--quiet", "--set", "protocol.max_cycles=2", "--set", f"protocol.epochs={epochs}"]) == 0
+        cell = pool_study / "runs" / f"paper_exp1-planar-3-protocol.epochs={epochs}"
+        assert strip_wall_times(read_events(cell)) == strip_wall_times(read_events(run))
+        assert (cell / "scenario.toml").read_text() == (run / "scenario.toml").read_text()
+    study = json.loads((pool_study / "study.json").read_text())
+    cmds = [c["command"] for c in study["cells"]]
+    assert any(c.endswith("--seed 3 --set 'protocol.max_cycles=2' --set 'protocol.epochs=3'") for c in cmds)
+
+
+def test_results_and_cycles_tables_are_tidy_and_agree(pool_study):
+    results = _csv(pool_study / "results.csv")
+    cycles = _csv(pool_study / "cycles.csv")
+    assert len(results) == 6
+    for col in ("study", "scenario", "backend", "seed", "protocol.epochs", "status", "converged", "winner",
+                "winner_alpha", "cycles", "successes_k1", "trials_k8", "sim_time_s", "wall_time_s", "run_dir"):
+        assert col in results[0]
+    assert {(r["seed"], r["protocol.epochs"]) for r in results} == {(s, e) for s in "123" for e in "23"}
+    assert all(r["status"] == "finished" for r in results)
+    assert len(cycles) == sum(int(r["cycles"]) for r in results) == 12
+    for r in results:
+        mine = [c for c in cycles if c["cell"] == r["cell"]]
+        for k in range(1, 9):
+            assert int(r[f"trials_k{k}"]) == sum(c["k"] == str(k) for c in mine)
+            assert int(r[f"successes_k{k}"]) == sum(c["k"] == str(k) and c["success"] == "True" for c in mine)
+        summary = json.loads((pool_study / r["run_dir"] / "summary.json").read_text())
+        assert float(r["sim_time_s"]) == summary["sim_time_s"]
+        assert abs(sum(float(mine[-1][f"p_k{k}"]) for k in range(1, 9)) - 1) < 1e-9
+
+
+def test_resume_skips_finished_runs_and_reruns_the_others(tmp_path):
+    out = tmp_path / "s"
+    study = study_from_scenario(ROOT / "scenarios/paper_exp1.toml", (1, 2, 3), sets=TINY)
+    first = sweep(study, out, jobs=2, quiet=True)
+    assert (first.ran, first.skipped, first.failed) == (3, 0, [])
+    table = _without_wall(_csv(out / "results.csv"))
+    again = sweep(study, out, jobs=2, quiet=True)
+    assert (again.ran, again.skipped) == (0, 3)
+    # a run killed half-way (no finished summary) and a run of another scenario are re-run
+    s2 = out / "runs" / "paper_exp1-planar-2" / "summary.json"
+    s2.write_text(s2.read_text().replace('"finished": true', '"finished": false'))
+    sc3 = out / "runs" / "paper_exp1-planar-3" / "scenario.toml"
+    sc3.write_text(sc3.read_text().replace("t_max_s = 25.0", "t_max_s = 24.0"))
+    third = sweep(study, out, jobs=2, quiet=True)
+    assert (third.ran, third.skipped) == (2, 1)
+    assert _without_wall(_csv(out / "results.csv")) == table
+    # another study may not take over the directory
+    other = study_from_scenario(ROOT / "scenarios/paper_exp2.toml", (1,), sets=TINY)
+    with pytest.raises(ScenarioError, match="holds the study 'paper_exp1'"):
+        sweep(other, out, quiet=True)
+
+
+@pytest.mark.slow
+def test_driver_killed_loses_at_most_the_runs_in_flight(tmp_path):
+    out = tmp_path / "k"
+    cmd = [sys.executable, "-m", "mmb_lite", "sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "1-6",
+           "--out", str(out), "--jobs", "2", "--quiet", *_sets("protocol.epochs=4")]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not any(
+            '"finished": true' in p.read_text() for p in out.glob("runs/*/summary.json")):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    time.sleep(1.5)                                  # the workers notice the driver is gone
+    finished = sum('"finished": true' in p.read_text() for p in out.glob("runs/*/summary.json"))
+    assert 1 <= finished < 6
+    study = study_from_scenario(ROOT / "scenarios/paper_exp1.toml", parse_seeds("1-6"),
+                                sets=[*TINY, "protocol.epochs=4"])
+    done = sweep(study, out, jobs=2, quiet=True)
+    assert done.skipped == finished and done.ran == 6 - finished and not done.failed
+    assert all(r["status"] == "finished" for r in _csv(out / "results.csv"))
+
+
+def test_a_bad_cell_is_exit_2_naming_it_before_anything_is_written(tmp_path, capsys):
+    out = tmp_path / "bad"
+    code = cli.main(["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "1-2", "--grid",
+                     "protocol.epochs=2,-1", "--out", str(out), "--quiet", *_sets()])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1
+    assert err[0].startswith("error: cell paper_exp1-planar-1-protocol.epochs=-1:") and "protocol.epochs" in err[0]
+    assert not out.exists()
+    for bad in (["--seeds", "3-1"], ["--seeds", "x"], ["--grid", "protocol.epochs"], ["--backend", "nosuch"],
+                ["--jobs", "0"]):
+        code = cli.main(["sweep", str(ROOT / "scenarios/paper_exp1.toml"), *bad, "--out", str(out), "--quiet"])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 2 and len(err) == 1 and err[0].startswith("error: "), (bad, err)
+    assert not out.exists()
+
+
+def test_scheduler_without_dask_names_the_extra(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)           # import distributed -> ImportError
+    code = cli.main(["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--scheduler", "local",
+                     "--out", str(tmp_path / "x"), "--quiet", *_sets()])
+    err = capsys.readouterr().err
+    assert code == 2 and "mmb-lite[cluster]" in err and err.count("\n") == 1
+    assert not (tmp_path / "x").exists()
+
+
+def test_unreachable_scheduler_is_bad_input_within_its_timeout():
+    pytest.importorskip("distributed")
+    from mmb_lite.study.engines import DaskCluster
+
+    t = time.perf_counter()
+    with pytest.raises(ScenarioError, match="cannot reach a Dask scheduler at tcp://127.0.0.1:1"):
+        with DaskCluster("tcp://127.0.0.1:1", timeout=1.0):
+            pass
+    assert time.perf_counter() - t < 8
+
+
+def test_a_failed_run_is_recorded_and_the_others_go_on(tmp_path, monkeypatch, capsys):
+    installed = [ep for g in plugins.GROUPS for ep in metadata.entry_points(group=f"mmb_lite.{g}")]
+    fake = metadata.EntryPoint(name="nanbot", value="nan_backend:NaNBackend", group="mmb_lite.backends")
+    monkeypatch.setattr(plugins, "_default", plugins.Registry(installed + [fake]))   # inherited by fork
+    out = tmp_path / "f"
+    code = cli.main(["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "1", "--backend", "nanbot,planar",
+                     "--out", str(out), "--jobs", "2", "--quiet", *_sets("protocol.max_cycles=3")])
+    assert code == 1
+    rows = {r["backend"]: r for r in _csv(out / "results.csv")}
+    assert rows["planar"]["status"] == "finished"
+    assert rows["nanbot"]["status"] == "failed" and "SimulationError" in rows["nanbot"]["error"]
+    assert "non-finite" in (out / "runs" / "paper_exp1-nanbot-1" / "error.txt").read_text()
+    assert "failed: paper_exp1-nanbot-1" in capsys.readouterr().err
+
+
+def test_a_local_dask_cluster_gives_the_pools_results(pool_study, tmp_path):
+    pytest.importorskip("distributed")
+    out = tmp_path / "dask"
+    args = ["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "1-3", "--grid", "protocol.epochs=2,3",
+            "--set", "protocol.max_cycles=2", "--out", str(out), "--scheduler", "local", "--jobs", "2", "--quiet"]
+    assert cli.main(args) == 0
+    for table in ("results.csv", "cycles.csv"):
+        assert _without_wall(_csv(out / table)) == _without_wall(_csv(pool_study / table))
+    hosts = json.loads((out / "study.json").read_text())["engine"]
+    assert "local Dask cluster (2 workers)" in hosts
+
+
+# --------------------------------------------------------------------------- specs
+
+def test_seed_specs_and_grid_values():
+    assert parse_seeds("1-3,7") == (1, 2, 3, 7)
+    assert parse_seeds("4,1,4") == (1, 4)
+    assert parse_seeds([2, 1]) == (1, 2)
+    for bad in ("", "0-", "-1", "1..3", "a", True, [1.5]):
+        with pytest.raises(ScenarioError):
+            parse_seeds(bad)
+    assert parse_grid("protocol.d_threshold_m=0.5,1,1.5") == ("protocol.d_threshold_m", (0.5, 1, 1.5))
+    assert parse_grid("learner.plugin=lrp,lri") == ("learner.plugin", ("lrp", "lri"))
+    assert parse_grid('learner={plugin="lri", beta=0.5},{plugin="lrp"}')[1][0] == {"plugin": "lri", "beta": 0.5}
+    assert parse_grid("world.target=[1, 0],[2, 0]")[1] == ([1, 0], [2, 0])
+    with pytest.raises(ScenarioError, match="twice"):
+        parse_grid("protocol.epochs=2,2")
+
+
+def test_a_grid_value_reaches_the_run_as_its_override(tmp_path):
+    study = study_from_scenario(ROOT / "scenarios/paper_exp1.toml", (1,), sets=TINY,
+                                grid=[parse_grid('learner={plugin="lri", beta=0.4},{plugin="pursuit"}')])
+    cells = study.cells()
+    assert [c.resolved["learner"]["plugin"] for c in cells] == ["lri", "pursuit"]
+    assert cells[0].resolved["learner"]["beta"] == 0.4
+    assert len({c.id for c in cells}) == 2
+
+
+def test_the_reproduction_study_file(tmp_path):
+    study = load_study(ROOT / "studies/reproduction.toml")
+    cells = study.cells()
+    count = {}
+    for c in cells:
+        count[(c.part, c.backend)] = count.get((c.part, c.backend), 0) + 1
+    assert count == {("exp1", "planar"): 20, ("exp1", "dart"): 3, ("exp1_learning_off", "planar"): 20,
+                     ("exp2", "planar"): 20, ("exp2", "dart"): 3}
+    planar = study.with_options(backends=["planar"], seeds=(1, 2))
+    assert {(c.part, c.backend) for c in planar.cells()} == {("exp1", "planar"), ("exp1_learning_off", "planar"),
+                                                             ("exp2", "planar")}
+    off = [c for c in cells if c.part == "exp1_learning_off"][0]
+    assert off.resolved["behavior"]["learning_rate"] == 0.0 and off.resolved["protocol"]["max_cycles"] == 10
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[study]\nscenario = "../x.toml"\nseedz = "1-2"\n')
+    with pytest.raises(ScenarioError, match=r"bad.toml: study.seedz: unknown key"):
+        load_study(bad)
+
+
+# --------------------------------------------------------------------------- statistics and the report
+
+def test_wilson_interval_against_known_values():
+    lo, hi = wilson(20, 20)
+    assert lo == pytest.approx(0.8389, abs=1e-4) and hi == 1.0
+    assert wilson(5, 10) == pytest.approx((0.2366, 0.7634), abs=1e-4)
+    assert wilson(0, 10) == pytest.approx((0.0, 0.2775), abs=1e-4)
+    assert all(math.isnan(v) for v in wilson(0, 0))
+    for s in range(0, 31):                          # every interval contains its rate, inside [0, 1]
+        a, b = wilson(s, 30)
+        assert 0 <= a <= s / 30 <= b <= 1
+
+
+def test_bootstrap_intervals_are_seeded_and_cover_the_median():
+    x = [4, 5, 9, 12, 17, 18, 22, 30, 41, 65]
+    med, lo, hi = bootstrap_median(x)
+    assert med == 17.5 and lo <= med <= hi and (lo, hi) == bootstrap_median(x)[1:]
+    d, dlo, dhi = bootstrap_median_difference([v + 10 for v in x], x)
+    assert d == 10 and dlo <= 10 <= dhi
+
+
+def test_report_on_a_table_with_known_numbers(tmp_path):
+    """10 seeds: 9 converge (8 into {2, 5, 6}); k = 1 succeeds 1 of 20 times."""
+    d = tmp_path / "study"
+    d.mkdir()
+    cols = ["study", "part", "cell", "scenario", "backend", "seed", "protocol.d_threshold_m", "status", "converged",
+            "winner", "winner_alpha", "cycles", "successes_k1", "successes_k2", "trials_k1", "trials_k2",
+            "sim_time_s", "wall_time_s", "run_dir", "error"]
+    rows = []
+    for seed in range(1, 11):
+        winner = {1: "", 2: 1}.get(seed, 2)
+        rows.append(["s", "exp1", f"c{seed}", "paper_exp1", "planar", seed, 1.0, "finished", winner != "",
+                     winner, "", 10 + seed, 1 if seed == 1 else 0, 4, 2, 5, 100.0, 1.0, f"runs/c{seed}", ""])
+    with open(d / "results.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(cols)
+        w.writerows(rows)
+    claims = [{"text": "into", "part": "exp1", "kind": "into_suitable", "suitable": [2, 5, 6], "at_least": 0.9, "of": "all"},
+              {"text": "k1 fails", "part": "exp1", "kind": "success_rate", "of": [1], "suitable": None, "at_most": 0.15}]
+    (d / "study.json").write_text(json.dumps({"study": "s", "grid_keys": ["protocol.d_threshold_m"], "claims": claims,
+                                              "parts": [{"name": "exp1", "suitable": [2, 5, 6]}]}))
+    path, lines = cli_report(d, "--suitable", "2,5,6")
+    text = path.read_text()
+    assert "| into | ≥ 0.9 of seeds converge into {2, 5, 6} (part `exp1`) | 8/10 = 0.80 [0.49, 0.94] **does not hold** |" in text
+    assert "1/20 = 0.05 [0.01, 0.24] **holds**" in text
+    assert "k1: 1, k2: 8, none: 1" in text
+    assert "| `planar` | 1.0 | 10 | 0 | 9/10 = 0.90 [0.60, 0.98] | 8/10 = 0.80 [0.49, 0.94] |" in text
+    assert any("converged into {2, 5, 6} in 8/10" in ln for ln in lines)
+    assert {p.name for p in d.glob("*.png")} == {"report-winners.png", "report-success.png", "report-cycles.png",
+                                                  "report-vs-protocol_d_threshold_m.png"}
+
+
+def cli_report(d, *extra):
+    from mmb_lite.study.report import write_report
+
+    assert cli.main(["report", str(d), *extra]) == 0
+    suitable = parse_seeds(extra[1]) if extra else None
+    return write_report(d, suitable=suitable)
