@@ -273,7 +273,7 @@ def cmd_sweep(args) -> int:
             raise ScenarioError("--part", "", "parts belong to study files; this is a scenario file")
         study = study_from_scenario(args.target, seeds, grid, backends, args.overrides, args.name)
     done = sweep(study, args.out, jobs=args.jobs, scheduler=args.scheduler, quiet=args.quiet,
-                 argv=["mmb-lite", "sweep", *sys.argv[2:]] if sys.argv[1:2] == ["sweep"] else None)
+                 argv=_sweep_command(args))
     finished = done.cells - len(done.failed)
     print(f"{done.cells} runs on {done.engine}: {finished} finished ({done.skipped} already were), "
           f"{len(done.failed)} failed; {done.wall_s:.1f} s")
@@ -281,6 +281,24 @@ def cmd_sweep(args) -> int:
         print(f"  failed: {cid} (see {done.out / 'runs' / cid})", file=sys.stderr)
     print(f"tables: {done.results} {done.cycles}")
     return 1 if done.failed else 0
+
+
+def _sweep_command(args) -> list[str]:
+    """The sweep as a command line (recorded in study.json and quoted by the report)."""
+    import shlex
+
+    cmd = ["mmb-lite", "sweep", args.target]
+    for flag, value in (("--seeds", args.seeds), ("--backend", args.backend), ("--part", args.part),
+                        ("--name", args.name)):
+        if value is not None:
+            cmd += [flag, value]
+    cmd += [a for g in args.grid for a in ("--grid", g)] + [a for o in args.overrides for a in ("--set", o)]
+    cmd += ["--out", args.out]
+    if args.jobs is not None:
+        cmd += ["--jobs", str(args.jobs)]
+    if args.scheduler is not None:
+        cmd += ["--scheduler", args.scheduler]
+    return [shlex.quote(c) for c in cmd]
 
 
 def cmd_report(args) -> int:

@@ -1,5 +1,6 @@
 """Reduced reproductions of the paper's claims: the full protocol, a few seeds (the
-20-seed tables are written by benchmarks/reproduce.py into docs/reproduction.md).
+20-seed tables are the study studies/reproduction.toml: `mmb-lite sweep` then
+`mmb-lite report ... --out docs/reproduction.md`).
 
 * Experiment 1: runs converge into {2, 5, 6} (at least 5 of 6 within the 100-cycle cap,
   every converged one suitable); the other instantiations succeed in at most
