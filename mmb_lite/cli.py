@@ -239,7 +239,8 @@ def _add_study_parsers(sub) -> None:
     s.add_argument("--out", required=True, help="the study directory (on a cluster: a shared file system)")
     s.add_argument("--jobs", type=int, help="worker processes (default: every core; with --scheduler local: workers)")
     s.add_argument("--scheduler", metavar="ADDRESS",
-                   help="run on a Dask cluster: a scheduler address (tcp://host:8786) or 'local' (needs [cluster])")
+                   help="run on a Dask cluster: a scheduler address (tcp://host:8786), a scheduler file (.json) "
+                        "or 'local' (needs the [cluster] extra)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
 
     r = sub.add_parser("report", help="write a study's report.md and figures from its tables",
@@ -247,7 +248,7 @@ def _add_study_parsers(sub) -> None:
                                    "winners, success rates with Wilson 95%% intervals, cycles to convergence.")
     r.add_argument("studydir", help="a directory written by mmb-lite sweep")
     r.add_argument("--out", help="the report file (default STUDYDIR/report.md; figures beside it)")
-    r.add_argument("--suitable", metavar="K1,K2",
+    r.add_argument("--suitable", "--claims", dest="suitable", metavar="K1,K2",
                    help="check a claim: the fraction of seeds converging into these instantiations")
 
 
@@ -307,9 +308,12 @@ def cmd_report(args) -> int:
 
     suitable = None
     if args.suitable is not None:
-        suitable = parse_seeds(args.suitable, "--suitable")
+        try:
+            suitable = parse_seeds(args.suitable, "--suitable")
+        except ScenarioError:
+            suitable = (0,)
         if 0 in suitable:
-            raise ScenarioError("--suitable", "", "expected instantiation numbers k >= 1")
+            raise ScenarioError("--suitable", "", f"expected instantiation numbers like 2,5,6 (k >= 1), got {args.suitable!r}")
     path, claims = write_report(args.studydir, out=args.out, suitable=suitable)
     for line in claims:
         print(line)

@@ -233,6 +233,8 @@ def test_the_reproduction_study_file(tmp_path):
     planar = study.with_options(backends=["planar"], seeds=(1, 2))
     assert {(c.part, c.backend) for c in planar.cells()} == {("exp1", "planar"), ("exp1_learning_off", "planar"),
                                                              ("exp2", "planar")}
+    reduced = {(c.part, c.backend, c.seed) for c in study.with_options(seeds=(1, 2)).cells()}
+    assert reduced == {(p, b, s) for p, b in count for s in (1, 2)}
     off = [c for c in cells if c.part == "exp1_learning_off"][0]
     assert off.resolved["behavior"]["learning_rate"] == 0.0 and off.resolved["protocol"]["max_cycles"] == 10
     bad = tmp_path / "bad.toml"
@@ -299,3 +301,30 @@ def cli_report(d, *extra):
     assert cli.main(["report", str(d), *extra]) == 0
     suitable = parse_seeds(extra[1]) if extra else None
     return write_report(d, suitable=suitable)
+
+
+def test_a_reduced_reproduction_end_to_end(tmp_path, capsys):
+    """The reproduction study, one planar seed and a few short cycles, into a report shaped
+    like docs/reproduction.md: the claims table, then one section per part."""
+    out = tmp_path / "repro"
+    assert cli.main(["sweep", str(ROOT / "studies/reproduction.toml"), "--backend", "planar", "--seeds", "1",
+                     "--out", str(out), "--quiet", *_sets("protocol.max_cycles=3")]) == 0
+    results = _csv(out / "results.csv")
+    assert sorted(r["part"] for r in results) == ["exp1", "exp1_learning_off", "exp2"]
+    off = next(r for r in results if r["part"] == "exp1_learning_off")
+    assert int(off["cycles"]) == 3          # --set comes after the part's own max_cycles = 10
+    report = tmp_path / "reproduction.md"
+    assert cli.main(["report", str(out), "--out", str(report)]) == 0
+    text = report.read_text()
+    assert text.startswith("# Reproduction of the paper's experiments\n")
+    sections = [ln for ln in text.splitlines() if ln.startswith("## ")]
+    assert sections == ["## Claims", "## Part `exp1` — scenario `paper_exp1`",
+                        "## Part `exp1_learning_off` — scenario `paper_exp1`",
+                        "## Part `exp2` — scenario `paper_exp2`", "## Figures"]
+    claims = [ln for ln in text.splitlines() if ln.startswith("| ") and ("**holds**" in ln or "**does not hold**" in ln)]
+    assert len(claims) == 4
+    # the claim's numbers are those of the table: the learning-off control's pooled evaluations
+    s = sum(int(off[f"successes_k{k}"]) for k in range(1, 9))
+    assert f"| {s}/3 = " in next(ln for ln in claims if "untrained map" in ln)
+    assert (tmp_path / "reproduction-winners.png").is_file()
+    assert "wrote" in capsys.readouterr().out

@@ -32,7 +32,7 @@ from typing import Iterable, Iterator
 
 from ..errors import ScenarioError
 
-CONNECT_TIMEOUT_S = 8.0       # with start-up and validation, `--scheduler` fails within ~10 s
+CONNECT_TIMEOUT_S = 6.0       # with start-up and validation, `--scheduler` fails within ~10 s
 
 
 def run_cell(task: dict) -> dict:
@@ -146,7 +146,8 @@ def _distributed():
 
 class DaskCluster:
     """Runs on a Dask distributed cluster: ``address`` of a running scheduler
-    (``tcp://host:8786``, or a ``dask-jobqueue`` cluster's ``scheduler_address``), or
+    (``tcp://host:8786``, or a ``dask-jobqueue`` cluster's ``scheduler_address``), the
+    path of a scheduler file (``dask scheduler --scheduler-file PATH.json``), or
     ``"local"`` for a ``LocalCluster`` of ``jobs`` single-threaded worker processes on
     loopback. Dask reschedules the run of a worker that dies."""
 
@@ -167,8 +168,12 @@ class DaskCluster:
                                                     silence_logs=logging.ERROR)
             self.client = distributed.Client(self.cluster)
         else:
+            where = ({"scheduler_file": self.address} if self.address.endswith(".json")
+                     else {"address": self.address})
+            if "scheduler_file" in where and not Path(self.address).is_file():
+                raise ScenarioError("--scheduler", "", f"no such scheduler file {self.address}")
             try:
-                self.client = distributed.Client(self.address, timeout=f"{self.timeout}s")
+                self.client = distributed.Client(**where, timeout=f"{self.timeout}s")
             except (OSError, TimeoutError, ValueError) as exc:
                 raise ScenarioError("--scheduler", "", f"cannot reach a Dask scheduler at {self.address} "
                                     f"within {self.timeout:.0f} s ({type(exc).__name__}: {exc})") from None

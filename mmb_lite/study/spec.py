@@ -211,8 +211,9 @@ class Study:
             chosen = [p for p in chosen if p.name in parts]
         out = []
         for p in chosen:
-            if seeds is not None:
-                p = replace(p, seeds=seeds, seeds_by_backend={})
+            if seeds is not None:           # the same seeds on each of the part's backends
+                p = replace(p, seeds=seeds, seeds_by_backend={},
+                            backends=p.backends or tuple(p.seeds_by_backend) or None)
             if backends is not None:
                 have = p.backends or tuple(p.seeds_by_backend) or None
                 keep = tuple(backends) if have is None else tuple(b for b in backends if b in have)
