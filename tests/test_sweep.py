@@ -66,7 +66,7 @@ def test_a_cell_is_exactly_the_run_it_names(pool_study, tmp_path):
         assert (cell / "scenario.toml").read_text() == (run / "scenario.toml").read_text()
     study = json.loads((pool_study / "study.json").read_text())
     cmds = [c["command"] for c in study["cells"]]
-    assert any(c.endswith("--seed 3 --set 'protocol.max_cycles=2' --set 'protocol.epochs=3'") for c in cmds)
+    assert any(c.endswith("--seed 3 --set protocol.max_cycles=2 --set protocol.epochs=3") for c in cmds)
 
 
 def test_results_and_cycles_tables_are_tidy_and_agree(pool_study):

@@ -31,6 +31,7 @@ import hashlib
 import math
 import os
 import re
+import shlex
 import tomllib
 from dataclasses import dataclass, field, replace
 from itertools import product
@@ -152,8 +153,8 @@ class Cell:
 
     def command(self) -> str:
         """The ``mmb-lite run`` command this cell equals."""
-        sets = "".join(f" --set '{o}'" for o in self.overrides)
-        return f"mmb-lite run {self.source} --backend {self.backend} --seed {self.seed}{sets}"
+        sets = "".join(f" --set {shlex.quote(o)}" for o in self.overrides)
+        return f"mmb-lite run {shlex.quote(self.source)} --backend {self.backend} --seed {self.seed}{sets}"
 
     def task(self, out: str | Path) -> dict:
         """What a worker needs to run the cell (plain data; no scenario object crosses)."""
