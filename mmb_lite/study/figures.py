@@ -92,7 +92,7 @@ def success(gs: Sequence, path: Path) -> Path:
 
 def cycles(gs: Sequence, path: Path) -> Path:
     """Cycles to convergence: a dot per converged run, a bar at each group's median."""
-    fig = _figure(max(4.0, 0.9 * len(gs) + 2), 3.6)
+    fig = _figure(max(5.5, 0.9 * len(gs) + 3), 3.6)
     ax = fig.add_subplot()
     rng = np.random.Generator(np.random.PCG64(0))       # horizontal jitter only, for visibility
     for i, g in enumerate(gs):
@@ -103,35 +103,65 @@ def cycles(gs: Sequence, path: Path) -> Path:
     ax.set_xticks(range(len(gs)), [_short(g) for g in gs], fontsize=7)
     ax.set_ylabel("learning cycles to convergence")
     ax.set_ylim(bottom=0)
-    ax.set_title("Cycles to convergence (dots: converged runs; red: median)")
+    ax.set_title("Cycles to convergence (dots: runs; red: median)")
     save_figure(fig, path)
     return path
 
 
 def against(gs: Sequence, key: str, path: Path, suitable_of: Callable) -> Path:
-    """Converged (and into-suitable) fraction against the one numeric grid key, per part and backend."""
-    fig = _figure(6.0, 3.6)
-    ax = fig.add_subplot()
+    """Against the one numeric grid key, per part and backend: the converged and into-suitable
+    fractions (top), and each instantiation's pooled success rate (one panel per part and
+    backend), all with Wilson 95 % intervals."""
+    import matplotlib
+
     lines: dict[tuple[str, str], list] = {}
     for g in gs:
         lines.setdefault((g.part, g.backend), []).append(g)
+    shown = list(lines.items())[:4]
+    fig = _figure(6.5, 3.2 * (1 + len(shown)))
+    axes = fig.subplots(1 + len(shown), 1, squeeze=False)[:, 0]
+    ax = axes[0]
+    span = np.ptp([float(dict(g.grid)[key]) for g in gs]) or 1.0
+    dodge = 0.01 * span
+    i = 0
     for (part, backend), mine in lines.items():
         mine = sorted(mine, key=lambda g: dict(g.grid)[key])
         xs = np.array([dict(g.grid)[key] for g in mine], dtype=float)
         suit = suitable_of(part)
-        series = [("converged", lambda g: g.converged)]
+        series = [("converged", lambda g: g.converged, "--")]
         if suit:
-            series.append((f"into {set(suit)}", lambda g, s=suit: g.into(s)))
-        for name, count in series:
+            series.append((f"into {{{', '.join(map(str, suit))}}}", lambda g, s=suit: g.into(s), "-"))
+        for name, count, style in series:
             p = np.array([count(g) / g.n for g in mine])
             ci = np.array([wilson(count(g), g.n) for g in mine])
             err = np.clip([p - ci[:, 0], ci[:, 1] - p], 0, None)
-            ax.errorbar(xs, p, yerr=err, marker="o", capsize=3,
+            ax.errorbar(xs + dodge * (i - 0.5), p, yerr=err, marker="o", capsize=3, linestyle=style,
                         label=f"{part} / {backend}: {name}")
+            i += 1
     ax.set_xlabel(key)
     ax.set_ylabel("fraction of seeds")
     ax.set_ylim(0, 1.05)
     ax.set_title(f"Against {key} (Wilson 95 % intervals)")
     ax.legend(fontsize=7)
+    cmap = matplotlib.colormaps["tab10"]
+    for ax, ((part, backend), mine) in zip(axes[1:], shown):
+        mine = sorted(mine, key=lambda g: dict(g.grid)[key])
+        xs = np.array([dict(g.grid)[key] for g in mine], dtype=float)
+        m = max(g.m for g in mine)
+        for k in range(1, m + 1):
+            sn = [g.pooled([k]) for g in mine]
+            ok = [n > 0 for _, n in sn]
+            if not any(ok):
+                continue
+            p = np.array([s / n if n else np.nan for s, n in sn])
+            ci = np.array([wilson(s, n) if n else (np.nan, np.nan) for s, n in sn])
+            err = np.nan_to_num(np.clip([p - ci[:, 0], ci[:, 1] - p], 0, None))
+            ax.errorbar(xs + dodge * (k - (m + 1) / 2), p, yerr=err, marker="o", ms=3, capsize=2,
+                        color=cmap((k - 1) % 10), label=f"k = {k}")
+        ax.set_xlabel(key)
+        ax.set_ylabel("success rate (pooled)")
+        ax.set_ylim(0, 1.05)
+        ax.set_title(f"{part} / {backend}: success rate per instantiation", fontsize=9)
+        ax.legend(fontsize=6, ncol=4)
     save_figure(fig, path)
     return path
