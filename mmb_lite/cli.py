@@ -268,6 +268,10 @@ def cmd_sweep(args) -> int:
         if args.name:
             from dataclasses import replace
 
+            from .study.spec import _NAME
+
+            if not _NAME.match(args.name):
+                raise ScenarioError("--name", "", f"expected a name of letters, digits, '_', '.', '-', got {args.name!r}")
             study = replace(study, name=args.name)
     else:
         if args.part:

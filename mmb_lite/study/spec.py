@@ -337,8 +337,9 @@ def study_from_scenario(scenario: str | Path, seeds: tuple[int, ...] | None = No
     """The study of one scenario file, as the command line describes it."""
     from ..scenario import load
 
-    sc = load(scenario, overrides=list(sets))
-    label = name or sc.name
+    label = name or load(scenario).name      # the overrides are checked per cell, by Study.cells
+    if not _NAME.match(label):
+        raise ScenarioError("--name", "", f"expected a name of letters, digits, '_', '.', '-', got {label!r}")
     part = Part(label, str(scenario), seeds, {}, tuple(backends) if backends else None,
                 tuple(grid), tuple(sets))
     return Study(label, (part,), source=str(scenario))
