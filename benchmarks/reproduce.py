@@ -30,6 +30,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--backend", help="run only this backend's parts (planar, dart)")
     ap.add_argument("--jobs", type=int)
+    ap.add_argument("--seeds", help="replace every part's seeds (a reduced check; do not write docs/ with it)")
+    ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--study-dir", default=str(ROOT / "runs" / "reproduction"))
     ap.add_argument("--out", default=str(ROOT / "docs" / "reproduction.md"))
     args = ap.parse_args()
@@ -38,6 +40,9 @@ def main() -> int:
         sweep += ["--backend", args.backend]
     if args.jobs:
         sweep += ["--jobs", str(args.jobs)]
+    if args.seeds:
+        sweep += ["--seeds", args.seeds]
+    sweep += [a for o in args.overrides for a in ("--set", o)]
     code = cli.main(sweep)
     if code == 2:
         return code
