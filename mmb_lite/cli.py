@@ -242,6 +242,7 @@ def _add_study_parsers(sub) -> None:
                    help="run on a Dask cluster: a scheduler address (tcp://host:8786), a scheduler file (.json) "
                         "or 'local' (needs the [cluster] extra)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.add_argument("--dry-run", action="store_true", help="validate every cell and list them; run nothing")
 
     r = sub.add_parser("report", help="write a study's report.md and figures from its tables",
                        description="Summarise OUT/results.csv and OUT/cycles.csv: converged fractions, "
@@ -277,6 +278,12 @@ def cmd_sweep(args) -> int:
         if args.part:
             raise ScenarioError("--part", "", "parts belong to study files; this is a scenario file")
         study = study_from_scenario(args.target, seeds, grid, backends, args.overrides, args.name)
+    if args.dry_run:
+        cells = study.cells()
+        for c in cells:
+            print(f"{c.id}: {c.command()}")
+        print(f"{len(cells)} runs of the study {study.name}; nothing run")
+        return 0
     done = sweep(study, args.out, jobs=args.jobs, scheduler=args.scheduler, quiet=args.quiet,
                  argv=_sweep_command(args))
     finished = done.cells - len(done.failed)

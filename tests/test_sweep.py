@@ -149,6 +149,17 @@ def test_a_bad_cell_is_exit_2_naming_it_before_anything_is_written(tmp_path, cap
     assert not out.exists()
 
 
+def test_dry_run_lists_every_cell_and_runs_nothing(tmp_path, capsys):
+    out = tmp_path / "dry"
+    assert cli.main(["sweep", str(ROOT / "studies/reproduction.toml"), "--backend", "planar", "--seeds", "1-2",
+                     "--grid", "learner.beta=0.3,0.5", "--out", str(out), "--dry-run"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[-1] == "12 runs of the study reproduction; nothing run"
+    line = next(ln for ln in lines if ln.startswith("exp2-planar-2-learner.beta=0.5: mmb-lite run "))
+    assert line.endswith("paper_exp2.toml --backend planar --seed 2 --set learner.beta=0.5")
+    assert not out.exists()
+
+
 def test_scheduler_without_dask_names_the_extra(tmp_path, capsys, monkeypatch):
     monkeypatch.setitem(sys.modules, "distributed", None)           # import distributed -> ImportError
     code = cli.main(["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--scheduler", "local",
