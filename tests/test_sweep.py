@@ -339,3 +339,25 @@ def test_a_reduced_reproduction_end_to_end(tmp_path, capsys):
     assert f"| {s}/3 = " in next(ln for ln in claims if "untrained map" in ln)
     assert (tmp_path / "reproduction-winners.png").is_file()
     assert "wrote" in capsys.readouterr().out
+
+
+def test_the_run_directory_reader_knows_every_state(tmp_path):
+    """finished (today's `finished: true` or a `status`), failed, incomplete, a cut last line."""
+    from mmb_lite.study.rundirs import read_run, write_error
+
+    d = tmp_path / "r"
+    assert read_run(d).status == "incomplete"                  # never started
+    d.mkdir()
+    (d / "summary.json").write_text(json.dumps({"finished": False, "seed": 3, "backend": "planar"}))
+    (d / "events.jsonl").write_text('{"cycle": 1}\n{"cycle": 2}\n{"cyc')
+    (d / "scenario.toml").write_text('[scenario]\nname = "x"\nseed = 1\nbackend = "planar"\n')
+    rec = read_run(d)
+    assert rec.status == "incomplete" and [e["cycle"] for e in rec.events] == [1, 2]
+    assert rec.scenario["scenario"]["seed"] == 3                # the run's own seed
+    (d / "summary.json").write_text(json.dumps({"status": "finished", "seed": 3, "backend": "planar"}))
+    assert read_run(d).status == "finished"
+    (d / "summary.json").write_text(json.dumps({"status": "interrupted", "seed": 3, "backend": "planar"}))
+    assert read_run(d).status == "incomplete"
+    write_error(d, "Traceback ...\nSimulationError: non-finite torso pose\n")
+    rec = read_run(d)
+    assert rec.status == "failed" and rec.error == "SimulationError: non-finite torso pose"
