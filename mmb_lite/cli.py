@@ -245,8 +245,8 @@ def _add_study_parsers(sub) -> None:
     s.add_argument("--dry-run", action="store_true", help="validate every cell and list them; run nothing")
 
     r = sub.add_parser("report", help="write a study's report.md and figures from its tables",
-                       description="Summarise OUT/results.csv and OUT/cycles.csv: converged fractions, "
-                                   "winners, success rates with Wilson 95%% intervals, cycles to convergence.")
+                       description="Summarise STUDYDIR/results.csv and STUDYDIR/cycles.csv: converged fractions, "
+                                   "winners, success rates with Wilson 95 % intervals, cycles to convergence.")
     r.add_argument("studydir", help="a directory written by mmb-lite sweep")
     r.add_argument("--out", help="the report file (default STUDYDIR/report.md; figures beside it)")
     r.add_argument("--suitable", "--claims", dest="suitable", metavar="K1,K2",
