@@ -51,6 +51,8 @@ class CoSimulation:
     locomotion : the scenario's :class:`~mmb_lite.scenario.Locomotion` table
     """
 
+    STATE = ("time",)   #: the clock carries across learning cycles (mmb_lite.checkpoint)
+
     def __init__(self, backend, cpg, locomotion):
         self.backend = backend
         self.cpg = cpg

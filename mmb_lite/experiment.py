@@ -19,21 +19,27 @@ With ``continue_after_convergence`` the run goes on to ``max_cycles``: the winne
 (no update while it succeeds, "learning stops"); its first failure updates p by eq. (3)
 and learning resumes from the current probabilities (the paper's memory) — how a sensor
 fault is recovered from.
+
+This module is the protocol only. What a run writes, and how, lives with the run
+directory (:mod:`mmb_lite.runlog`); what a cycle boundary must save for ``--resume``
+is declared by the components themselves (:mod:`mmb_lite.checkpoint`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
-from . import assembly
+from . import assembly, checkpoint, runlog
 from .cosim import Trace
 from .plugins import Registry, registry
 from .rng import Streams
-from .runlog import RunDirectory
+from .runlog import RunWriter
 from .scenario import Scenario
 
 _TRACE_EVERY = 5     # keep every 5th communication point of evaluation paths in arrays.npz
@@ -55,6 +61,8 @@ class CycleResult:
     accepted: int               # accepted Motor Map moves in training
     input_weights: np.ndarray = field(repr=False, default=None)
     output_weights: np.ndarray = field(repr=False, default=None)
+    alpha: tuple = ()           # the instantiation's vector
+    probabilities: np.ndarray = field(repr=False, default=None)   # p after the update
 
 
 class Experiment:
@@ -62,6 +70,7 @@ class Experiment:
 
     >>> exp = Experiment(load("scenarios/paper_exp1.toml"), backend="planar", seed=3)  # doctest: +SKIP
     >>> summary = exp.run(out="runs/demo")                                            # doctest: +SKIP
+    >>> summary = resume("runs/demo")          # after a kill: the same result     # doctest: +SKIP
     """
 
     def __init__(self, scenario: Scenario, backend: str | None = None, seed: int | None = None,
@@ -83,8 +92,15 @@ class Experiment:
         self._reward_chem = np.array([chem.index(c) for c in self.rewards.chemicals])
         self.target = np.asarray(scenario.world.target, dtype=float)
         self.results: list[CycleResult] = []
-        self.converged_mode = False
-        self.current_k: int | None = None      # instantiation of the cycle under way (0-based)
+        self.mode = "learning"          # or "converged": exploiting the winner (run_cycle)
+        self.stopped = False            # converged, and the protocol stops there
+        self.wall_before = 0.0          # wall time of the run before a resume (s)
+        self.run_id: str | None = None
+
+    def resolved_scenario(self) -> Scenario:
+        """The scenario with this run's seed and backend written into it (scenario.toml)."""
+        meta = dataclasses.replace(self.scenario.scenario, seed=self.seed, backend=self.backend_name)
+        return dataclasses.replace(self.scenario, scenario=meta)
 
     # ------------------------------------------------------------------ pieces
     def read(self, cycle: int) -> np.ndarray:
@@ -150,100 +166,134 @@ class Experiment:
         return times, poses
 
     def run_cycle(self, cycle: int) -> CycleResult:
+        """One learning cycle: select -> train -> evaluate -> critic -> update.
+
+        The learning/exploiting state lives here and only here: while *learning*, the
+        learner selects k and is updated by the verdict (eqs. 2-3); once it has converged
+        the run stops, or, with ``continue_after_convergence``, *exploits*: the winner is
+        used without updates until it fails, which updates p by eq. (3) and resumes
+        learning from the current probabilities (the paper's memory).
+        """
         wall0 = time.perf_counter()
         sim0 = self.cosim.time
-        mode = "converged" if self.converged_mode else "learning"
-        k = int(np.argmax(self.learner.p)) if self.converged_mode else self.learner.select()
-        self.current_k = k
+        mode = self.mode
+        k = int(np.argmax(self.learner.p)) if mode == "converged" else self.learner.select()
         start = self.draw_start()
         accepted = self.train(k, start, cycle)
         times, poses = self.evaluate(start, cycle)
         dist = np.hypot(poses[:, 0] - self.target[0], poses[:, 1] - self.target[1])
-        success = self.critic(times, dist)
-        if self.converged_mode:
+        success = bool(self.critic(times, dist))
+        if mode == "converged":
             if not success:             # "will start again only if a failure happens"
                 self.learner.update(k, False)
-                self.converged_mode = False
+                self.mode = "learning"
         else:
             self.learner.update(k, success)
+        if self.mode == "learning" and self.learner.converged:
+            if self.scenario.protocol.continue_after_convergence:
+                self.mode = "converged"
+            else:
+                self.stopped = True
         mm = self.behavior
-        res = CycleResult(cycle, k, bool(success), float(dist.min()), float(dist[-1]), start,
+        res = CycleResult(cycle, k, success, float(dist.min()), float(dist[-1]), start,
                           poses[::_TRACE_EVERY, :2].copy(), float(times[-1]),
                           self.cosim.time - sim0, time.perf_counter() - wall0, mode, int(accepted),
-                          _copy(getattr(mm, "input_weights", None)), _copy(getattr(mm, "output_weights", None)))
+                          _copy(getattr(mm, "input_weights", None)), _copy(getattr(mm, "output_weights", None)),
+                          tuple(int(a) for a in self.rewards.instantiations[k]), self.learner.p.copy())
         self.results.append(res)
         return res
 
+    # ------------------------------------------------------------------ the state
+    def components(self) -> dict:
+        """Every component whose state may carry from one cycle to the next, by name."""
+        out = {"learner": self.learner, "behavior": self.behavior, "critic": self.critic,
+               "cpg": self.cosim.cpg, "cosimulation": self.cosim, "backend": self.cosim.backend}
+        for d in self.senses.detectors:
+            out[f"detector:{d.chemical}"] = d
+        return out
+
+    def checkpoint(self) -> str:
+        """The state at this cycle boundary, as JSON (see :mod:`mmb_lite.checkpoint`)."""
+        return checkpoint.dumps({
+            "cycle": len(self.results), "mode": self.mode, "stopped": self.stopped,
+            "streams": self.streams.state(),
+            "components": {n: checkpoint.capture(c) for n, c in self.components().items()},
+        })
+
+    def restore(self, state: str, results: list[CycleResult]) -> None:
+        """Continue after the cycle whose end ``state`` was saved; ``results`` are the
+        cycles done so far (as :func:`cycle_results` rebuilds them from a run directory)."""
+        s = checkpoint.loads(state)
+        self.streams.restore(s["streams"])
+        comps = self.components()
+        if set(s["components"]) != set(comps):
+            raise ValueError(f"saved components {sorted(s['components'])} are not this run's {sorted(comps)}")
+        for name, c in comps.items():
+            checkpoint.restore(c, s["components"][name])
+        self.mode, self.stopped = s["mode"], s["stopped"]
+        self.results = list(results)
+
     # ------------------------------------------------------------------ the run
-    def run(self, out: str | None = None, quiet: bool = True) -> dict:
-        """Run the protocol to convergence or ``max_cycles``; write ``out`` if given."""
+    @property
+    def done(self) -> bool:
+        return self.stopped or len(self.results) >= self.scenario.protocol.max_cycles
+
+    def run(self, out: str | None = None, quiet: bool = True, writer: RunWriter | None = None) -> dict:
+        """Run the protocol to convergence or ``max_cycles``; returns the summary.
+
+        With ``out`` (a path) or ``writer`` (a :class:`~mmb_lite.runlog.RunWriter`, e.g. one
+        that resumes) every cycle is committed to the run directory as it completes.
+        """
         from tqdm import tqdm
 
         sc, p = self.scenario, self.scenario.protocol
-        rd = RunDirectory(out) if out else None
-        if rd:
-            rd.write_scenario(sc.to_toml())
-        wall0 = time.perf_counter()
-        bar = tqdm(total=p.max_cycles, disable=quiet, desc=sc.name, unit="cycle", leave=False)
+        if writer is None and out:
+            writer = RunWriter.create(out, self.resolved_scenario().to_toml())
+        self.run_id = writer.run_id if writer else None
+        wall0 = time.perf_counter() - self.wall_before
+        bar = tqdm(total=p.max_cycles, initial=len(self.results), disable=quiet, desc=sc.name,
+                   unit="cycle", leave=False)
+        status, error = "interrupted", None
         try:
-            for cycle in range(1, p.max_cycles + 1):
-                res = self.run_cycle(cycle)
-                if rd:
-                    rd.add_event(self.event(res))
+            if writer and not self.results:
+                writer.write_summary(self.summary(time.perf_counter() - wall0, "running"))
+            while not self.done:
+                res = self.run_cycle(len(self.results) + 1)
+                if writer:
+                    wall = time.perf_counter() - wall0
+                    writer.commit_cycle(runlog.event_record(writer.run_id, res), runlog.cycle_arrays(res),
+                                        self.checkpoint(), self.summary(wall, "running"))
                 bar.update(1)
                 bar.set_postfix(k=res.k + 1, ok=res.success, max_p=f"{self.learner.p.max():.2f}")
-                if self.learner.converged and not self.converged_mode:
-                    if not p.continue_after_convergence:
-                        break
-                    self.converged_mode = True
-                if rd:
-                    rd.write_summary(self.summary(time.perf_counter() - wall0, finished=False))
-        except BaseException as exc:
-            if rd:
-                rd.write_summary(self.summary(time.perf_counter() - wall0, finished=False,
-                                              error=f"{type(exc).__name__}: {exc}"))
-                rd.write_arrays(self.arrays())
+            status = "finished"
+        except Exception as exc:
+            status, error = "failed", f"{type(exc).__name__}: {exc}"
             raise
         finally:
             bar.close()
-        summary = self.summary(time.perf_counter() - wall0, finished=True)
-        if rd:
-            rd.write_arrays(self.arrays())
-            rd.write_summary(summary)
-        return summary
+            self.last_summary = self.summary(time.perf_counter() - wall0, status, error)
+            if writer:
+                writer.close(self.last_summary)
+        return self.last_summary
 
     # ------------------------------------------------------------------ records
-    def event(self, r: CycleResult) -> dict:
-        return {
-            "cycle": r.cycle,
-            "k": r.k + 1,
-            "alpha": self.rewards.instantiations[r.k].tolist(),
-            "mode": r.mode,
-            "success": r.success,
-            "min_distance_m": round(r.min_distance, 6),
-            "final_distance_m": round(r.final_distance, 6),
-            "eval_time_s": round(r.eval_time, 6),
-            "start": [round(v, 6) for v in r.start],
-            "accepted_moves": r.accepted,
-            "probabilities": [round(float(v), 12) for v in self.learner.p],
-            "sim_time_s": round(r.sim_time, 6),
-            "wall_time_s": round(r.wall_time, 4),
-        }
-
-    def summary(self, wall: float, finished: bool, error: str | None = None) -> dict:
+    def summary(self, wall: float, status: str, error: str | None = None) -> dict:
+        """The outcome so far (summary.json; DESIGN section 6)."""
         winner = self.learner.winner
+        ks = [r.k for r in self.results]
         out = {
             "scenario": self.scenario.name,
             "backend": self.backend_name,
             "seed": self.seed,
-            "finished": finished,
+            "status": status,
+            "finished": status == "finished",
             "converged": winner is not None,
             "winner": None if winner is None else winner + 1,
             "winner_alpha": None if winner is None else self.rewards.instantiations[winner].tolist(),
             "cycles": len(self.results),
             "instantiations": self.rewards.instantiations.tolist(),
             "successful": sorted({r.k + 1 for r in self.results if r.success}),
-            "trials": np.bincount([r.k for r in self.results], minlength=self.rewards.M).tolist(),
+            "trials": np.bincount(ks, minlength=self.rewards.M).tolist(),
             "successes": np.bincount([r.k for r in self.results if r.success], minlength=self.rewards.M).tolist(),
             "probabilities": [float(v) for v in self.learner.p],
             "sim_time_s": sum(r.sim_time for r in self.results),
@@ -253,20 +303,47 @@ class Experiment:
             out["error"] = error
         return out
 
-    def arrays(self) -> dict[str, np.ndarray]:
-        rs = self.results
-        lengths = np.array([len(r.path) for r in rs], dtype=int)
-        out = {
-            "k": np.array([r.k + 1 for r in rs], dtype=int),
-            "success": np.array([r.success for r in rs], dtype=bool),
-            "start": np.array([r.start for r in rs]).reshape(-1, 3),
-            "path_lengths": lengths,
-            "paths": np.concatenate([r.path for r in rs]) if rs else np.zeros((0, 2)),
-        }
-        if rs and rs[0].input_weights is not None:
-            out["input_weights"] = np.stack([r.input_weights for r in rs])
-            out["output_weights"] = np.stack([r.output_weights for r in rs])
-        return out
+
+def cycle_results(rec) -> list[CycleResult]:
+    """The cycles of a run directory (a :class:`~mmb_lite.runlog.RunRecord` with arrays) as
+    :class:`CycleResult` records, for :meth:`Experiment.restore`."""
+    a, out, offset = rec.arrays, [], 0
+    for i, e in enumerate(rec.events):
+        n = int(a["path_lengths"][i])
+        w_in = a["input_weights"][i] if "input_weights" in a else None
+        w_out = a["output_weights"][i] if "output_weights" in a else None
+        out.append(CycleResult(e["cycle"], e["k"] - 1, bool(e["success"]), e["min_distance_m"],
+                               e["final_distance_m"], tuple(float(v) for v in a["start"][i]),
+                               a["paths"][offset:offset + n], e["eval_time_s"], float(a["sim_time"][i]),
+                               e["wall_time_s"], e["mode"], e["accepted_moves"], w_in, w_out,
+                               tuple(e["alpha"]), np.array(e["probabilities"])))
+        offset += n
+    return out
+
+
+def resume(path, quiet: bool = True, reg: Registry | None = None) -> dict:
+    """Continue the interrupted or killed run at ``path`` from its last complete cycle.
+
+    The result is the uninterrupted run's: every random stream and every component's
+    declared state is restored from the last cycle file. Raises
+    :class:`~mmb_lite.runlog.RunDirError` if the directory is live, finished, or damaged.
+    """
+    from .scenario import loads
+
+    writer, rec = RunWriter.resume(path)
+    try:
+        if rec.status == "finished":
+            raise runlog.RunDirError(path, "the run has finished; nothing to resume")
+        sc = loads(rec.scenario_text, source=str(Path(path) / "scenario.toml"), reg=reg)
+        exp = Experiment(sc, reg=reg)
+        if rec.cycles:
+            full = runlog.read_run(path)
+            exp.restore(full.last_state, cycle_results(full))
+        exp.wall_before = float(rec.summary.get("wall_time_s", 0.0))
+    except BaseException:
+        writer._lock.release()
+        raise
+    return exp.run(writer=writer, quiet=quiet)
 
 
 def _copy(a):

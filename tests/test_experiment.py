@@ -75,7 +75,7 @@ def test_non_finite_physics_stops_the_run_with_complete_files(exp1_path, tmp_pat
     events = read_events(out)                       # every line is complete JSON
     assert len(events) >= 1
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["finished"] is False and "SimulationError" in summary["error"]
+    assert summary["status"] == "failed" and "SimulationError" in summary["error"]
     assert summary["cycles"] == len(events)
     assert not any(p.name.endswith(".tmp") for p in out.iterdir())
 
@@ -88,10 +88,11 @@ class _Scripted(Experiment):
         self.outcomes = outcomes
 
     def train(self, k, start, cycle):
+        self._k = k
         return 0
 
     def evaluate(self, start, cycle):
-        ok = self.outcomes(len(self.results), self.current_k)
+        ok = self.outcomes(len(self.results), self._k)
         d = 0.5 if ok else 3.0
         return np.array([0.0, 1.0]), np.array([[2.5 - d, 0.0, 0.0]] * 2)
 

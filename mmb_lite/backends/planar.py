@@ -65,17 +65,13 @@ class PlanarBackend:
         r = robot.leg_reach_m
         self.reach = r
         m = robot.leg_mass_kg
-        self.legs, self.motors = [], []
+        self.legs = []
         for i in range(6):
             leg = pymunk.Body(m, m * r * r / 12.0)
             leg.center_of_gravity = (r / 2.0, 0.0)
-            hinge = pymunk.PivotJoint(self.torso, leg, tuple(self.hips[i]), (0.0, 0.0))
-            hinge.collide_bodies = False
-            motor = pymunk.SimpleMotor(self.torso, leg, 0.0)
-            motor.max_force = robot.hip_torque_nm
-            self.space.add(leg, hinge, motor)
+            self.space.add(leg)
             self.legs.append(leg)
-            self.motors.append(motor)
+        self.hinges, self.motors = [], []
         self.pin_force = robot.friction * robot.total_mass_kg * G / 3.0
         # the stance pivots, kept alive here; in the space only while their foot is in stance
         self.pins = [pymunk.PivotJoint(self.space.static_body, leg, (0.0, 0.0), (r, 0.0)) for leg in self.legs]
@@ -85,7 +81,6 @@ class PlanarBackend:
         self._foot_local = (r, 0.0)
         self._torso_ptr = self.torso._body
         self._leg_ptrs = [leg._body for leg in self.legs]
-        self._motor_ptrs = [m._constraint for m in self.motors]
         self._pinned = [False] * 6
         self._space_ptr = self.space._space
         self._neutral_list = (SIDE * math.pi / 2.0).tolist()
@@ -103,6 +98,7 @@ class PlanarBackend:
         self._pose = None
         for i in range(6):
             self._unpin(i)
+        self._new_hip_joints()
         self.torso.position = (x, y)
         self.torso.angle = heading
         self.torso.velocity = (0.0, 0.0)
@@ -115,7 +111,6 @@ class PlanarBackend:
             leg.position = (x + c * hx - s * hy, y + s * hx + c * hy)
             leg.velocity = (0.0, 0.0)
             leg.angular_velocity = 0.0
-            self.motors[i].rate = 0.0
         self.space.reindex_static()
         for i in range(6):
             self._pin(i)
@@ -169,6 +164,29 @@ class PlanarBackend:
             "stance": np.array(self._pinned),
             "feet": np.array([tuple(leg.local_to_world((self.reach, 0.0))) for leg in self.legs]),
         }
+
+    def _new_hip_joints(self) -> None:
+        """Fresh hip hinges and servos, so that a reset is complete.
+
+        Chipmunk warm-starts each joint from the impulse it accumulated in the previous
+        step; joints kept across a reset would carry that impulse from before the reset
+        into the first steps after it, so a learning cycle's physics would depend on how
+        the previous one ended (and a resumed run would differ from the uninterrupted one).
+        New joints start from zero, and they sit in the space in the same order after
+        every reset.
+        """
+        if self.hinges:
+            self.space.remove(*self.hinges, *self.motors)
+        self.hinges, self.motors = [], []
+        for i, leg in enumerate(self.legs):
+            hinge = pymunk.PivotJoint(self.torso, leg, tuple(self.hips[i]), (0.0, 0.0))
+            hinge.collide_bodies = False
+            motor = pymunk.SimpleMotor(self.torso, leg, 0.0)
+            motor.max_force = self.robot.hip_torque_nm
+            self.space.add(hinge, motor)
+            self.hinges.append(hinge)
+            self.motors.append(motor)
+        self._motor_ptrs = [m._constraint for m in self.motors]
 
     # -- stance emulation -------------------------------------------------------------
     def _pin(self, i: int) -> None:

@@ -217,6 +217,8 @@ class CNNCPG:
         Param("replay", bool, True, "exact integrator: replay the float orbit once it repeats (the same numbers, ~8x cheaper)"),
     )
 
+    STATE = ("x", "time")   #: carried across learning cycles (mmb_lite.checkpoint)
+
     def __init__(self, gait: str = "tripod", cycle_s: float = 2 / 3, mu: float = 0.5,
                  eps: float = 0.0, s: float = 1.0, i1: float = -0.3, i2: float = 0.3,
                  coupling: float = 0.5, steps_per_cycle: int = 32, integrator: str = "exact",

@@ -79,6 +79,10 @@ class MotorMap:
               choices=("random", "most_trained")),
     )
 
+    #: what a checkpoint saves (mmb_lite.checkpoint); the protocol resets the map every
+    #: cycle, a behaviour that keeps learning across cycles would need all of it
+    STATE = ("input_weights", "output_weights", "amplitudes", "reward_averages", "accepted")
+
     def __init__(self, n_inputs: int, rng: np.random.Generator, neurons: int = 12,
                  learning_rate: float = 0.5, learning_threshold: float = 0.01,
                  amplitude_decay: float = 0.02, initial_amplitude: float = 1.0,

@@ -24,6 +24,8 @@ class PhaseCPG:
         Param("steps_per_cycle", int, 24, "RK4 steps per leg cycle", low=8, high=100000),
     )
 
+    STATE = ("phi", "time")   #: carried across learning cycles (mmb_lite.checkpoint)
+
     def __init__(self, gait: str = "tripod", cycle_s: float = 2 / 3, coupling: float = 4.0,
                  swing_fraction: float = 0.28, steps_per_cycle: int = 24):
         self.cycle_s = float(cycle_s)

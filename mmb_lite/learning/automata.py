@@ -34,6 +34,7 @@ class LearningAutomaton(ABC):
     """Base class: a probability vector over M actions, seeded selection, stop rule."""
 
     PARAMS: tuple[Param, ...] = ()
+    STATE = ("p",)      #: what carries over between learning cycles (mmb_lite.checkpoint)
 
     def __init__(self, M: int, rng: np.random.Generator, stop_probability: float = 0.9):
         if M < 2:
@@ -137,6 +138,7 @@ class Pursuit(LearningAutomaton):
         Param("beta", float, 0.3, "step toward the best estimate", low=0.0, high=1.0, low_open=True, high_open=True),
         Param("optimism", float, 1.0, "estimate of an instantiation never tried", low=0.0, high=1.0),
     )
+    STATE = ("p", "trials", "successes")
 
     def __init__(self, M: int, rng: np.random.Generator, stop_probability: float = 0.9,
                  beta: float = 0.3, optimism: float = 1.0):

@@ -32,6 +32,13 @@ class Detector:
         self.rng = rng
         self._onset: dict[int, tuple[float, float]] = {}
 
+    def checkpoint(self) -> dict:
+        """The onset (time, reading) of every active fault: a stuck detector's held value."""
+        return {"onset": [[i, t, z] for i, (t, z) in self._onset.items()]}
+
+    def restore(self, state: dict) -> None:
+        self._onset = {int(i): (t, z) for i, t, z in state["onset"]}
+
     def true_value(self, x: float, y: float) -> float:
         return float(self.field(x, y))
 

@@ -1,0 +1,95 @@
+"""The state of a run at a cycle boundary: what ``mmb-lite run --resume`` restores.
+
+Between two learning cycles everything that will influence the next cycle is saved with
+the cycle (in its ``cycles/NNNNNN.npz``, see :mod:`mmb_lite.runlog`), so that a resumed run
+is the uninterrupted run, bit for bit. What carries over is:
+
+* every random stream: each generator :class:`~mmb_lite.rng.Streams` handed out, by name;
+* the state each component *declares* (the learner's p, the CPG's network state, the
+  co-simulation clock, a stuck detector's held reading, ...).
+
+A component declares its state in one of two ways::
+
+    class MyLearner(LearningAutomaton):
+        STATE = ("p", "trials")          # attributes that carry over between cycles
+
+    class MyBackend:
+        def checkpoint(self) -> dict:    # anything else: a JSON-able dict ...
+            ...
+        def restore(self, state: dict) -> None:   # ... and how to put it back
+            ...
+
+A component that declares nothing is taken to carry nothing across a cycle boundary
+except its random generator (which is saved anyway). A backend's ``reset(pose)`` must be
+complete — after it nothing of the past may influence the physics — or the backend must
+declare what survives it; ``tests/test_resume.py`` checks this for the built-in ones.
+
+Values are saved as JSON: floats by their shortest round-trip repr, so they come back
+bit for bit; numpy arrays keep dtype and shape.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import numpy as np
+
+
+def capture(component: Any) -> dict | None:
+    """The declared state of ``component`` as a JSON-able dict (None if it declares none)."""
+    if hasattr(component, "checkpoint") and hasattr(component, "restore"):
+        return {"checkpoint": _encode(component.checkpoint())}
+    names = getattr(type(component), "STATE", None)
+    if names:
+        return {"attributes": {n: _encode(getattr(component, n)) for n in names}}
+    return None
+
+
+def restore(component: Any, state: dict | None) -> None:
+    """Put back what :func:`capture` took."""
+    if state is None:
+        return
+    if "checkpoint" in state:
+        component.restore(_decode(state["checkpoint"]))
+    else:
+        for name, value in state["attributes"].items():
+            setattr(component, name, _decode(value))
+
+
+def dumps(state: dict) -> str:
+    return json.dumps(state, allow_nan=True, separators=(",", ":"))
+
+
+def loads(text: str) -> dict:
+    return json.loads(text)
+
+
+def _encode(v: Any) -> Any:
+    if isinstance(v, np.ndarray):
+        return {"__ndarray__": v.dtype.str, "shape": list(v.shape), "data": v.ravel().tolist()}
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, dict):
+        return {"__dict__": [[_encode(k), _encode(x)] for k, x in v.items()]}
+    if isinstance(v, tuple):
+        return {"__tuple__": [_encode(x) for x in v]}
+    if isinstance(v, list):
+        return [_encode(x) for x in v]
+    if v is None or isinstance(v, (bool, int, float, str)):
+        return v
+    raise TypeError(f"cannot save state of type {type(v).__name__} (declare a checkpoint()/restore() pair)")
+
+
+def _decode(v: Any) -> Any:
+    if isinstance(v, list):
+        return [_decode(x) for x in v]
+    if isinstance(v, dict):
+        if "__ndarray__" in v:
+            return np.array(v["data"], dtype=np.dtype(v["__ndarray__"])).reshape(v["shape"])
+        if "__tuple__" in v:
+            return tuple(_decode(x) for x in v["__tuple__"])
+        if "__dict__" in v:
+            return {_decode(k): _decode(x) for k, x in v["__dict__"]}
+        return {k: _decode(x) for k, x in v.items()}
+    return v
