@@ -25,7 +25,9 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
     r = sub.add_parser("run", help="run a scenario's experiment and write its run directory")
-    r.add_argument("scenario", help="scenario TOML file")
+    r.add_argument("scenario", nargs="?", help="scenario TOML file (optional with --resume)")
+    r.add_argument("--resume", metavar="RUNDIR",
+                   help="continue the interrupted or killed run in RUNDIR from its last complete cycle")
     r.add_argument("--backend", help="physics backend (planar, dart, or a plugin's name)")
     r.add_argument("--seed", type=int, help="root seed (default: the scenario's)")
     r.add_argument("--out", help="run directory (default runs/<name>-<backend>-<seed>/)")
@@ -81,9 +83,11 @@ def main(argv: list[str] | None = None) -> int:
     except SimulationError as exc:
         print(f"error: the simulation failed: {exc}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        where = getattr(exc, "rundir", None)
+        print("interrupted" + (f"; continue with: mmb-lite run --resume {where}" if where else ""),
+              file=sys.stderr)
+        return 128 + getattr(exc, "signum", 2)
     except Exception:
         traceback.print_exc()
         return 1
@@ -101,26 +105,92 @@ def _load(args):
     return sc
 
 
-def cmd_run(args) -> int:
-    sc = _load(args)
-    backend = args.backend or sc.scenario.backend
-    seed = sc.scenario.seed if args.seed is None else args.seed
-    if seed < 0:
-        raise ScenarioError("--seed", "", f"expected a non-negative integer, got {seed}")
-    out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-{backend}-{seed}"
-    if out.exists() and not out.is_dir():
-        raise ScenarioError("--out", "", f"{out} exists and is not a directory")
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread so a run records ``interrupted`` on its way out."""
+
+    signum = 15
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
+def _resolved_text(args) -> str:
+    """The scenario text a run with these arguments would save (for --resume checks)."""
     from .experiment import Experiment
 
-    exp = Experiment(sc, backend=backend, seed=seed)
-    summary = exp.run(out=str(out), quiet=args.quiet)
+    sc = _load(args)
+    exp = Experiment.__new__(Experiment)         # only the resolution, nothing built
+    exp.scenario = sc
+    exp.backend_name = args.backend or sc.scenario.backend
+    exp.seed = sc.scenario.seed if args.seed is None else args.seed
+    return exp.resolved_scenario().to_toml()
+
+
+def cmd_run(args) -> int:
+    import signal
+
+    from .experiment import Experiment, resume
+    from .runlog import RunDirError, RunWriter, read_run
+    from .scenario import MAX_SEED
+
+    if args.seed is not None and not 0 <= args.seed <= MAX_SEED:
+        raise ScenarioError("--seed", "", f"expected an integer in 0 .. 2^63-1, got {args.seed}")
+    if args.out is not None and not args.out.strip():
+        raise ScenarioError("--out", "", "expected a directory path, got an empty string")
+    if args.resume is not None:
+        if args.out is not None:
+            raise ScenarioError("--out", "", "not with --resume (a resumed run stays in its directory)")
+        out = Path(args.resume)
+        rec = read_run(out, load_arrays=False)
+        if rec.status == "finished":
+            print(f"{out}: the run has finished ({rec.cycles} cycles); nothing to resume")
+            return 0
+        if rec.live:
+            raise RunDirError(f"--resume {out}", "the run is live (its process still holds the lock)")
+        if args.scenario or args.overrides or args.seed is not None or args.backend:
+            saved = rec.scenario_text.split("\n", 1)[1] if rec.scenario_text.startswith("#") else rec.scenario_text
+            if _resolved_text(args) != saved:
+                raise ScenarioError(f"--resume {out}", "", "this scenario (with the given --seed/--backend/--set) "
+                                    "is not the one the run was started with; resume without them")
+        print(f"resuming {out} after cycle {rec.cycles} ({rec.status})", file=sys.stderr)
+        from .scenario import loads
+
+        units = loads(rec.scenario_text, source=str(out / "scenario.toml")).reward.units
+        run = lambda: resume(out, quiet=args.quiet)         # noqa: E731
+    else:
+        if not args.scenario:
+            raise ScenarioError("run", "", "expected a scenario file (or --resume RUNDIR)")
+        sc = _load(args)
+        backend = args.backend or sc.scenario.backend
+        seed = sc.scenario.seed if args.seed is None else args.seed
+        out = Path(args.out) if args.out is not None else Path("runs") / f"{sc.name}-{backend}-{seed}"
+        exp = Experiment(sc, backend=backend, seed=seed)
+        units = sc.reward.units
+        _warn_if_long(sc, backend)
+        writer = RunWriter.create(out, exp.resolved_scenario().to_toml(),
+                                  flag="--out" if args.out is not None else "run directory")
+        if writer.took_over:
+            print(f"note: {out} was left by process {writer.took_over.get('pid')} on "
+                  f"{writer.took_over.get('host')}, which is gone; its run is replaced", file=sys.stderr)
+        run = lambda: exp.run(writer=writer, quiet=args.quiet)   # noqa: E731
+    old = signal.signal(signal.SIGTERM, _on_sigterm) if _main_thread() else None
+    try:
+        summary = run()
+    except KeyboardInterrupt as exc:
+        exc.rundir = out
+        raise
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGTERM, old)
     if summary["converged"]:
         w = summary["winner"]
         print(f"converged after {summary['cycles']} cycles: k = {w} {tuple(summary['winner_alpha'])} "
-              f"({exp.rewards.formula(w - 1)})")
+              f"({_formula(summary, units)})")
     else:
         print(f"not converged after {summary['cycles']} cycles; "
               f"max p = {max(summary['probabilities']):.3f}")
+
     print(f"successful instantiations: {summary['successful']}; "
           f"sim {summary['sim_time_s']:.0f} s, wall {summary['wall_time_s']:.1f} s")
     if args.plots:
@@ -130,6 +200,37 @@ def cmd_run(args) -> int:
             print(f"wrote {path}")
     print(f"run directory: {out}")
     return 0
+
+
+def _main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
+
+
+def _formula(summary: dict, units) -> str:
+    from .learning.reward import RewardSet
+
+    rs = RewardSet(units, summary["instantiations"])
+    return rs.formula(summary["winner"] - 1)
+
+
+#: simulated seconds per wall second, measured on the paper_exp1 runs of this machine
+#: class (docs/run-directory.md); only for the "this will take long" notice
+_SPEED = {"planar": 300.0, "dart": 2.0}
+
+
+def _warn_if_long(sc, backend: str) -> None:
+    """One line with the estimated simulated and wall time when a run may take > 1 h."""
+    p = sc.protocol
+    per_decision = 1.5 * sc.cpg.cycle_s + 0.5        # turn + one stride, about
+    sim = p.max_cycles * (p.epochs * p.leg_cycles_per_epoch * per_decision + p.t_max_s)
+    speed = _SPEED.get(backend)
+    if speed is None or sim / speed <= 3600:
+        return
+    print(f"note: this run may take up to {sim / speed / 3600:.1f} h of wall time "
+          f"({sim / 3600:.0f} h simulated, {p.max_cycles} cycles x {p.epochs} epochs); going on",
+          file=sys.stderr)
 
 
 def cmd_validate(args) -> int:
@@ -160,19 +261,21 @@ def cmd_plugins(args) -> int:
 
 
 def cmd_plot(args) -> int:
+    from .runlog import read_run
     from .viz import figures
 
     rundir = Path(args.rundir)
-    if not (rundir / "summary.json").is_file():
-        raise ScenarioError(str(rundir), "", "not a run directory (no summary.json)")
-    for path in figures.draw_run(rundir):
+    rec = read_run(rundir)                   # refuses a corrupt, truncated or mixed directory
+    if rec.status != "finished":
+        print(f"{rundir}: {rec.status} after cycle {rec.cycles}; drawing what exists", file=sys.stderr)
+    for path in figures.draw_run(rundir, record=rec):
         print(f"wrote {path}")
     return 0
 
 
-def _positive(value: float, flag: str) -> None:
-    if not value > 0 or value != value:
-        raise ScenarioError(flag, "", f"expected a positive number of seconds, got {value}")
+def _seconds(value: float, flag: str, high: float) -> None:
+    if not 0.1 <= value <= high:
+        raise ScenarioError(flag, "", f"expected seconds of simulated time in [0.1, {high:g}], got {value}")
 
 
 def cmd_compare(args) -> int:
@@ -180,15 +283,15 @@ def cmd_compare(args) -> int:
 
     from .compare import compare_backends, summary
     from .plugins import registry
-    from .runlog import atomic_write
+    from .runlog import atomic_write, prepare_directory
     from .viz import figures
 
     sc = _load(args)
-    _positive(args.seconds, "--seconds")
+    _seconds(args.seconds, "--seconds", 3600.0)
     for name in args.backends:
         registry().load("backends", name, "--backends", "")
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    prepare_directory(out, "--out")
     result = compare_backends(sc, tuple(args.backends), args.seconds, args.seed)
     s = summary(result)
     atomic_write(out / "compare.json", (json.dumps(s, indent=2) + "\n").encode())
@@ -199,14 +302,15 @@ def cmd_compare(args) -> int:
 
 
 def cmd_walk(args) -> int:
+    from .runlog import prepare_directory
     from .viz import walk
 
     sc = _load(args)
-    _positive(args.seconds, "--seconds")
+    _seconds(args.seconds, "--seconds", 600.0)
     if not -1.0 <= args.steer <= 1.0:
         raise ScenarioError("--steer", "", f"expected a number in [-1, 1], got {args.steer}")
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    prepare_directory(out, "--out")
     backend = args.backend or sc.scenario.backend
     rec = walk.record_walk(sc, backend, args.seconds, args.steer)
     print(f"wrote {walk.walk_figure(rec, out / f'walk-{backend}.png')}")

@@ -243,7 +243,7 @@ class _Lock:
 
 # --------------------------------------------------------------------------- writing
 
-def _prepare_directory(path: Path, flag: str) -> None:
+def prepare_directory(path: Path, flag: str) -> None:
     if str(path) == "":
         raise RunDirError(flag, "expected a directory path, got an empty string")
     try:
@@ -279,7 +279,7 @@ class RunWriter:
     @classmethod
     def create(cls, path: str | Path, scenario_toml: str, flag: str = "--out") -> "RunWriter":
         path = Path(path)
-        _prepare_directory(path, flag)
+        prepare_directory(path, flag)
         run_id = new_run_id()
         lock = _Lock(path, run_id)
         try:

@@ -248,6 +248,8 @@ def load(path: str | Path, overrides: Sequence[str] = (), reg: Registry | None =
     path = Path(path)
     source = str(path)
     try:
+        if path.exists() and not path.is_file():     # a FIFO would block, a directory fails late
+            raise ScenarioError(source, "", "not a regular file")
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ScenarioError(source, "", "no such scenario file") from None
@@ -261,6 +263,8 @@ def loads(text: str, source: str = "<string>", overrides: Sequence[str] = (), re
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(source, "", f"not valid TOML ({exc})") from None
+    except (RecursionError, ValueError) as exc:    # nested thousands deep; a 5000-digit integer
+        raise ScenarioError(source, "", f"not a usable TOML file ({_toml_limit(exc)})") from None
     return from_dict(raw, source=source, overrides=overrides, reg=reg)
 
 
@@ -280,6 +284,47 @@ def from_dict(raw: Mapping[str, Any], source: str = "<dict>", overrides: Sequenc
             if exc.key == key or exc.key.startswith(key + ".") or exc.key.startswith(key + "["):
                 raise type(exc)(f"{source} (--set {ov})", exc.key, exc.expected) from None
         raise
+
+
+_BARE_WORD = re.compile(r"^[A-Za-z0-9_.+-]+$")
+
+
+def _toml_limit(exc: BaseException) -> str:
+    if isinstance(exc, RecursionError):
+        return "nested too deeply"
+    return f"a value beyond what can be read: {str(exc).splitlines()[0][:120]}"
+
+
+# --------------------------------------------------------------------------- limits
+
+MAX_NAME = 100
+MAX_SEED = 2**63 - 1
+MAX_INSTANTIATIONS = 10_000
+_NAME = re.compile(r"^[A-Za-z0-9._-]+$")
+
+
+def check_limits(meta: "Meta", reward: "RewardSpec", source: str) -> None:
+    """What makes a run misplaced or explode, refused before any work (issue 11):
+    ``scenario.name`` is one file-name component (it names the run directory), the seed
+    fits TOML's integers, and the reward set is not larger than ``MAX_INSTANTIATIONS``
+    (counted, not enumerated)."""
+    from .learning.reward import count_instantiations, parse_unit
+
+    name = meta.name
+    if (not _NAME.match(name) or name in (".", "..") or len(name) > MAX_NAME):
+        raise ScenarioError(source, "scenario.name", f"expected a file-name component of letters, digits, "
+                            f"'-', '_' and '.' (not '.' or '..', at most {MAX_NAME} characters), got {name[:120]!r}")
+    if not 0 <= meta.seed <= MAX_SEED:
+        raise ScenarioError(source, "scenario.seed", f"expected an integer in 0 .. 2^63-1, got {meta.seed}")
+    if reward.instantiations is None:
+        m = count_instantiations(reward.units)
+    else:
+        m = len(reward.instantiations)
+    if m > MAX_INSTANTIATIONS:
+        chems = ", ".join(dict.fromkeys(parse_unit(u)[0] for u in reward.units))
+        raise ScenarioError(source, "reward.units", f"{m} instantiations of units ({', '.join(reward.units)}) "
+                            f"over chemicals ({chems}): more than {MAX_INSTANTIATIONS}; use fewer units "
+                            "or list the instantiations to try")
 
 
 _SEGMENT = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)$")
@@ -304,10 +349,19 @@ def _apply_override(raw: dict, ov: str, source: str) -> str:
     key = key.strip()
     if not sep or not key:
         raise ScenarioError(source, "", f"--set {ov!r}: expected key.path=value")
+    text = text.strip()
     try:
-        value = tomllib.loads(f"v = {text.strip()}")["v"]
+        parsed = tomllib.loads(f"v = {text}")
     except tomllib.TOMLDecodeError:
-        value = text.strip()  # a bare word, e.g. learner.plugin=lri
+        if not _BARE_WORD.match(text):
+            raise ScenarioError(f"--set {ov}", key, "expected one TOML value (a number, true/false, "
+                                "a quoted string, [a list] or {a = table}) or a bare word") from None
+        parsed = {"v": text}  # a bare word, e.g. learner.plugin=lri
+    except (RecursionError, ValueError) as exc:
+        raise ScenarioError(f"--set {ov}", key, f"not a usable value ({_toml_limit(exc)})") from None
+    if set(parsed) != {"v"}:
+        raise ScenarioError(f"--set {ov}", key, "expected one value; text follows it")
+    value = parsed["v"]
     parts = _split_key(key, source, ov)
     node: Any = raw
     path = ""
@@ -438,6 +492,7 @@ def _build(raw: dict, source: str, reg: Registry) -> Scenario:
     behavior = BehaviorSpec(head["plugin"], head["inputs"], MappingProxyType(own))
 
     reward = _build_reward(_table(raw, "reward", source, required=True), names, source)
+    check_limits(meta, reward, source)
 
     head, own = _plugin_table(_table(raw, "learner", source), LEARNER_COMMON, "learners", source, "learner", reg)
     learner = LearnerSpec(head["plugin"], head["stop_probability"], MappingProxyType(own))
@@ -478,6 +533,8 @@ def _build_reward(table: dict, chemicals: list[str], source: str) -> RewardSpec:
         rows = table["instantiations"]
         if not isinstance(rows, list) or not rows:
             raise ScenarioError(source, "reward.instantiations", "expected a non-empty list of 0/1 vectors")
+        if len(rows) > MAX_INSTANTIATIONS:
+            raise ScenarioError(source, "reward.instantiations", f"{len(rows)} vectors: more than {MAX_INSTANTIATIONS}")
         out = []
         for i, row in enumerate(rows):
             key = f"reward.instantiations[{i}]"

@@ -22,6 +22,7 @@ the number of active units, then by the vector read as a binary number, largest 
 from __future__ import annotations
 
 import itertools
+import math
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -51,6 +52,21 @@ def exclusivity_violation(units: Sequence[str], alpha: Sequence[int]) -> tuple[s
                 return active[name], unit
             active[name] = unit
     return None
+
+
+def count_instantiations(units: Sequence[str]) -> int:
+    """How many instantiations ``units`` have, without enumerating them.
+
+    A chemical with both r and 1/r among the units contributes 3 choices (neither, r or
+    1/r: the exclusivity rule), one with a single unit 2; the all-zero vector is excluded::
+
+        M = prod_c choices_c - 1          S = (I1, I2, 1/I1, 1/I2):  3 * 3 - 1 = 8
+    """
+    per_chemical: dict[str, int] = {}
+    for unit in units:
+        name, _ = parse_unit(unit)
+        per_chemical[name] = per_chemical.get(name, 0) + 1
+    return math.prod(n + 1 for n in per_chemical.values()) - 1
 
 
 def enumerate_instantiations(units: Sequence[str]) -> list[tuple[int, ...]]:

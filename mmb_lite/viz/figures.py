@@ -46,7 +46,7 @@ def probabilities(events: list[dict], summary: dict, path: Path, ncols: int = 10
     ks = np.arange(1, M + 1)
     for i, ax in enumerate(axes.flat):
         ax.set_ylim(0, 1)
-        ax.set_xticks(ks)
+        ax.set_xticks(ks if M <= 16 else [1, M])     # thousands of tick labels cost minutes
         ax.tick_params(labelsize=6, length=2)
         if i >= n:
             ax.set_visible(False)
@@ -163,19 +163,21 @@ def motor_map(scenario, arrays, path: Path, cycle: int | None = None) -> Path:
     return _save(fig, Path(path))
 
 
-def draw_run(rundir) -> list[Path]:
-    """Draw every figure of a run directory into it; returns the paths written."""
-    from ..runlog import read_events, read_summary
-    from ..scenario import load
+def draw_run(rundir, record=None) -> list[Path]:
+    """Draw every figure of a run directory into it; returns the paths written.
+
+    Reads the directory through :func:`mmb_lite.runlog.read_run` (or takes its ``record``):
+    the complete cycles of an unfinished or killed run are drawn too."""
+    from ..runlog import read_run
+    from ..scenario import loads
 
     rundir = Path(rundir)
-    events, summary = read_events(rundir), read_summary(rundir)
-    scenario = load(rundir / "scenario.toml")
+    rec = record if record is not None else read_run(rundir)
+    events, summary = rec.events, rec.summary
+    scenario = loads(rec.scenario_text, source=str(rundir / "scenario.toml"))
     out = [probabilities(events, summary, rundir / "probabilities.png")]
-    npz = rundir / "arrays.npz"
-    if npz.is_file() and events:
-        with np.load(npz) as arrays:
-            arrays = dict(arrays)
+    arrays = rec.arrays
+    if arrays and events:
         out.append(trajectories(scenario, arrays, rundir / "trajectories.png"))
         if "input_weights" in arrays:
             out.append(motor_map(scenario, arrays, rundir / "motor_map.png"))
