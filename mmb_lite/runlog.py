@@ -317,8 +317,9 @@ class RunWriter:
                 m = re.fullmatch(r"(\d{6})\.npz", f.name)
                 if not m or int(m.group(1)) > rec.cycles:
                     f.unlink()
-            with contextlib.suppress(FileNotFoundError):
-                (path / "arrays.npz").unlink()
+            for f in path.iterdir():          # merged arrays and figures are redone at the end
+                if f.name == "arrays.npz" or _FIGURE.match(f.name) or f.name.endswith(".tmp"):
+                    f.unlink()
             w._open_events()
             return w, rec
         except BaseException:

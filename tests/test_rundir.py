@@ -1,0 +1,169 @@
+"""The run directory contract (docs/run-directory.md): one run per directory, one run id
+in every file, the lock, replacing an earlier run as a whole, and the one reader."""
+
+import json
+import os
+import shutil
+import socket
+from importlib import metadata
+
+import numpy as np
+import pytest
+
+from mmb_lite import cli, plugins
+from mmb_lite.runlog import RunWriter, read_run, strip_wall_times
+
+TINY = ["protocol.epochs=1", "protocol.leg_cycles_per_epoch=2", "protocol.t_max_s=3",
+        "protocol.max_cycles=3"]
+
+
+def _run(scenario, out, *extra):
+    args = ["run", str(scenario), "--out", str(out), "--quiet"]
+    for ov in TINY:
+        args += ["--set", ov]
+    return cli.main(args + list(extra))
+
+
+def _err_lines(capsys):
+    err = capsys.readouterr().err
+    return [line for line in err.splitlines() if line.strip()]
+
+
+@pytest.fixture(scope="module")
+def finished_run(tmp_path_factory):
+    from conftest import SCENARIOS
+
+    out = tmp_path_factory.mktemp("finished") / "run"
+    assert _run(SCENARIOS / "paper_exp1.toml", out) == 0
+    return out
+
+
+def test_every_file_carries_the_run_id_and_the_reader_agrees(finished_run):
+    out = finished_run
+    rec = read_run(out)
+    rid = rec.run_id
+    assert rec.status == "finished" and rec.cycles == 3 and not rec.legacy
+    assert (out / "scenario.toml").read_text().splitlines()[0] == f"# mmb-lite run {rid}"
+    assert all(e["run_id"] == rid for e in rec.events)
+    assert json.loads((out / "summary.json").read_text())["run_id"] == rid
+    with np.load(out / "arrays.npz") as z:
+        assert str(z["run_id"]) == rid
+        assert z["k"].tolist() == [e["k"] for e in rec.events]
+    assert not (out / "cycles").exists()              # merged into arrays.npz at the end
+    assert int(rec.arrays["path_lengths"].sum()) == len(rec.arrays["paths"])
+
+
+def test_saved_scenario_is_the_run_that_was_done(exp1_path, tmp_path, monkeypatch):
+    # a second backend name (the planar class under another entry point), so that
+    # --backend really changes what the file says
+    installed = [ep for g in plugins.GROUPS for ep in metadata.entry_points(group=f"mmb_lite.{g}")]
+    alias = metadata.EntryPoint(name="planar_alias", value="mmb_lite.backends.planar:PlanarBackend",
+                                group="mmb_lite.backends")
+    monkeypatch.setattr(plugins, "_default", plugins.Registry(installed + [alias]))
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert _run(exp1_path, a, "--seed", "7", "--backend", "planar_alias", "--set", "learner.beta=0.4") == 0
+    text = (a / "scenario.toml").read_text()
+    assert "seed = 7" in text and 'backend = "planar_alias"' in text and "beta = 0.4" in text
+    assert cli.main(["run", str(a / "scenario.toml"), "--out", str(b), "--quiet"]) == 0
+    ra, rb = read_run(a), read_run(b)
+    assert strip_wall_times(ra.events) == strip_wall_times(rb.events)
+    assert rb.summary["seed"] == 7 and rb.summary["backend"] == "planar_alias"
+
+
+def test_a_live_directory_is_refused_naming_its_holder(exp1_path, tmp_path, capsys):
+    out = tmp_path / "run"
+    holder = RunWriter.create(out, "x = 1\n")        # holds the lock, as a live run does
+    try:
+        assert _run(exp1_path, out) == 2
+        lines = _err_lines(capsys)
+        assert len(lines) == 1 and lines[0].startswith("error:")
+        assert f"process {os.getpid()} on host {socket.gethostname()}" in lines[0]
+        assert (out / "scenario.toml").read_text().endswith("x = 1\n")   # nothing of it touched
+    finally:
+        holder.close({"status": "interrupted", "cycles": 0})
+
+
+def test_a_killed_holders_lock_is_taken_over(exp1_path, tmp_path, capsys):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / ".lock").write_text(json.dumps({"pid": 2**22 + 12345, "host": socket.gethostname(),
+                                           "run_id": "old"}))
+    assert _run(exp1_path, out) == 0
+    assert "which is gone" in capsys.readouterr().err
+    assert read_run(out).status == "finished"
+
+
+def test_an_earlier_run_is_replaced_as_a_whole(exp1_path, tmp_path):
+    out = tmp_path / "run"
+    assert _run(exp1_path, out) == 0
+    old = read_run(out)
+    (out / "probabilities.png").write_bytes(b"a figure of the old run")
+    (out / "cycles").mkdir()
+    (out / "cycles" / "000009.npz").write_bytes(b"left by a kill")
+    assert _run(exp1_path, out, "--seed", "2", "--set", "protocol.max_cycles=2") == 0
+    new = read_run(out)
+    assert new.run_id != old.run_id and new.cycles == 2
+    assert not (out / "probabilities.png").exists()      # figures of the old run went with it
+    assert not (out / "cycles").exists()
+
+
+def test_a_directory_with_other_files_is_refused_and_left_alone(exp1_path, tmp_path, capsys):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "thesis.tex").write_text("years of work")
+    assert _run(exp1_path, out) == 2
+    lines = _err_lines(capsys)
+    assert len(lines) == 1 and "not a run's (thesis.tex)" in lines[0]
+    assert sorted(p.name for p in out.iterdir()) == [".lock", "thesis.tex"]
+    assert (out / "thesis.tex").read_text() == "years of work"
+
+
+@pytest.mark.parametrize("damage, says", [
+    ("event_run_id", "belongs to run"),
+    ("scenario_run_id", "scenario.toml belongs to another run"),
+    ("summary_garbage", "summary.json does not parse"),
+    ("events_truncated", "complete lines"),
+    ("arrays_garbage", "arrays.npz is damaged"),
+])
+def test_plot_refuses_a_mixed_or_corrupt_directory(finished_run, tmp_path, capsys, damage, says):
+    out = tmp_path / "run"
+    shutil.copytree(finished_run, out)
+    if damage == "event_run_id":
+        lines = (out / "events.jsonl").read_text().splitlines()
+        e = json.loads(lines[1])
+        e["run_id"] = "someone-else"
+        lines[1] = json.dumps(e)
+        (out / "events.jsonl").write_text("\n".join(lines) + "\n")
+    elif damage == "scenario_run_id":
+        text = (out / "scenario.toml").read_text().split("\n", 1)[1]
+        (out / "scenario.toml").write_text("# mmb-lite run other\n" + text)
+    elif damage == "summary_garbage":
+        (out / "summary.json").write_text('{"status": "fini')
+    elif damage == "events_truncated":
+        (out / "events.jsonl").write_text((out / "events.jsonl").read_text().splitlines()[0] + "\n")
+    elif damage == "arrays_garbage":
+        (out / "arrays.npz").write_bytes(b"PK\x03\x04 not a zip")
+    assert cli.main(["plot", str(out)]) == 2
+    lines = _err_lines(capsys)
+    assert len(lines) == 1 and lines[0].startswith("error:") and says in lines[0], lines
+
+
+def test_files_follow_the_umask(exp1_path, tmp_path):
+    old = os.umask(0o027)
+    try:
+        out = tmp_path / "run"
+        assert _run(exp1_path, out) == 0
+    finally:
+        os.umask(old)
+    for name in ("summary.json", "events.jsonl", "scenario.toml", "arrays.npz"):
+        assert (out / name).stat().st_mode & 0o777 == 0o640, name
+
+
+def test_legacy_run_directories_are_still_read(exp1_path, tmp_path):
+    out = tmp_path / "old"
+    out.mkdir()
+    (out / "summary.json").write_text(json.dumps({"finished": True, "cycles": 1, "instantiations": [[1]]}))
+    (out / "events.jsonl").write_text(json.dumps({"cycle": 1, "k": 1}) + "\n")
+    (out / "scenario.toml").write_text("[scenario]\nname = 'x'\n")
+    rec = read_run(out)
+    assert rec.legacy and rec.status == "finished" and rec.events == [{"cycle": 1, "k": 1}]
