@@ -290,6 +290,8 @@ def cmd_compare(args) -> int:
     _seconds(args.seconds, "--seconds", 3600.0)
     for name in args.backends:
         registry().load("backends", name, "--backends", "")
+    if not args.out.strip():
+        raise ScenarioError("--out", "", "expected a directory path, got an empty string")
     out = Path(args.out)
     prepare_directory(out, "--out")
     result = compare_backends(sc, tuple(args.backends), args.seconds, args.seed)
@@ -309,6 +311,8 @@ def cmd_walk(args) -> int:
     _seconds(args.seconds, "--seconds", 600.0)
     if not -1.0 <= args.steer <= 1.0:
         raise ScenarioError("--steer", "", f"expected a number in [-1, 1], got {args.steer}")
+    if not args.out.strip():
+        raise ScenarioError("--out", "", "expected a directory path, got an empty string")
     out = Path(args.out)
     prepare_directory(out, "--out")
     backend = args.backend or sc.scenario.backend

@@ -37,6 +37,7 @@ import numpy as np
 
 from . import assembly, checkpoint, runlog
 from .cosim import Trace
+from .errors import ScenarioError, SimulationError
 from .plugins import Registry, registry
 from .rng import Streams
 from .runlog import RunWriter
@@ -91,6 +92,7 @@ class Experiment:
         self._inputs = np.array([chem.index(c) for c in scenario.behavior.inputs])
         self._reward_chem = np.array([chem.index(c) for c in self.rewards.chemicals])
         self.target = np.asarray(scenario.world.target, dtype=float)
+        self._probe_fields()
         self.results: list[CycleResult] = []
         self.mode = "learning"          # or "converged": exploiting the winner (run_cycle)
         self.stopped = False            # converged, and the protocol stops there
@@ -105,7 +107,24 @@ class Experiment:
     # ------------------------------------------------------------------ pieces
     def read(self, cycle: int) -> np.ndarray:
         x, y, _ = self.cosim.backend.pose()
-        return self.senses.read(x, y, cycle, self.cosim.time)
+        z = self.senses.read(x, y, cycle, self.cosim.time)
+        if not np.isfinite(z).all():
+            bad = [i for i, c in enumerate(self.senses.chemicals) if not math.isfinite(z[i])]
+            raise SimulationError(f"non-finite reading of world.chemicals[{bad[0]}] ({self.senses.chemicals[bad[0]]}) "
+                                  f"at ({x:.3f}, {y:.3f})", self.cosim.time)
+        return z
+
+    def _probe_fields(self) -> None:
+        """Refuse fields whose reading at the start or the target is not finite (exit 2)."""
+        p = self.scenario.protocol
+        for i, d in enumerate(self.senses.detectors):
+            for where, (x, y) in (("protocol.start", p.start[:2]), ("world.target", self.target)):
+                with np.errstate(all="ignore"):
+                    v = d.true_value(float(x), float(y))
+                    scaled = v / d.field.scale if d.field.scale else math.inf
+                if not (math.isfinite(v) and math.isfinite(scaled)):
+                    raise ScenarioError(self.scenario.source, f"world.chemicals[{i}]",
+                                        f"the field reads {v} at {where} ({x:g}, {y:g}); expected a finite intensity")
 
     def inputs(self, readings: np.ndarray) -> np.ndarray:
         """Motor Map input: the behaviour's chemicals divided by their fields' peaks."""

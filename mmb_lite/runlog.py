@@ -244,8 +244,7 @@ class _Lock:
 # --------------------------------------------------------------------------- writing
 
 def prepare_directory(path: Path, flag: str) -> None:
-    if str(path) == "":
-        raise RunDirError(flag, "expected a directory path, got an empty string")
+    """Create ``path`` (and parents) and check it can be written; :class:`RunDirError` if not."""
     try:
         if path.is_symlink() and not path.exists():
             raise RunDirError(f"{flag} {path}", "is a dangling symbolic link")

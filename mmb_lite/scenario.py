@@ -282,11 +282,28 @@ def from_dict(raw: Mapping[str, Any], source: str = "<dict>", overrides: Sequenc
     except ScenarioError as exc:
         for key, ov in applied.items():
             if exc.key == key or exc.key.startswith(key + ".") or exc.key.startswith(key + "["):
-                raise type(exc)(f"{source} (--set {ov})", exc.key, exc.expected) from None
+                raise type(exc)(f"{source} (--set {_short(ov)})", exc.key, exc.expected) from None
+        table = exc.key.split(".")[0].split("[")[0]
+        for key, ov in applied.items():       # e.g. --set learner.plugin=lri and the file's gamma
+            if key.split(".")[0].split("[")[0] == table:
+                raise type(exc)(f"{source} (after --set {_short(ov)})", exc.key, exc.expected) from None
         raise
 
 
 _BARE_WORD = re.compile(r"^[A-Za-z0-9_.+-]+$")
+
+
+def _short(text: str, n: int = 80) -> str:
+    return text if len(text) <= n else text[:n] + f"... ({len(text)} characters)"
+
+
+def _one_value(text: str) -> bool:
+    """True if ``text`` is one value and nothing after it (a ``# comment`` would swallow
+    the closing bracket)."""
+    try:
+        return len(tomllib.loads(f"v = [{text}]")["v"]) == 1
+    except (tomllib.TOMLDecodeError, RecursionError, ValueError):
+        return _BARE_WORD.match(text) is not None
 
 
 def _toml_limit(exc: BaseException) -> str:
@@ -354,13 +371,13 @@ def _apply_override(raw: dict, ov: str, source: str) -> str:
         parsed = tomllib.loads(f"v = {text}")
     except tomllib.TOMLDecodeError:
         if not _BARE_WORD.match(text):
-            raise ScenarioError(f"--set {ov}", key, "expected one TOML value (a number, true/false, "
+            raise ScenarioError(f"--set {_short(ov)}", key, "expected one TOML value (a number, true/false, "
                                 "a quoted string, [a list] or {a = table}) or a bare word") from None
         parsed = {"v": text}  # a bare word, e.g. learner.plugin=lri
     except (RecursionError, ValueError) as exc:
-        raise ScenarioError(f"--set {ov}", key, f"not a usable value ({_toml_limit(exc)})") from None
-    if set(parsed) != {"v"}:
-        raise ScenarioError(f"--set {ov}", key, "expected one value; text follows it")
+        raise ScenarioError(f"--set {_short(ov)}", key, f"not a usable value ({_toml_limit(exc)})") from None
+    if set(parsed) != {"v"} or not _one_value(text):
+        raise ScenarioError(f"--set {_short(ov)}", key, "expected one value; text follows it")
     value = parsed["v"]
     parts = _split_key(key, source, ov)
     node: Any = raw
