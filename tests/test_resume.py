@@ -100,6 +100,33 @@ def test_sigkill_at_a_random_instant_then_resume(exp1_path, tmp_path):
     _same_run(ref, out)
 
 
+@pytest.mark.slow
+def test_sigterm_is_recorded_as_interrupted(exp1_path, tmp_path):
+    out = tmp_path / "run"
+    args = ["run", str(exp1_path), "--quiet", "--out", str(out)]
+    for ov in TINY:
+        args += ["--set", ov]
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    proc = subprocess.Popen([sys.executable, "-m", "mmb_lite", *args], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        try:
+            if json.loads((out / "summary.json").read_text())["cycles"] >= 1:
+                break
+        except (OSError, ValueError, KeyError):
+            pass
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    rec = read_run(out)
+    if rec.status == "finished":            # it was quicker than the signal
+        return
+    assert proc.returncode == 143 and rec.status == "interrupted", (proc.returncode, err)
+    assert f"mmb-lite run --resume {out}" in err and "Traceback" not in err
+    assert (out / "arrays.npz").is_file() and len(read_run(out).arrays["k"]) == rec.cycles
+
+
 def test_resume_refuses_another_scenario_and_a_finished_run_says_so(reference, tmp_path, exp1_path, capsys):
     _, ref = reference
     assert cli.main(["run", "--resume", str(ref)]) == 0

@@ -1,0 +1,103 @@
+"""What writing the run directory costs per cycle, and that it does not grow with the
+number of cycles. Prints JSON.
+
+A synthetic run of ``--cycles`` cycles (default 1000) is committed through
+:class:`mmb_lite.runlog.RunWriter` exactly as a run commits its cycles (cycle file with
+the arrays and the checkpoint, appended event, atomic summary), with cycle records of the
+size a paper_exp1 cycle has (an evaluation path of ~1000 points, a 12-neuron map, the
+summary with 8 instantiations, a checkpoint of ~2 kB). Reported: the median commit time
+over the first and the last ``--window`` cycles and their ratio (about 1 when the cost
+is linear in the number of cycles), and the time of the final merge into arrays.npz.
+For comparison, the same for the rewrite-everything-per-cycle scheme the run log used
+before (events.jsonl rewritten whole every cycle).
+
+Each figure is the median over ``--repeats`` repeats (default 3).
+
+Usage: python benchmarks/logging_cost.py [--cycles 1000] [--window 100] [--repeats 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from mmb_lite.experiment import CycleResult
+from mmb_lite.runlog import RunWriter, atomic_write, cycle_arrays, dumps, event_record
+
+
+def fake_cycle(i: int, rng: np.random.Generator) -> CycleResult:
+    return CycleResult(i, int(rng.integers(8)), bool(rng.random() < 0.3), 1.2, 2.3, (0.1, 0.2, 0.3),
+                       rng.normal(size=(1000, 2)), 25.0, 880.0, 1.7, "learning", 231,
+                       rng.normal(size=(12, 2)), rng.normal(size=12), (0, 0, 1, 0), np.full(8, 0.125))
+
+
+def summary(i: int) -> dict:
+    return {"scenario": "bench", "status": "running", "cycles": i, "instantiations": [[1, 0, 0, 0]] * 8,
+            "probabilities": [0.125] * 8, "trials": [0] * 8, "successes": [0] * 8, "wall_time_s": 0.0}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cycles", type=int, default=1000)
+    ap.add_argument("--window", type=int, default=100)
+    ap.add_argument("--repeats", type=int, default=3)
+    args = ap.parse_args()
+    reps = [one_repeat(args) for _ in range(args.repeats)]
+    out = {"machine": platform.node(), "cycles": args.cycles, "window": args.window, "repeats": args.repeats}
+    for key in reps[0]:
+        out[key] = round(statistics.median(r[key] for r in reps), 3)
+    out["growth_each_repeat"] = [round(r["growth_last_over_first"], 3) for r in reps]
+    print(json.dumps(out, indent=2))
+
+
+def one_repeat(args) -> dict:
+    rng = np.random.default_rng(0)
+    state = json.dumps({"streams": [["x", {"state": 2**127, "inc": 2**100}]] * 6, "p": [0.125] * 8,
+                        "x": list(rng.normal(size=200))})
+    with tempfile.TemporaryDirectory() as d:
+        w = RunWriter.create(Path(d) / "run", "[scenario]\nname = 'bench'\n")
+        times = []
+        for i in range(1, args.cycles + 1):
+            r = fake_cycle(i, rng)
+            t = time.perf_counter()
+            w.commit_cycle(event_record(w.run_id, r), cycle_arrays(r), state, summary(i))
+            times.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        w.close(dict(summary(args.cycles), status="finished"))
+        merge = time.perf_counter() - t
+
+        # the old scheme: events.jsonl rewritten whole after every cycle
+        old_dir = Path(d) / "old"
+        old_dir.mkdir()
+        events, old_times = [], []
+        for i in range(1, args.cycles + 1):
+            e = event_record("x", fake_cycle(i, rng))
+            t = time.perf_counter()
+            events.append(e)
+            atomic_write(old_dir / "events.jsonl", "".join(dumps(x) + "\n" for x in events).encode())
+            atomic_write(old_dir / "summary.json", (dumps(summary(i), indent=2) + "\n").encode())
+            old_times.append(time.perf_counter() - t)
+
+    n = args.window
+
+    def med(xs):
+        return statistics.median(xs) * 1e3
+
+    return {
+        "commit_ms_first": round(med(times[:n]), 3), "commit_ms_last": round(med(times[-n:]), 3),
+        "growth_last_over_first": round(med(times[-n:]) / med(times[:n]), 3),
+        "final_merge_s": round(merge, 3),
+        "old_rewrite_ms_first": round(med(old_times[:n]), 3), "old_rewrite_ms_last": round(med(old_times[-n:]), 3),
+        "old_growth_last_over_first": round(med(old_times[-n:]) / med(old_times[:n]), 3),
+    }
+
+
+if __name__ == "__main__":
+    main()
