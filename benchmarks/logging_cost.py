@@ -5,9 +5,11 @@ A synthetic run of ``--cycles`` cycles (default 1000) is committed through
 :class:`mmb_lite.runlog.RunWriter` exactly as a run commits its cycles (cycle file with
 the arrays and the checkpoint, appended event, atomic summary), with cycle records of the
 size a paper_exp1 cycle has (an evaluation path of ~1000 points, a 12-neuron map, the
-summary with 8 instantiations, a checkpoint of ~2 kB). Reported: the median commit time
-over the first and the last ``--window`` cycles and their ratio (about 1 when the cost
-is linear in the number of cycles), and the time of the final merge into arrays.npz.
+summary with 8 instantiations, a checkpoint of ~2 kB). Reported, over the first and the
+last ``--window`` cycles: the bytes written per commit (deterministic), the CPU time and
+the wall time per commit (medians) and their last/first ratios (about 1 when the cost per
+cycle does not grow; the wall time is dominated by fsync and so by the disk's other
+users), and the time of the final merge into arrays.npz.
 For comparison, the same for the rewrite-everything-per-cycle scheme the run log used
 before (events.jsonl rewritten whole every cycle).
 
@@ -54,6 +56,7 @@ def main() -> None:
     for key in reps[0]:
         out[key] = round(statistics.median(r[key] for r in reps), 3)
     out["growth_each_repeat"] = [round(r["growth_last_over_first"], 3) for r in reps]
+    out["cpu_growth_each_repeat"] = [round(r["cpu_growth_last_over_first"], 3) for r in reps]
     print(json.dumps(out, indent=2))
 
 
@@ -63,12 +66,17 @@ def one_repeat(args) -> dict:
                         "x": list(rng.normal(size=200))})
     with tempfile.TemporaryDirectory() as d:
         w = RunWriter.create(Path(d) / "run", "[scenario]\nname = 'bench'\n")
-        times = []
+        times, cpu, written = [], [], []
+        run = Path(d) / "run"
         for i in range(1, args.cycles + 1):
             r = fake_cycle(i, rng)
-            t = time.perf_counter()
-            w.commit_cycle(event_record(w.run_id, r), cycle_arrays(r), state, summary(i))
+            ev = event_record(w.run_id, r)
+            t, c = time.perf_counter(), time.process_time()
+            w.commit_cycle(ev, cycle_arrays(r), state, summary(i))
             times.append(time.perf_counter() - t)
+            cpu.append(time.process_time() - c)
+            written.append((run / "cycles" / f"{i:06d}.npz").stat().st_size + len(dumps(ev)) + 1
+                           + (run / "summary.json").stat().st_size)
         t = time.perf_counter()
         w.close(dict(summary(args.cycles), status="finished"))
         merge = time.perf_counter() - t
@@ -76,14 +84,16 @@ def one_repeat(args) -> dict:
         # the old scheme: events.jsonl rewritten whole after every cycle
         old_dir = Path(d) / "old"
         old_dir.mkdir()
-        events, old_times = [], []
+        events, old_times, old_cpu, old_written = [], [], [], []
         for i in range(1, args.cycles + 1):
             e = event_record("x", fake_cycle(i, rng))
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             events.append(e)
             atomic_write(old_dir / "events.jsonl", "".join(dumps(x) + "\n" for x in events).encode())
             atomic_write(old_dir / "summary.json", (dumps(summary(i), indent=2) + "\n").encode())
             old_times.append(time.perf_counter() - t)
+            old_cpu.append(time.process_time() - c)
+            old_written.append((old_dir / "events.jsonl").stat().st_size + (old_dir / "summary.json").stat().st_size)
 
     n = args.window
 
@@ -91,6 +101,12 @@ def one_repeat(args) -> dict:
         return statistics.median(xs) * 1e3
 
     return {
+        "bytes_per_commit_first": med(written[:n]) / 1e3, "bytes_per_commit_last": med(written[-n:]) / 1e3,
+        "cpu_ms_first": round(med(cpu[:n]), 3), "cpu_ms_last": round(med(cpu[-n:]), 3),
+        "cpu_growth_last_over_first": round(med(cpu[-n:]) / med(cpu[:n]), 3),
+        "old_bytes_per_commit_first": med(old_written[:n]) / 1e3,
+        "old_bytes_per_commit_last": med(old_written[-n:]) / 1e3,
+        "old_cpu_ms_first": round(med(old_cpu[:n]), 3), "old_cpu_ms_last": round(med(old_cpu[-n:]), 3),
         "commit_ms_first": round(med(times[:n]), 3), "commit_ms_last": round(med(times[-n:]), 3),
         "growth_last_over_first": round(med(times[-n:]) / med(times[:n]), 3),
         "final_merge_s": round(merge, 3),

@@ -40,8 +40,9 @@ def cpg(sc: Scenario, reg: Registry | None = None):
 def backend(sc: Scenario, name: str | None = None, reg: Registry | None = None):
     """The physics backend ``name`` (default: the scenario's), built from ``[robot]``."""
     reg = reg or registry()
+    source, key = ("--backend", "") if name else (sc.source, "scenario.backend")   # blame who named it
     name = name or sc.scenario.backend
-    cls = reg.load("backends", name, sc.source, "--backend")
+    cls = reg.load("backends", name, source, key)
     return cls(sc.robot, **sc.backend_params(name, reg))
 
 

@@ -81,7 +81,7 @@ class Experiment:
         self.backend_name = backend or scenario.scenario.backend
         self.seed = scenario.scenario.seed if seed is None else int(seed)
         self.streams = Streams(self.seed)
-        self.cosim = assembly.cosimulation(scenario, self.backend_name, reg, self.streams)
+        self.cosim = assembly.cosimulation(scenario, backend, reg, self.streams)
         self.senses = assembly.senses(scenario, self.streams, reg)
         self.rewards = assembly.reward_set(scenario)
         self.learner = assembly.learner(scenario, self.rewards.M, self.streams, reg)

@@ -53,13 +53,21 @@ def probabilities(events: list[dict], summary: dict, path: Path, ncols: int = 10
             continue
         if i < len(events):
             e = events[i]
-            colors = [VIOLET if k == e["k"] else GREY for k in ks]
-            edges = [(OK if e["success"] else FAIL) if k == e["k"] else "none" for k in ks]
-            ax.bar(ks, before[i], color=colors, edgecolor=edges, linewidth=1.5)
+            if M <= 64:
+                colors = [VIOLET if k == e["k"] else GREY for k in ks]
+                edges = [(OK if e["success"] else FAIL) if k == e["k"] else "none" for k in ks]
+                ax.bar(ks, before[i], color=colors, edgecolor=edges, linewidth=1.5)
+            else:                   # thousands of bars: one line collection, the selected one a bar
+                ax.vlines(ks, 0.0, before[i], color=GREY, lw=0.5)
+                ax.bar([e["k"]], [before[i][e["k"] - 1]], width=M / 60, color=VIOLET,
+                       edgecolor=OK if e["success"] else FAIL, linewidth=1.5)
             ax.set_title(f"cycle {e['cycle']}: k={e['k']}", fontsize=7)
         else:
             p = np.asarray(summary["probabilities"])
-            ax.bar(ks, p, color=GREY)
+            if M <= 64:
+                ax.bar(ks, p, color=GREY)
+            else:
+                ax.vlines(ks, 0.0, p, color=GREY, lw=0.5)
             if summary.get("winner"):
                 w = summary["winner"]
                 ax.bar([w], [p[w - 1]], color=VIOLET)
