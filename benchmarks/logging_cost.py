@@ -6,7 +6,7 @@ A synthetic run of ``--cycles`` cycles (default 1000) is committed through
 the arrays and the checkpoint, appended event, atomic summary), with cycle records of the
 size a paper_exp1 cycle has (an evaluation path of ~1000 points, a 12-neuron map, the
 summary with 8 instantiations, a checkpoint of ~2 kB). Reported, over the first and the
-last ``--window`` cycles: the bytes written per commit (deterministic), the CPU time and
+last ``--window`` cycles: the kilobytes written per commit (deterministic), the CPU time and
 the wall time per commit (medians) and their last/first ratios (about 1 when the cost per
 cycle does not grow; the wall time is dominated by fsync and so by the disk's other
 users), and the time of the final merge into arrays.npz.
@@ -101,11 +101,11 @@ def one_repeat(args) -> dict:
         return statistics.median(xs) * 1e3
 
     return {
-        "bytes_per_commit_first": med(written[:n]) / 1e3, "bytes_per_commit_last": med(written[-n:]) / 1e3,
+        "kB_per_commit_first": med(written[:n]) / 1e3, "kB_per_commit_last": med(written[-n:]) / 1e3,
         "cpu_ms_first": round(med(cpu[:n]), 3), "cpu_ms_last": round(med(cpu[-n:]), 3),
         "cpu_growth_last_over_first": round(med(cpu[-n:]) / med(cpu[:n]), 3),
-        "old_bytes_per_commit_first": med(old_written[:n]) / 1e3,
-        "old_bytes_per_commit_last": med(old_written[-n:]) / 1e3,
+        "old_kB_per_commit_first": med(old_written[:n]) / 1e3,
+        "old_kB_per_commit_last": med(old_written[-n:]) / 1e3,
         "old_cpu_ms_first": round(med(old_cpu[:n]), 3), "old_cpu_ms_last": round(med(old_cpu[-n:]), 3),
         "commit_ms_first": round(med(times[:n]), 3), "commit_ms_last": round(med(times[-n:]), 3),
         "growth_last_over_first": round(med(times[-n:]) / med(times[:n]), 3),

@@ -117,14 +117,10 @@ def _on_sigterm(signum, frame):
 
 def _resolved_text(args) -> str:
     """The scenario text a run with these arguments would save (for --resume checks)."""
-    from .experiment import Experiment
+    from .experiment import resolve
 
     sc = _load(args)
-    exp = Experiment.__new__(Experiment)         # only the resolution, nothing built
-    exp.scenario = sc
-    exp.backend_name = args.backend or sc.scenario.backend
-    exp.seed = sc.scenario.seed if args.seed is None else args.seed
-    return exp.resolved_scenario().to_toml()
+    return resolve(sc, args.backend, args.seed).to_toml()
 
 
 def cmd_run(args) -> int:
@@ -215,22 +211,24 @@ def _formula(summary: dict, units) -> str:
     return rs.formula(summary["winner"] - 1)
 
 
-#: simulated seconds per wall second, measured on the paper_exp1 runs of this machine
-#: class (docs/run-directory.md); only for the "this will take long" notice
-_SPEED = {"planar": 300.0, "dart": 2.0}
+#: simulated seconds per wall second of paper_exp1 runs on the 2-core machine of
+#: docs/reproduction.md (planar: 19413 s simulated in 29.7 s, seed 1; dart: median 6999 s
+#: in 272 s); only for the "this will take long" notice
+_SPEED = {"planar": 650.0, "dart": 25.0}
 
 
 def _warn_if_long(sc, backend: str) -> None:
-    """One line with the estimated simulated and wall time when a run may take > 1 h."""
+    """One line with the estimated simulated and wall time when a run may take > 1 h.
+
+    A decision (a turn and one stride) takes about two leg cycles of simulated time
+    (paper_exp1: 881 s for 400 decisions and a 25 s evaluation); every cycle may run."""
     p = sc.protocol
-    per_decision = 1.5 * sc.cpg.cycle_s + 0.5        # turn + one stride, about
-    sim = p.max_cycles * (p.epochs * p.leg_cycles_per_epoch * per_decision + p.t_max_s)
+    sim = p.max_cycles * (p.epochs * p.leg_cycles_per_epoch * 2.1 * sc.cpg.cycle_s + p.t_max_s)
     speed = _SPEED.get(backend)
     if speed is None or sim / speed <= 3600:
         return
-    print(f"note: this run may take up to {sim / speed / 3600:.1f} h of wall time "
-          f"({sim / 3600:.0f} h simulated, {p.max_cycles} cycles x {p.epochs} epochs); going on",
-          file=sys.stderr)
+    print(f"note: this run may take up to about {sim / speed / 3600:.1f} h of wall time "
+          f"({sim / 3600:.0f} h simulated if all {p.max_cycles} cycles run); going on", file=sys.stderr)
 
 
 def cmd_validate(args) -> int:

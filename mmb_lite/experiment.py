@@ -101,8 +101,7 @@ class Experiment:
 
     def resolved_scenario(self) -> Scenario:
         """The scenario with this run's seed and backend written into it (scenario.toml)."""
-        meta = dataclasses.replace(self.scenario.scenario, seed=self.seed, backend=self.backend_name)
-        return dataclasses.replace(self.scenario, scenario=meta)
+        return resolve(self.scenario, self.backend_name, self.seed)
 
     # ------------------------------------------------------------------ pieces
     def read(self, cycle: int) -> np.ndarray:
@@ -290,6 +289,8 @@ class Experiment:
             raise
         finally:
             bar.close()
+            if writer:
+                del self.results[writer.cycles:]     # a cycle stopped while being written
             self.last_summary = self.summary(time.perf_counter() - wall0, status, error)
             if writer:
                 writer.close(self.last_summary)
@@ -338,6 +339,13 @@ def cycle_results(rec) -> list[CycleResult]:
                                tuple(e["alpha"]), np.array(e["probabilities"])))
         offset += n
     return out
+
+
+def resolve(sc: Scenario, backend: str | None, seed: int | None) -> Scenario:
+    """``sc`` with ``backend`` and ``seed`` (where given) written into its [scenario] table."""
+    meta = sc.scenario
+    meta = dataclasses.replace(meta, backend=backend or meta.backend, seed=meta.seed if seed is None else int(seed))
+    return dataclasses.replace(sc, scenario=meta)
 
 
 def resume(path, quiet: bool = True, reg: Registry | None = None) -> dict:

@@ -183,3 +183,23 @@ def test_checkpoint_round_trip_is_exact():
     want = g.random(4)
     st.restore(saved)
     assert np.array_equal(g.random(4), want)
+
+
+@pytest.mark.slow
+def test_dart_run_resumes_to_the_same_result(exp1_path, tmp_path, monkeypatch):
+    sc = load(exp1_path, overrides=TINY + ["protocol.max_cycles=3"])
+    ref, out = tmp_path / "ref", tmp_path / "run"
+    Experiment(sc, backend="dart", seed=2).run(out=str(ref))
+    real = Experiment.run_cycle
+
+    def interrupt(self, cycle):
+        if cycle == 2:
+            raise KeyboardInterrupt
+        return real(self, cycle)
+
+    monkeypatch.setattr(Experiment, "run_cycle", interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        Experiment(sc, backend="dart", seed=2).run(out=str(out))
+    monkeypatch.setattr(Experiment, "run_cycle", real)
+    resume(out)
+    _same_run(ref, out)
