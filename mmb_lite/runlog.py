@@ -369,12 +369,7 @@ def _clear_previous_run(path: Path) -> None:
         shown = ", ".join(sorted(foreign)[:5]) + (" ..." if len(foreign) > 5 else "")
         raise RunDirError(path, f"holds files that are not a run's ({shown}); mmb-lite only "
                                 "replaces an earlier run — choose another --out")
-    if "summary.json" in names:
-        try:
-            status = json.loads((path / "summary.json").read_text(encoding="utf-8")).get("status")
-        except (OSError, ValueError, AttributeError):
-            status = None
-        del status      # finished, interrupted, failed, or running with its writer gone: all replaced
+    if "summary.json" in names:     # finished, interrupted, failed, or killed: no run from here on
         (path / "summary.json").unlink()
     for n in names:
         p = path / n

@@ -195,3 +195,11 @@ def test_a_long_run_says_so_and_goes_on(tmp_path, capsys, monkeypatch):
     code, _, err = _call(["run", str(ROOT / "scenarios" / "paper_exp1.toml"), "--out", str(tmp_path / "o"),
                           "--set", "protocol.epochs=100000", "--quiet"])
     assert code == 0 and "note: this run may take up to" in err and "h of wall time" in err
+
+
+@pytest.mark.parametrize("units", [["I1"], ["I1", "1/I1"], ["I1", "I2", "1/I1", "1/I2"], ["I1", "1/I1", "T"],
+                                   ["A", "B", "1/C", "C", "1/D"]])
+def test_instantiations_counted_equal_those_enumerated(units):
+    from mmb_lite.learning.reward import count_instantiations, enumerate_instantiations
+
+    assert count_instantiations(units) == len(enumerate_instantiations(units))
