@@ -203,3 +203,20 @@ def test_instantiations_counted_equal_those_enumerated(units):
     from mmb_lite.learning.reward import count_instantiations, enumerate_instantiations
 
     assert count_instantiations(units) == len(enumerate_instantiations(units))
+
+
+def test_a_non_finite_reading_during_the_run_names_the_chemical_and_time():
+    import math
+
+    from mmb_lite.errors import SimulationError
+    from mmb_lite.experiment import Experiment
+    from mmb_lite.scenario import load
+
+    sc = load(ROOT / "scenarios" / "paper_exp1.toml", overrides=[a for a in TINY if a != "--set"])
+    exp = Experiment(sc)
+    d = exp.senses.detectors[0]
+    field = d.field
+    d.field = type("Holed", (), {"scale": field.scale,
+                                 "__call__": lambda self, x, y: math.nan if abs(x) > 0.05 else field(x, y)})()
+    with pytest.raises(SimulationError, match=r"non-finite reading of world\.chemicals\[0\] \(I1\) at .* at sim time"):
+        exp.run()
