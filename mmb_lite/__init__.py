@@ -9,7 +9,8 @@ structure alpha is learned by a linear reward-penalty automaton fed by a critic
 Start with ``mmb-lite run scenarios/paper_exp1.toml --plots`` or the lessons in
 ``tutorials/``. The public API:
 
-* :func:`load` a scenario, :class:`Experiment` to run it;
+* :func:`load` a scenario, :class:`Experiment` to run it, :func:`resume` a killed run,
+  :func:`read_run` to read a run directory (docs/run-directory.md);
 * :mod:`mmb_lite.control` (CPGs, locomotion, Motor Map), :mod:`mmb_lite.learning`
   (reward set, automata, critic), :mod:`mmb_lite.world` (fields, detectors);
 * :mod:`mmb_lite.assembly` to build any component from a scenario.
@@ -25,11 +26,15 @@ from .scenario import Scenario, load, loads  # noqa: E402
 
 def __getattr__(name: str):
     # heavy pieces load on first use, so `import mmb_lite` stays light
-    if name == "Experiment":
-        from .experiment import Experiment
+    if name in ("Experiment", "resume"):
+        from . import experiment
 
-        return Experiment
+        return getattr(experiment, name)
+    if name == "read_run":
+        from .runlog import read_run
+
+        return read_run
     raise AttributeError(f"module 'mmb_lite' has no attribute {name!r}")
 
 
-__all__ = ["Experiment", "MMBError", "Scenario", "ScenarioError", "SimulationError", "load", "loads", "__version__"]
+__all__ = ["Experiment", "MMBError", "read_run", "resume", "Scenario", "ScenarioError", "SimulationError", "load", "loads", "__version__"]
