@@ -46,20 +46,28 @@ def probabilities(events: list[dict], summary: dict, path: Path, ncols: int = 10
     ks = np.arange(1, M + 1)
     for i, ax in enumerate(axes.flat):
         ax.set_ylim(0, 1)
-        ax.set_xticks(ks)
+        ax.set_xticks(ks if M <= 16 else [1, M])     # thousands of tick labels cost minutes
         ax.tick_params(labelsize=6, length=2)
         if i >= n:
             ax.set_visible(False)
             continue
         if i < len(events):
             e = events[i]
-            colors = [VIOLET if k == e["k"] else GREY for k in ks]
-            edges = [(OK if e["success"] else FAIL) if k == e["k"] else "none" for k in ks]
-            ax.bar(ks, before[i], color=colors, edgecolor=edges, linewidth=1.5)
+            if M <= 64:
+                colors = [VIOLET if k == e["k"] else GREY for k in ks]
+                edges = [(OK if e["success"] else FAIL) if k == e["k"] else "none" for k in ks]
+                ax.bar(ks, before[i], color=colors, edgecolor=edges, linewidth=1.5)
+            else:                   # thousands of bars: one line collection, the selected one a bar
+                ax.vlines(ks, 0.0, before[i], color=GREY, lw=0.5)
+                ax.bar([e["k"]], [before[i][e["k"] - 1]], width=M / 60, color=VIOLET,
+                       edgecolor=OK if e["success"] else FAIL, linewidth=1.5)
             ax.set_title(f"cycle {e['cycle']}: k={e['k']}", fontsize=7)
         else:
             p = np.asarray(summary["probabilities"])
-            ax.bar(ks, p, color=GREY)
+            if M <= 64:
+                ax.bar(ks, p, color=GREY)
+            else:
+                ax.vlines(ks, 0.0, p, color=GREY, lw=0.5)
             if summary.get("winner"):
                 w = summary["winner"]
                 ax.bar([w], [p[w - 1]], color=VIOLET)
@@ -163,19 +171,21 @@ def motor_map(scenario, arrays, path: Path, cycle: int | None = None) -> Path:
     return _save(fig, Path(path))
 
 
-def draw_run(rundir) -> list[Path]:
-    """Draw every figure of a run directory into it; returns the paths written."""
-    from ..runlog import read_events, read_summary
-    from ..scenario import load
+def draw_run(rundir, record=None) -> list[Path]:
+    """Draw every figure of a run directory into it; returns the paths written.
+
+    Reads the directory through :func:`mmb_lite.runlog.read_run` (or takes its ``record``):
+    the complete cycles of an unfinished or killed run are drawn too."""
+    from ..runlog import read_run
+    from ..scenario import loads
 
     rundir = Path(rundir)
-    events, summary = read_events(rundir), read_summary(rundir)
-    scenario = load(rundir / "scenario.toml")
+    rec = record if record is not None else read_run(rundir)
+    events, summary = rec.events, rec.summary
+    scenario = loads(rec.scenario_text, source=str(rundir / "scenario.toml"))
     out = [probabilities(events, summary, rundir / "probabilities.png")]
-    npz = rundir / "arrays.npz"
-    if npz.is_file() and events:
-        with np.load(npz) as arrays:
-            arrays = dict(arrays)
+    arrays = rec.arrays
+    if arrays and events:
         out.append(trajectories(scenario, arrays, rundir / "trajectories.png"))
         if "input_weights" in arrays:
             out.append(motor_map(scenario, arrays, rundir / "motor_map.png"))
