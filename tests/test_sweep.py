@@ -63,7 +63,9 @@ def test_a_cell_is_exactly_the_run_it_names(pool_study, tmp_path):
                          "--quiet", "--set", "protocol.max_cycles=2", "--set", f"protocol.epochs={epochs}"]) == 0
         cell = pool_study / "runs" / f"paper_exp1-planar-3-protocol.epochs={epochs}"
         assert strip_wall_times(read_events(cell)) == strip_wall_times(read_events(run))
-        assert (cell / "scenario.toml").read_text() == (run / "scenario.toml").read_text()
+        # the same resolved scenario; only the first line, the run id, differs
+        cell_toml, run_toml = ((d / "scenario.toml").read_text().split("\n", 1) for d in (cell, run))
+        assert cell_toml[0] != run_toml[0] and cell_toml[1] == run_toml[1]
     study = json.loads((pool_study / "study.json").read_text())
     cmds = [c["command"] for c in study["cells"]]
     assert any(c.endswith("--seed 3 --set protocol.max_cycles=2 --set protocol.epochs=3") for c in cmds)
@@ -99,7 +101,7 @@ def test_resume_skips_finished_runs_and_reruns_the_others(tmp_path):
     assert (again.ran, again.skipped) == (0, 3)
     # a run killed half-way (no finished summary) and a run of another scenario are re-run
     s2 = out / "runs" / "paper_exp1-planar-2" / "summary.json"
-    s2.write_text(s2.read_text().replace('"finished": true', '"finished": false'))
+    s2.write_text(s2.read_text().replace('"status": "finished"', '"status": "running"'))
     sc3 = out / "runs" / "paper_exp1-planar-3" / "scenario.toml"
     sc3.write_text(sc3.read_text().replace("t_max_s = 25.0", "t_max_s = 24.0"))
     third = sweep(study, out, jobs=2, quiet=True)
@@ -342,21 +344,21 @@ def test_a_reduced_reproduction_end_to_end(tmp_path, capsys):
 
 
 def test_the_run_directory_reader_knows_every_state(tmp_path):
-    """finished (today's `finished: true` or a `status`), failed, incomplete, a cut last line."""
+    """finished, incomplete (interrupted, killed, never started, unreadable), failed."""
     from mmb_lite.study.rundirs import read_run, write_error
 
     d = tmp_path / "r"
     assert read_run(d).status == "incomplete"                  # never started
-    d.mkdir()
-    (d / "summary.json").write_text(json.dumps({"finished": False, "seed": 3, "backend": "planar"}))
-    (d / "events.jsonl").write_text('{"cycle": 1}\n{"cycle": 2}\n{"cyc')
-    (d / "scenario.toml").write_text('[scenario]\nname = "x"\nseed = 1\nbackend = "planar"\n')
+    assert cli.main(["run", str(ROOT / "scenarios/paper_exp1.toml"), "--seed", "3", "--out", str(d),
+                     "--quiet", *_sets()]) == 0
     rec = read_run(d)
-    assert rec.status == "incomplete" and [e["cycle"] for e in rec.events] == [1, 2]
+    assert rec.status == "finished" and [e["cycle"] for e in rec.events] == [1, 2]
     assert rec.scenario["scenario"]["seed"] == 3                # the run's own seed
-    (d / "summary.json").write_text(json.dumps({"status": "finished", "seed": 3, "backend": "planar"}))
-    assert read_run(d).status == "finished"
-    (d / "summary.json").write_text(json.dumps({"status": "interrupted", "seed": 3, "backend": "planar"}))
+    summary = (d / "summary.json").read_text()
+    for status in ("interrupted", "running"):                  # running with nobody holding the lock: killed
+        (d / "summary.json").write_text(summary.replace('"status": "finished"', f'"status": "{status}"'))
+        assert read_run(d).status == "incomplete"
+    (d / "summary.json").write_text(summary[: len(summary) // 2])   # cut by a kill
     assert read_run(d).status == "incomplete"
     write_error(d, "Traceback ...\nSimulationError: non-finite torso pose\n")
     rec = read_run(d)

@@ -20,7 +20,6 @@ the run with that advice if it does not.
 from __future__ import annotations
 
 import os
-import shutil
 import socket
 import threading
 import time
@@ -39,12 +38,14 @@ def run_cell(task: dict) -> dict:
     """Run one cell in this process; never raises for a failed run (it is an outcome)."""
     from ..experiment import Experiment
     from ..scenario import loads
-    from .rundirs import write_error
+    from .rundirs import ERROR_FILE, write_error
 
     t0 = time.perf_counter()
     out = Path(task["out"])
-    if out.exists():                    # a stale or half-written run of this cell: start afresh
-        shutil.rmtree(out)
+    # A stale run of this cell (killed, interrupted, failed) is replaced as a whole by the
+    # run's own writer, which refuses a directory a live run holds; the sweep's own record
+    # of an earlier failure goes first.
+    (out / ERROR_FILE).unlink(missing_ok=True)
     outcome = {"id": task["id"], "host": socket.gethostname(), "pid": os.getpid(), "status": "finished",
                "error": "", "run_wall_s": 0.0}
     try:

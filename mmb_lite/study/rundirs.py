@@ -9,7 +9,6 @@ sweep saw fail also has ``error.txt`` (the worker's traceback), written by
 
 from __future__ import annotations
 
-import json
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,36 +32,40 @@ class RunRecord:
 
 
 def read_run(path: str | Path, events: bool = True) -> RunRecord:
-    """Read the run directory ``path`` (which may not exist, or be half-written)."""
+    """Read the run directory ``path`` (which may not exist, or be half-written).
+
+    The run's own files go through :func:`mmb_lite.runlog.read_run` (the one reader, which
+    checks that they are one run); this adds the sweep's view: ``finished``, ``failed``
+    (the run said so, or the sweep saw it fail: ``error.txt``) or ``incomplete`` (killed,
+    interrupted, running, never started, or unreadable).
+    """
+    from ..runlog import RunDirError
+    from ..runlog import read_run as read_rundir
+
     path = Path(path)
-    summary = _json(path / "summary.json")
     error = ""
     if (path / ERROR_FILE).is_file():
         text = (path / ERROR_FILE).read_text(encoding="utf-8", errors="replace").strip().splitlines()
         error = text[-1] if text else "failed"
-    if summary is None:
+    try:
+        run = read_rundir(path, load_arrays=False)
+    except RunDirError:
         return RunRecord(path, "failed" if error else "incomplete", error=error)
-    if summary.get("status") == "finished" or summary.get("finished") is True:
+    summary = run.summary
+    if run.status == "finished":
         status = "finished"
-    elif error or summary.get("error") or summary.get("status") == "failed":
+    elif error or run.status == "failed":
         status = "failed"
         error = error or str(summary.get("error", "failed"))
     else:
         status = "incomplete"
-    rec = RunRecord(path, status, summary, error=error)
-    if events and (path / "events.jsonl").is_file():
-        with open(path / "events.jsonl", encoding="utf-8") as fh:
-            for line in fh:
-                try:
-                    rec.events.append(json.loads(line))
-                except json.JSONDecodeError:     # a line cut by a kill: the cycle was in flight
-                    break
+    rec = RunRecord(path, status, summary, list(run.events) if events else [], error=error)
     try:
-        scen = tomllib.loads((path / "scenario.toml").read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        scen = tomllib.loads(run.scenario_text)
+    except tomllib.TOMLDecodeError:
         scen = None
     if scen is not None and isinstance(scen.get("scenario"), dict):
-        # the run's own seed and backend (today's scenario.toml keeps the file's defaults)
+        # the run's own seed and backend (a legacy scenario.toml kept the file's defaults)
         scen["scenario"] = {**scen["scenario"], "seed": summary.get("seed"), "backend": summary.get("backend")}
     rec.scenario = scen
     return rec
@@ -73,12 +76,3 @@ def write_error(path: str | Path, text: str) -> None:
     path = Path(path)
     path.mkdir(parents=True, exist_ok=True)
     atomic_write(path / ERROR_FILE, text.encode("utf-8"))
-
-
-def _json(path: Path) -> dict | None:
-    try:
-        with open(path, encoding="utf-8") as fh:
-            data = json.load(fh)
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
-        return None
-    return data if isinstance(data, dict) else None
