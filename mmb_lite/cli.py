@@ -60,6 +60,17 @@ def _parser() -> argparse.ArgumentParser:
     w.add_argument("--gif", action="store_true", help="also write walk.gif")
     w.add_argument("--out", default="runs/walk")
     w.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+
+    an = sub.add_parser("animate", help="animate a run's learning: per cycle the evaluation path and the probability vector")
+    an.add_argument("rundir", help="a run directory (planar or dart, finished or interrupted)")
+    an.add_argument("--out", help="output file, .gif (default RUNDIR/learning.gif) or .mp4 (needs ffmpeg)")
+    an.add_argument("--fps", type=float, default=2.0, help="frames (cycles) per second (default 2)")
+
+    co = sub.add_parser("course", help="the course: write the lessons as Jupyter notebooks")
+    co_sub = co.add_subparsers(dest="course_command", metavar="WHAT", required=True)
+    nb = co_sub.add_parser("notebooks", help="write one unexecuted .ipynb per lesson (needs the [course] extra)")
+    nb.add_argument("out", help="folder for the notebooks")
+    nb.add_argument("--lessons", help="the lessons' folder (default: tutorials/ of this checkout)")
     return p
 
 
@@ -215,5 +226,20 @@ def cmd_walk(args) -> int:
     return 0
 
 
+def cmd_animate(args) -> int:
+    from .viz import animate
+
+    print(f"wrote {animate.write(args.rundir, args.out, args.fps)}")
+    return 0
+
+
+def cmd_course(args) -> int:
+    from . import course
+
+    for path in course.write_notebooks(args.out, args.lessons):
+        print(f"wrote {path}")
+    return 0
+
+
 _COMMANDS = {"run": cmd_run, "validate": cmd_validate, "plugins": cmd_plugins, "plot": cmd_plot,
-             "compare": cmd_compare, "walk": cmd_walk}
+             "compare": cmd_compare, "walk": cmd_walk, "animate": cmd_animate, "course": cmd_course}

@@ -1,0 +1,232 @@
+"""Watch a run learn: one animation frame per learning cycle.
+
+Each frame puts side by side what the paper shows in two places:
+
+* left, the robot: that cycle's evaluation path over the first input's chemical field
+  (green = success, red = failure; earlier cycles' paths faint), the start, the target
+  and the critic's ``d_threshold`` circle;
+* right, the automaton (the paper's Fig. 2): the probability vector p *before* the
+  cycle's selection, the selected instantiation violet with a green (success) or red
+  (failure) edge, the 0.9 stop line, and the cycle number, the mode (learning or
+  converged) and any detector fault active in that cycle.
+
+A last frame shows the final vector with the winner starred. ``write(rundir, out)``
+writes a GIF (Pillow, which matplotlib already needs) or, when ``out`` ends in ``.mp4``,
+an MP4 through ffmpeg if it is on PATH.
+
+Usage::
+
+    mmb-lite animate runs/paper-exp1-planar-1 --out learning.gif --fps 2
+
+or ``mmb_lite.viz.animate.write(rundir, "learning.gif")``. The figure is drawn once and
+only its artists are updated per frame, so a 30-cycle run takes about a second.
+
+Reading the run directory goes through :func:`read_run` alone. A run killed before it
+wrote ``arrays.npz`` (today it is written at the end of a run, or when the run stops on
+an exception) still animates from ``events.jsonl``: the robot panel then says that no
+paths were recorded.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import shutil
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ScenarioError
+from .figures import FAIL, GREY, OK, VIOLET, _figure, _split_paths
+
+
+@dataclass
+class RunData:
+    """What an animation needs from a run directory."""
+
+    scenario: object              # the resolved Scenario
+    summary: dict
+    events: list[dict]
+    paths: list[np.ndarray] | None   # evaluation path (n, 2) per cycle, None if not recorded
+    starts: np.ndarray | None        # (cycles, 3) start poses
+
+
+def read_run(rundir: str | Path) -> RunData:
+    """The one place this module reads a run directory (scenario, summary, events, arrays)."""
+    from ..runlog import read_events, read_summary
+    from ..scenario import load
+
+    rundir = Path(rundir)
+    if not (rundir / "summary.json").is_file() or not (rundir / "events.jsonl").is_file():
+        raise ScenarioError(str(rundir), "", "not a run directory (expected summary.json and events.jsonl)")
+    events, summary = read_events(rundir), read_summary(rundir)
+    scenario = load(rundir / "scenario.toml")
+    paths = starts = None
+    npz = rundir / "arrays.npz"
+    if npz.is_file():
+        with np.load(npz) as a:
+            arrays = dict(a)
+        if len(arrays.get("path_lengths", [])) >= len(events):
+            paths = _split_paths(arrays)[:len(events)]
+            starts = arrays["start"][:len(events)]
+    return RunData(scenario, summary, events, paths, starts)
+
+
+def _faults_active(scenario, cycle: int) -> list[str]:
+    out = []
+    for s in scenario.sensors:
+        for f in s.faults:
+            if cycle >= f.start_cycle:
+                out.append(f"{s.chemical} {f.kind}")
+    return out
+
+
+def frames(run: RunData, dpi: int = 80):
+    """Yield the animation's frames as RGB arrays, shape (h, w, 3), one per cycle + the final."""
+    from .. import assembly
+
+    sc, events, summary = run.scenario, run.events, run.summary
+    M = len(summary["instantiations"])
+    ks = np.arange(1, M + 1)
+    fig = _figure(figsize=(10, 4.4), dpi=dpi, layout="constrained")
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)
+    ax1, ax2 = fig.subplots(1, 2, width_ratios=[1.05, 1])
+
+    # left: the world, drawn once
+    name = sc.behavior.inputs[0]
+    field = assembly.fields(sc)[name]
+    tx, ty = sc.world.target
+    pts = [np.array([[tx, ty]]), np.array([sc.protocol.start[:2]])]
+    if run.paths:
+        pts += run.paths
+    pts = np.concatenate(pts)
+    lo, hi = pts.min(axis=0) - 0.8, pts.max(axis=0) + 0.8
+    gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], 120), np.linspace(lo[1], hi[1], 120))
+    ax1.imshow(field(gx, gy), origin="lower", extent=(lo[0], hi[0], lo[1], hi[1]), cmap="Blues",
+               interpolation="bilinear", aspect="equal")
+    circ = np.linspace(0, 2 * np.pi, 100)
+    d = sc.protocol.d_threshold_m
+    ax1.plot(tx + d * np.cos(circ), ty + d * np.sin(circ), "k--", lw=0.8)
+    ax1.plot([tx], [ty], marker="*", color="gold", mec="k", ms=14)
+    ax1.set_aspect("equal")
+    ax1.set(xlim=(lo[0], hi[0]), ylim=(lo[1], hi[1]), xlabel="x (m)", ylabel="y (m)")
+    old = [ax1.plot([], [], color="0.45", lw=0.6, alpha=0.5)[0] for _ in range(len(events))]
+    path_line, = ax1.plot([], [], lw=2.0)
+    start_dot, = ax1.plot([], [], "ko", ms=5)
+    if not run.paths:
+        ax1.text(0.5, 0.5, "no evaluation paths recorded\n(arrays.npz missing)", transform=ax1.transAxes,
+                 ha="center", va="center", fontsize=10, color="0.3")
+    ax1.set_title(f"{name} field, evaluation path", fontsize=10)
+
+    # right: the probability vector
+    bars = ax2.bar(ks, np.full(M, 1.0 / M), color=GREY, linewidth=2.0)
+    ax2.axhline(sc.learner.stop_probability if hasattr(sc.learner, "stop_probability") else 0.9,
+                color="k", lw=0.6, ls=":")
+    ax2.set(ylim=(0, 1.08), xticks=ks, xlabel="instantiation k", ylabel="probability p_k")
+    star, = ax2.plot([], [], marker="*", color="k", ms=12, ls="none")
+    label = ax2.text(0.02, 0.97, "", transform=ax2.transAxes, va="top", fontsize=9)
+    title = fig.suptitle("", fontsize=11)
+
+    ax2.set_title("p before the selection (violet: selected; edge green = success)", fontsize=9)
+    subtitle = ax2.title
+    dynamic = [*bars, *old, path_line, start_dot, star, label, title, subtitle]
+    # Solve the layout once with representative texts, then draw everything static once
+    # and per frame only the artists that change (blitting): ~20 ms a frame.
+    title.set_text(f"{summary['scenario']} ({summary['backend']}, seed {summary['seed']}) - cycle 00")
+    canvas.draw()
+    fig.set_layout_engine("none")
+    for a in dynamic:
+        a.set_animated(True)
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+
+    def grab() -> np.ndarray:
+        canvas.restore_region(background)
+        for a in dynamic:
+            fig.draw_artist(a)
+        return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+    before = np.full(M, 1.0 / M)
+    for i, e in enumerate(events):
+        k, ok = e["k"], e["success"]
+        for j, b in enumerate(bars):
+            b.set_height(before[j])
+            b.set_color(VIOLET if j + 1 == k else GREY)
+            b.set_edgecolor((OK if ok else FAIL) if j + 1 == k else "none")
+        if run.paths:
+            if i > 0:
+                old[i - 1].set_data(run.paths[i - 1][:, 0], run.paths[i - 1][:, 1])
+            p = run.paths[i]
+            path_line.set_data(p[:, 0], p[:, 1])
+            path_line.set_color(OK if ok else FAIL)
+            start_dot.set_data([run.starts[i][0]], [run.starts[i][1]])
+        faults = _faults_active(sc, e["cycle"])
+        title.set_text(f"{summary['scenario']} ({summary['backend']}, seed {summary['seed']}) — cycle {e['cycle']}"
+                       + (f"   [fault: {', '.join(faults)}]" if faults else ""))
+        label.set_text(f"k = {k} selected ({e.get('mode', 'learning')}): "
+                       f"{'success' if ok else 'failure'}, closest {e['min_distance_m']:.2f} m")
+        yield grab()
+        before = np.asarray(e["probabilities"], dtype=float)
+
+    # the final frame: the vector after the last update
+    for j, b in enumerate(bars):
+        b.set_height(before[j])
+        b.set_color(GREY)
+        b.set_edgecolor("none")
+    w = summary.get("winner")
+    if w:
+        bars[w - 1].set_color(VIOLET)
+        star.set_data([w], [min(before[w - 1] + 0.05, 1.03)])
+    label.set_text(f"final: winner k = {w}" if w else "final: not converged")
+    title.set_text(f"{summary['scenario']} ({summary['backend']}, seed {summary['seed']}) — after "
+                   f"{len(events)} cycles")
+    subtitle.set_text("final probability vector")
+    yield grab()
+
+
+def write(rundir: str | Path, out: str | Path | None = None, fps: float = 2.0) -> Path:
+    """Write the learning animation of ``rundir`` to ``out`` (default RUNDIR/learning.gif)."""
+    from ..runlog import atomic_write
+
+    rundir = Path(rundir)
+    out = Path(out) if out is not None else rundir / "learning.gif"
+    if not fps > 0 or not math.isfinite(fps):
+        raise ScenarioError("--fps", "", f"expected a positive number of frames per second, got {fps}")
+    suffix = out.suffix.lower()
+    if suffix not in (".gif", ".mp4"):
+        raise ScenarioError("--out", "", f"expected a file ending in .gif or .mp4, got {out.name}")
+    if suffix == ".mp4" and shutil.which("ffmpeg") is None:
+        raise ScenarioError("--out", "", "writing .mp4 needs ffmpeg on PATH (not found); write a .gif instead")
+    run = read_run(rundir)
+    if not run.events:
+        raise ScenarioError(str(rundir), "events.jsonl", "the run has no complete cycle to animate")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if suffix == ".gif":
+        from PIL import Image
+
+        images = [Image.fromarray(f).quantize(colors=96, method=Image.Quantize.FASTOCTREE) for f in frames(run)]
+        buf = io.BytesIO()
+        duration = int(round(1000 / fps))
+        images[0].save(buf, format="GIF", save_all=True, append_images=images[1:], loop=0,
+                       duration=[duration] * (len(images) - 1) + [4 * duration], optimize=False)
+        atomic_write(out, buf.getvalue())
+    else:
+        atomic_write(out, _mp4(list(frames(run)), fps))
+    return out
+
+
+def _mp4(images: list[np.ndarray], fps: float) -> bytes:
+    import tempfile
+
+    h, w, _ = images[0].shape
+    with tempfile.TemporaryDirectory() as tmp:
+        target = Path(tmp) / "out.mp4"
+        cmd = ["ffmpeg", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{w}x{h}",
+               "-r", f"{fps}", "-i", "-", "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p",
+               str(target)]
+        subprocess.run(cmd, input=b"".join(f.tobytes() for f in images), check=True)
+        return target.read_bytes()
