@@ -3,76 +3,151 @@
 The idea. Experiment 2 of the paper: both chemicals spread with the same gaussian, but
 detector 2 is noisy. Every instantiation that uses I2 sees a noisy reward increase, so
 its Motor Map learns worse; the automaton learns to rely on chemical 1 alone, k = 2.
-Part A trains and evaluates k = 2, 4, 5 a few times each to show why.
+Part A trains and evaluates k = 2, 4, 5 a few times each to show why (the figure says
+how many).
 
-Part B goes beyond the paper: the automaton's probability vector is its *memory*. With
-``continue_after_convergence`` the winner keeps being used; at cycle 12 the I1 detector
-dies (reads 0). If the winner used I1 alone it now fails, eq. (3) lowers its
-probability and learning resumes from the current vector — toward an instantiation that
-uses I2. (If the winner already used both, k = 5, it keeps succeeding.)
+Part B goes beyond the paper: the automaton's probability vector is its *memory*.
+``scenarios/fault_recovery.toml`` offers two rewards, k = 1: -(1/I1)^2 and
+k = 2: -I1^2 - (1/I2)^2. While both detectors work only k = 1 leads to the target (k = 2
+is pushed down I1 and pulled up I2 at once), and the automaton converges to k = 1. With
+``continue_after_convergence`` the winner keeps being used; at cycle 10 the I1 detector
+dies (reads 0). k = 1 then has no signal and fails, eq. (3) lowers its probability, and
+learning resumes from the current vector; with I1 = 0, k = 2 is just -(1/I2)^2, succeeds,
+and wins. The lesson prints the cycle at which p passed 0.9 before and after the fault
+(its test checks both over five seeds).
 
 What to look at. ``noise.png``: success of k = 2, 4, 5 under the noisy detector.
-``fault/probabilities.png``: the probability vector before and after the fault.
+``fault/recovery.png``: p_1 and p_2 over the cycles, the fault cycle marked, each cycle's
+success or failure; ``fault/learning.gif``: the run as an animation (evaluation path and
+probability vector per cycle); ``fault/probabilities.png``: the paper's Fig. 2 of it.
 
-Question. Why is k = 5 (1/I1 and 1/I2) robust to the dead detector but not to the noisy
-one? Hint: what does a dead detector do to dR, and what does noise do to it?
+Question. Why does a dead detector turn k = 2 from a wrong reward into a right one, while
+a *noisy* detector (part A) spoils every reward that uses it? Hint: what does each do to
+the reward increase dR?
 
-Run: python tutorials/07_experiment2_and_faults.py --out DIR
+Run: python tutorials/07_experiment2_and_faults.py --out DIR [--seed N] [--fast]
 """
 
+# %%
 import argparse
+import sys
 from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 
 from mmb_lite import Experiment, load  # noqa: E402
-from mmb_lite.viz import figures  # noqa: E402
+from mmb_lite.viz import animate, figures  # noqa: E402
 
 HERE = Path(__file__).resolve().parent.parent / "scenarios"
+FAULT_SCENARIO = HERE / "fault_recovery.toml"
 
 
-def main(argv=None) -> Path:
+# %% [markdown]
+# Part A: the same learning cycle, forced to one instantiation at a time.
+
+# %%
+def success_rates(trials, epochs, ks=(2, 4, 5)):
+    """Train and evaluate each k of experiment 2 ``trials`` times; successes per k."""
+    sc = load(HERE / "paper_exp2.toml", overrides=[f"protocol.epochs={epochs}"])
+    wins = {}
+    for k in ks:
+        exp = Experiment(sc, seed=k)
+        exp.learner.select = lambda k=k: k - 1          # force the instantiation
+        wins[k] = sum(exp.run_cycle(c).success for c in range(1, trials + 1))
+        print(f"k = {k} {exp.rewards.formula(k - 1):>18s}: {wins[k]}/{trials} evaluations reached the target")
+    return wins
+
+
+# %% [markdown]
+# Part B: the fault. ``fault_cycle`` is read from the scenario, so the analysis stays
+# right if you move the fault.
+
+# %%
+def fault_cycle(scenario) -> int:
+    return min(f.start_cycle for s in scenario.sensors for f in s.faults)
+
+
+def before_and_after(events, fault, stop=0.9):
+    """(cycle where some p_k first passed ``stop`` before the fault, its k;
+    the same from the fault on) — None where it did not happen."""
+    def first(cycles):
+        for e in events:
+            if e["cycle"] in cycles and max(e["probabilities"]) > stop:
+                return e["cycle"], int(np.argmax(e["probabilities"])) + 1
+        return None
+    last = max(e["cycle"] for e in events)
+    return first(range(1, fault)), first(range(fault, last + 1))
+
+
+def recovery_figure(events, fault, path, title):
+    cycles = np.array([e["cycle"] for e in events])
+    p = np.array([e["probabilities"] for e in events])
+    fig, ax = plt.subplots(figsize=(10, 3.8), layout="constrained")
+    ax.axvspan(fault - 0.5, cycles.max() + 0.5, color="#fee0d2", label=f"I1 detector dead (from cycle {fault})")
+    for j, (color, name) in enumerate([("#2166ac", "k = 1: -(1/I1)^2"), ("#b2182b", "k = 2: -I1^2 - (1/I2)^2")]):
+        ax.plot(cycles, p[:, j], "-", color=color, lw=1.5, label=f"p after the cycle, {name}")
+        mine = [e for e in events if e["k"] == j + 1]
+        for e in mine:
+            ax.plot(e["cycle"], 1.06 + 0.05 * j, "o" if e["success"] else "x", color=color, ms=5, mew=1.5)
+    ax.axhline(0.9, color="k", lw=0.6, ls=":", label="stop probability 0.9")
+    ax.axvline(fault - 0.5, color="#d73027", lw=1.2)
+    ax.set(xlabel="learning cycle", ylabel="probability", ylim=(0, 1.15), xlim=(0.5, cycles.max() + 0.5),
+           xticks=range(1, cycles.max() + 1, 2 if cycles.max() > 12 else 1))
+    ax.set_yticks([0, 0.2, 0.4, 0.6, 0.8, 1.0])
+    ax.set_title(title + "\n(top markers: the cycle's selection, o = success, x = failure)", fontsize=9)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+# %%
+def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description="Lesson 7: noise and faults")
     ap.add_argument("--out", default="mmb-lite-lessons/07_experiment2_and_faults")
-    ap.add_argument("--fast", action="store_true")
+    ap.add_argument("--seed", type=int, default=None, help="seed of part B (default: the scenario's)")
+    ap.add_argument("--fast", action="store_true", help="1 trial per k, 10 epochs, a 6-cycle part B (a smoke run)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
-    # Part A: the same cycle, forced to one instantiation at a time
-    trials = 1 if args.fast else 3
-    epochs = ["protocol.epochs=10"] if args.fast else ["protocol.epochs=60"]
-    sc = load(HERE / "paper_exp2.toml", overrides=epochs)
-    rates = {}
-    for k in (2, 4, 5):
-        exp = Experiment(sc, seed=k)
-        exp.learner.select = lambda k=k: k - 1          # force the instantiation
-        wins = sum(exp.run_cycle(c).success for c in range(1, trials + 1))
-        rates[k] = wins / trials
-        print(f"k = {k} {exp.rewards.formula(k - 1):>18s}: {wins}/{trials} evaluations reached the target")
-    fig, ax = plt.subplots(figsize=(5, 3.5), layout="constrained")
-    ax.bar([str(k) for k in rates], list(rates.values()), color=["#7b2fbe", "#b8b8b8", "#b8b8b8"])
-    ax.set(ylim=(0, 1), xlabel="instantiation k", ylabel="success rate",
-           title="experiment 2: detector 2 noisy (std 0.1 x peak)")
-    fig.savefig(out / "noise.png", dpi=110)
-    plt.close("all")
+    trials, epochs = (1, 10) if args.fast else (3, 60)
+    wins = success_rates(trials, epochs)
+    fig, ax = plt.subplots(figsize=(5, 3.6), layout="constrained")
+    ax.bar([str(k) for k in wins], [w / trials for w in wins.values()], color=["#7b2fbe", "#b8b8b8", "#b8b8b8"])
+    ax.set(ylim=(0, 1), xlabel="instantiation k", ylabel="success rate")
+    ax.set_title(f"experiment 2, detector 2 noisy (std 0.1 x peak)\nn = {trials} trained maps per k, "
+                 f"{epochs} epochs each", fontsize=9)
+    fig.savefig(out / "noise.png", dpi=100)
+    plt.close(fig)
 
-    # Part B: recovery from a dead detector
-    overrides = ["protocol.max_cycles=4", "protocol.epochs=10"] if args.fast else ["protocol.epochs=50"]
-    fault = load(HERE / "fault_recovery.toml", overrides=overrides)
-    exp = Experiment(fault)
-    summary = exp.run(out=str(out / "fault"), quiet=False)
-    for path in figures.draw_run(out / "fault"):
+    overrides = ["protocol.max_cycles=6", "protocol.epochs=10"] if args.fast else []
+    sc = load(FAULT_SCENARIO, overrides=overrides)
+    exp = Experiment(sc, seed=args.seed)
+    rundir = out / "fault"
+    summary = exp.run(out=str(rundir), quiet=True)
+    for path in figures.draw_run(rundir):
         print(f"wrote {path}")
-    ks = [r.k + 1 for r in exp.results]
-    modes = [r.mode[0] for r in exp.results]
-    print("cycle: k (mode)  " + "  ".join(f"{i + 1}:{k}{m}" for i, (k, m) in enumerate(zip(ks, modes))))
-    print(f"final winner: {summary['winner']}")
-    return out
+    events = animate.read_run(rundir).events        # one line per cycle, as events.jsonl has it
+    fault = fault_cycle(sc)
+    before, after = before_and_after(events, fault, sc.learner.stop_probability)
+    print("cycle: k, + success / - failure, (c) converged mode:")
+    print("  " + "  ".join(f"{e['cycle']}:{e['k']}{'+' if e['success'] else '-'}{'c' if e['mode'] == 'converged' else ''}"
+                         for e in events))
+    print(f"before the fault (cycles 1-{fault - 1}): "
+          + (f"p_{before[1]} passed 0.9 at cycle {before[0]}" if before else "no convergence"))
+    print(f"from the fault on (cycles {fault}-{len(events)}): "
+          + (f"p_{after[1]} passed 0.9 at cycle {after[0]}" if after else "no re-convergence"))
+    print(f"wrote {recovery_figure(events, fault, rundir / 'recovery.png', f'fault recovery, seed {exp.seed}')}")
+    print(f"wrote {animate.write(rundir, rundir / 'learning.gif', fps=2)}")
+    return {"out": out, "wins": wins, "trials": trials, "events": events, "fault": fault,
+            "before": before, "after": after, "summary": summary}
 
 
+# %%
 if __name__ == "__main__":
-    main()
+    main(None if "ipykernel" not in sys.modules else [])
