@@ -10,7 +10,9 @@ CPG template the cell obeys
 In the linear region the Jacobian is [[mu, -s], [s, mu]]: for mu > 0 trajectories spiral
 outward; the saturation stops them, and what is left is a limit cycle — the rhythm a leg
 needs. With mu = 0.5, eps = 0, s = 1, i1 = -0.3, i2 = 0.3 the cycle is lopsided: x1 > 0
-for about 28% of the period, which becomes the *swing* phase of a leg.
+for about 28% of the period (the lesson measures it on the limit cycle and prints it).
+x1 > 0 becomes the *swing* phase of a leg; in the coupled network of lesson 2 the
+neighbours' pull lengthens it (lesson 2 prints each gait's swing fraction).
 
 What to look at. ``cell.png``: left, trajectories from four different starts all wind
 onto the same closed curve; middle, the PWL output; right, x1(t) and x2(t).
@@ -22,7 +24,9 @@ the nullclines of the saturated regions sit when i1, i2 are non-zero?
 Run: python tutorials/01_cnn_cell.py --out DIR
 """
 
+# %%
 import argparse
+import sys
 from pathlib import Path
 
 import matplotlib
@@ -36,7 +40,22 @@ from mmb_lite.control import cnn_cell  # noqa: E402
 CHECKED = dict(mu=0.5, eps=0.0, s=1.0, i1=-0.3, i2=0.3)
 
 
-def main(argv=None) -> Path:
+# %% [markdown]
+# The swing fraction is measured, not assumed: the time x1 spends above 0 over whole
+# periods, once the transient is gone.
+
+# %%
+
+def swing_fraction(xs, h=0.02, skip=40.0):
+    """Fraction of time with x1 > 0 over whole periods of the limit cycle (after ``skip``)."""
+    x1 = xs[int(skip / h):, 0]
+    ups = np.flatnonzero((x1[:-1] <= 0) & (x1[1:] > 0))       # upward zero crossings
+    one = x1[ups[0]:ups[-1]]
+    return float(np.mean(one > 0)), float(np.mean(np.diff(ups)) * h)
+
+
+# %%
+def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description="Lesson 1: one CNN cell")
     ap.add_argument("--out", default="mmb-lite-lessons/01_cnn_cell")
     ap.add_argument("--fast", action="store_true", help="shorter simulations (for tests)")
@@ -54,31 +73,41 @@ def main(argv=None) -> Path:
     a1.axvline(1, color="grey", lw=0.5, ls=":")
     a1.axhline(-1, color="grey", lw=0.5, ls=":")
     a1.axhline(1, color="grey", lw=0.5, ls=":")
-    a1.set(xlabel="x1", ylabel="x2", title="phase portrait: one limit cycle from every start")
+    a1.set(xlabel="x1", ylabel="x2")
+    a1.set_title("phase portrait: one cycle from every start", fontsize=11)
     x = np.linspace(-3, 3, 301)
     a2.plot(x, cnn_cell.output(x))
-    a2.set(xlabel="x", ylabel="y", title="PWL output y = 0.5(|x+1| - |x-1|)")
-    xs = cnn_cell.simulate((0.1, 0.1), 40.0, h=0.02, **CHECKED)
+    a2.set(xlabel="x", ylabel="y")
+    a2.set_title("PWL output y = 0.5(|x+1| - |x-1|)", fontsize=11)
+    long = cnn_cell.simulate((0.1, 0.1), 40.0 + 6 * 13.0, h=0.02, **CHECKED)
+    fraction, period = swing_fraction(long)
+    print(f"limit cycle: period {period:.2f} cell time units, x1 > 0 for {100 * fraction:.1f}% of it")
+    xs = long[: int(40.0 / 0.02) + 1]
     t = np.arange(len(xs)) * 0.02
-    a3.plot(t, xs[:, 0], label="x1 (swing when > 0)")
+    a3.fill_between(t, -3.7, 2.6, where=xs[:, 0] > 0, color="0.88", lw=0, label="x1 > 0 (swing)")
+    a3.plot(t, xs[:, 0], label="x1")
     a3.plot(t, xs[:, 1], label="x2")
     a3.axhline(0, color="k", lw=0.5)
-    a3.legend(fontsize=8)
-    a3.set(xlabel="cell time", title="the rhythm")
+    a3.set_ylim(-3.7, 2.6)
+    a3.legend(fontsize=8, loc="lower right", ncols=3)
+    a3.set(xlabel="cell time")
+    a3.set_title(f"the rhythm: x1 > 0 for {100 * fraction:.0f}% of the period", fontsize=11)
     fig.savefig(out / "cell.png", dpi=110)
 
     fig, ax = plt.subplots(figsize=(5, 4), layout="constrained")
+    cycles = {}
     for mu in (0.5, 0.7):
         xs = cnn_cell.simulate((0.05, 0.05), 60.0, h=0.02, mu=mu, eps=0.0, s=1.0, i1=-0.3, i2=0.3)
-        ok = cnn_cell.has_limit_cycle(mu, 0.0, 1.0, -0.3, 0.3)
+        ok = cycles[mu] = cnn_cell.has_limit_cycle(mu, 0.0, 1.0, -0.3, 0.3)
         ax.plot(xs[:, 0], xs[:, 1], label=f"mu = {mu}: {'limit cycle' if ok else 'equilibrium'}")
-    ax.legend()
+    ax.legend(loc="upper right", fontsize=9)
     ax.set(xlabel="x1", ylabel="x2", title="not every parameter set oscillates")
     fig.savefig(out / "no_cycle.png", dpi=110)
     plt.close("all")
     print(f"lesson 1: figures in {out}")
-    return out
+    return {"out": out, "swing_fraction": fraction, "period": period, "limit_cycle": cycles}
 
 
+# %%
 if __name__ == "__main__":
-    main()
+    main(None if "ipykernel" not in sys.modules else [])

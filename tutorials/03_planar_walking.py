@@ -12,7 +12,11 @@ one leg cycle of stride. The turn takes simulated time.
 
 What to look at. ``walk-planar.png``: snapshots and the footfall pattern;
 ``walk-planar.gif``: the animation; ``setpoints.png``: the path for a sequence of heading
-set-points, each decision a dot.
+set-points, a dot where each set-point was reached (labelled with it).
+
+The GIF is drawn by ``mmb_lite.viz.animate.walk_gif``, which only updates the legs'
+lines on a fixed background: the lesson prints how long the GIF took next to the whole
+lesson.
 
 Question. The straight-walking speed is a few percent below 2 r sin(A) / ((1 - b) T).
 Where is the rest lost? (Look at the feet during the double-stance phases.)
@@ -20,8 +24,11 @@ Where is the rest lost? (Look at the feet during the double-stance phases.)
 Run: python tutorials/03_planar_walking.py --out DIR
 """
 
+# %%
 import argparse
 import math
+import sys
+import time
 from pathlib import Path
 
 import matplotlib
@@ -31,44 +38,60 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from mmb_lite import assembly, load  # noqa: E402
 from mmb_lite.cosim import Trace  # noqa: E402
-from mmb_lite.viz import walk  # noqa: E402
+from mmb_lite.viz import animate, walk  # noqa: E402
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper_exp1.toml"
 
 
-def main(argv=None) -> Path:
+SETPOINTS = (0, 90, 90, 180, -90, -45, 0, 0)
+
+
+# %%
+def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description="Lesson 3: the planar robot")
     ap.add_argument("--out", default="mmb-lite-lessons/03_planar_walking")
-    ap.add_argument("--fast", action="store_true")
+    ap.add_argument("--fast", action="store_true", help="a 1.5 s walk and four set-points")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    t_lesson = time.process_time()
     sc = load(SCENARIO)
+    setpoints = SETPOINTS[:4] if args.fast else SETPOINTS
 
-    rec = walk.record_walk(sc, "planar", seconds=3.0, steer=0.15)
+    rec = walk.record_walk(sc, "planar", seconds=1.5 if args.fast else 3.0, steer=0.15)
     walk.walk_figure(rec, out / "walk-planar.png")
-    walk.walk_gif(rec, out / "walk-planar.gif")
+    t_gif = time.process_time()
+    animate.walk_gif(rec, out / "walk-planar.gif")
+    t_gif = time.process_time() - t_gif
 
     cosim = assembly.cosimulation(sc, "planar")
     cosim.place((0.0, 0.0, 0.0))
     speed = cosim.mapping.geometric_speed(sc.robot.leg_reach_m)
-    fig, ax = plt.subplots(figsize=(6, 5), layout="constrained")
+    fig, ax = plt.subplots(figsize=(6.5, 5.5), layout="constrained")
     trace = Trace()
-    for heading in (0, 90, 90, 180, -90, -45, 0, 0):
+    reached = []
+    for i, heading in enumerate(setpoints):
         cosim.reach(math.radians(heading), record=trace)
         x, y, h = cosim.backend.pose()
-        ax.plot(x, y, "ro", ms=4)
-        ax.annotate(f"{heading}°", (x, y), fontsize=7)
+        reached.append((heading, math.degrees(h)))
+        ax.plot(x, y, "o", color="#d73027", ms=5, zorder=3)
+        ax.annotate(f"{i + 1}: {heading:+d}°", (x, y), xytext=(6, 6), textcoords="offset points", fontsize=8,
+                    bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.8))
     t, p = trace.arrays()
     ax.plot(p[:, 0], p[:, 1], "k-", lw=1)
     ax.set_aspect("equal")
-    ax.set(xlabel="x (m)", ylabel="y (m)",
-           title=f"heading set-points: turn, then stride ({t[-1]:.1f} s; stride speed {speed:.2f} m/s)")
-    fig.savefig(out / "setpoints.png", dpi=110)
+    ax.margins(0.15)
+    ax.set(xlabel="x (m)", ylabel="y (m)")
+    ax.set_title(f"heading set-points: turn, then stride\n{len(setpoints)} set-points in {t[-1]:.1f} s; "
+                 f"geometric stride speed {speed:.2f} m/s", fontsize=10)
+    fig.savefig(out / "setpoints.png", dpi=100)
     plt.close("all")
+    t_lesson = time.process_time() - t_lesson
+    print(f"GIF written in {t_gif:.2f} s CPU of the lesson's {t_lesson:.2f} s CPU")
     print(f"lesson 3: figures in {out}")
-    return out
+    return {"out": out, "gif_s": t_gif, "lesson_s": t_lesson, "reached": reached, "trace": (t, p)}
 
 
+# %%
 if __name__ == "__main__":
-    main()
+    main(None if "ipykernel" not in sys.modules else [])

@@ -22,7 +22,9 @@ paper's automaton choosing the *best* instantiation, or the first good one?
 Run: python tutorials/05_learning_automaton.py --out DIR
 """
 
+# %%
 import argparse
+import sys
 from pathlib import Path
 
 import matplotlib
@@ -40,6 +42,11 @@ PAPER_ORDER = [(1, 0, 0, 0), (0, 0, 1, 0), (0, 1, 0, 0), (0, 0, 0, 1),
                (0, 0, 1, 1), (0, 1, 1, 0), (1, 0, 0, 1), (1, 1, 0, 0)]
 
 
+# %% [markdown]
+# One run of an automaton against the synthetic critic: select, ask the critic, update,
+# until some p_k passes 0.9.
+
+# %%
 def run(automaton, critic_rng, max_cycles=150):
     events = []
     for cycle in range(1, max_cycles + 1):
@@ -52,10 +59,11 @@ def run(automaton, critic_rng, max_cycles=150):
     return events
 
 
-def main(argv=None) -> Path:
+# %%
+def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description="Lesson 5: learning automata")
     ap.add_argument("--out", default="mmb-lite-lessons/05_learning_automaton")
-    ap.add_argument("--fast", action="store_true")
+    ap.add_argument("--fast", action="store_true", help="100 runs per automaton instead of 300")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -76,6 +84,7 @@ def main(argv=None) -> Path:
     }
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4), layout="constrained")
     width = 0.27
+    result = {"runs": runs}
     for i, (name, make) in enumerate(makers.items()):
         winners, cycles = [], []
         for s in range(runs):
@@ -84,19 +93,24 @@ def main(argv=None) -> Path:
             winners.append(0 if la.winner is None else la.winner + 1)
             cycles.append(len(ev))
         counts = np.bincount(winners, minlength=rs.M + 1)[1:] / runs
+        result[name] = {"winners": counts, "median_cycles": float(np.median(cycles))}
         a1.bar(np.arange(1, rs.M + 1) + (i - 1) * width, counts, width, label=name)
         a2.hist(cycles, bins=np.arange(0, 60, 2), histtype="step", label=f"{name}: median {np.median(cycles):.0f}")
         print(f"{name:18s} winners {np.round(counts, 2)}  median cycles {np.median(cycles):.0f}")
-    a1.set(xlabel="instantiation k", ylabel="fraction of runs won", title="who wins (true success rates: " +
-           " ".join(f"{v:.2f}" for v in SUCCESS) + ")")
+    a1.set(xlabel="instantiation k", ylabel="fraction of runs won")
+    a1.set_title(f"who wins (n = {runs} runs each); true success rates:\n" + " ".join(f"{v:.2f}" for v in SUCCESS),
+                 fontsize=10)
     a1.legend(fontsize=8)
-    a2.set(xlabel="cycles to convergence", ylabel="runs", title="how fast")
+    a2.set(xlabel="cycles to convergence", ylabel="runs")
+    a2.set_title(f"how fast (n = {runs} runs each)", fontsize=10)
     a2.legend(fontsize=8)
     fig.savefig(out / "automata.png", dpi=110)
     plt.close("all")
     print(f"lesson 5: figures in {out}")
-    return out
+    result["out"] = out
+    return result
 
 
+# %%
 if __name__ == "__main__":
-    main()
+    main(None if "ipykernel" not in sys.modules else [])

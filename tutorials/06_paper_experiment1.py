@@ -8,18 +8,25 @@ Motor Map is reset and trained for 100 epochs of 4 decisions from the same start
 success if the robot came within 1 m of the target. The suitable instantiations are
 those that maximise I1: k = 2 (0,0,1,0), k = 5 (0,0,1,1), k = 6 (0,1,1,0).
 
+The lesson trains 40 epochs per cycle (the paper: 100) so that it runs in seconds;
+``--paper`` runs the paper's 100. The winner and the number of cycles it takes are
+printed; both change with the seed.
+
 What to look at. In the run directory: ``probabilities.png`` (the paper's Fig. 2),
 ``trajectories.png`` (every evaluation path over the field, green = success) and
 ``motor_map.png`` (the trained map: neurons in the input plane and the heading it
-commands across the world). ``events.jsonl`` has one line per cycle.
+commands across the world), ``learning.gif`` (the run cycle by cycle: evaluation path and
+probability vector). ``events.jsonl`` has one line per cycle.
 
 Question. Which of 2, 5, 6 wins changes with the seed. Why is that not a failure of the
 method? (Compare the three rewards: what does the constant I2 add to each?)
 
-Run: python tutorials/06_paper_experiment1.py --out DIR [--seed N]
+Run: python tutorials/06_paper_experiment1.py --out DIR [--seed N] [--paper | --fast]
 """
 
+# %%
 import argparse
+import sys
 from pathlib import Path
 
 import matplotlib
@@ -27,32 +34,39 @@ import matplotlib
 matplotlib.use("Agg")
 
 from mmb_lite import Experiment, load  # noqa: E402
-from mmb_lite.viz import figures  # noqa: E402
+from mmb_lite.viz import animate, figures  # noqa: E402
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper_exp1.toml"
 
 
-def main(argv=None) -> Path:
+# %%
+def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description="Lesson 6: paper experiment 1")
     ap.add_argument("--out", default="mmb-lite-lessons/06_paper_experiment1")
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--fast", action="store_true", help="20 epochs, at most 4 cycles (for tests)")
+    ap.add_argument("--paper", action="store_true", help="the paper's 100 epochs per cycle")
+    ap.add_argument("--fast", action="store_true", help="20 epochs, at most 4 cycles (a smoke run)")
     args = ap.parse_args(argv)
     out = Path(args.out)
-    overrides = ["protocol.epochs=20", "protocol.max_cycles=4"] if args.fast else []
+    if args.fast:
+        overrides = ["protocol.epochs=20", "protocol.max_cycles=4"]
+    else:
+        overrides = [] if args.paper else ["protocol.epochs=40"]
     sc = load(SCENARIO, overrides=overrides)
     exp = Experiment(sc, seed=args.seed)
     summary = exp.run(out=str(out), quiet=False)
     for path in figures.draw_run(out):
         print(f"wrote {path}")
+    print(f"wrote {animate.write(out, out / 'learning.gif', fps=2)}")
     if summary["converged"]:
         k = summary["winner"]
         print(f"winner: k = {k} {exp.rewards.label(k - 1)}, R = {exp.rewards.formula(k - 1)}, "
               f"after {summary['cycles']} cycles")
     else:
         print(f"not converged after {summary['cycles']} cycles")
-    return out
+    return {"out": out, "summary": summary}
 
 
+# %%
 if __name__ == "__main__":
-    main()
+    main(None if "ipykernel" not in sys.modules else [])

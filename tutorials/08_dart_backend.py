@@ -7,8 +7,8 @@ SERVO joint motors. The CPG, the locomotion mapping, the Motor Map, the reward s
 automaton and the critic are the very same objects as on the planar backend.
 
 What to look at. ``walk-dart.png`` and ``walk-dart.gif``: the stick-figure robot and its
-footfall pattern. ``run/``: a shortened learning run on the 3-D robot (20 epochs, two
-cycles — a full run is ``mmb-lite run scenarios/paper_exp1.toml --backend dart``).
+footfall pattern. ``run/``: a shortened learning run on the 3-D robot (10 epochs, one
+cycle — a full run is ``mmb-lite run scenarios/paper_exp1.toml --backend dart``).
 
 Question. The 3-D robot strides a little further per cycle than the planar one, but
 turns faster. Which modelling choices of the planar backend explain each difference?
@@ -16,7 +16,9 @@ turns faster. Which modelling choices of the planar backend explain each differe
 Run: python tutorials/08_dart_backend.py --out DIR   (needs pip install "mmb-lite[dart]")
 """
 
+# %%
 import argparse
+import sys
 from pathlib import Path
 
 import matplotlib
@@ -29,26 +31,28 @@ from mmb_lite.viz import figures, walk  # noqa: E402
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper_exp1.toml"
 
 
-def main(argv=None) -> Path:
+# %%
+def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description="Lesson 8: the 3-D backend")
     ap.add_argument("--out", default="mmb-lite-lessons/08_dart_backend")
-    ap.add_argument("--fast", action="store_true")
+    ap.add_argument("--fast", action="store_true", help="a 2 s walk and a 5-epoch cycle")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     sc = load(SCENARIO)
-    rec = walk.record_walk(sc, "dart", seconds=2.0 if args.fast else 4.0, steer=0.1, every=2)
+    rec = walk.record_walk(sc, "dart", seconds=2.0 if args.fast else 3.0, steer=0.1, every=2)
     print(f"wrote {walk.walk_figure(rec, out / 'walk-dart.png')}")
     print(f"wrote {walk.walk_gif(rec, out / 'walk-dart.gif')}")
-    short = ["protocol.epochs=5", "protocol.max_cycles=1"] if args.fast else ["protocol.epochs=20", "protocol.max_cycles=2"]
+    short = ["protocol.epochs=5", "protocol.max_cycles=1"] if args.fast else ["protocol.epochs=10", "protocol.max_cycles=1"]
     exp = Experiment(load(SCENARIO, overrides=short), backend="dart", seed=1)
     summary = exp.run(out=str(out / "run"), quiet=False)
     for path in figures.draw_run(out / "run"):
         print(f"wrote {path}")
     print(f"{summary['cycles']} cycles on dart: successes {summary['successes']}, "
           f"sim {summary['sim_time_s']:.0f} s in {summary['wall_time_s']:.1f} s wall")
-    return out
+    return {"out": out}
 
 
+# %%
 if __name__ == "__main__":
-    main()
+    main(None if "ipykernel" not in sys.modules else [])

@@ -15,7 +15,9 @@ Which number in compare.json would you check before trusting a planar result?
 Run: python tutorials/09_backend_comparison.py --out DIR   (needs pip install "mmb-lite[dart]")
 """
 
+# %%
 import argparse
+import sys
 import json
 from pathlib import Path
 
@@ -30,10 +32,11 @@ from mmb_lite.viz import figures  # noqa: E402
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper_exp1.toml"
 
 
-def main(argv=None) -> Path:
+# %%
+def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description="Lesson 9: backend comparison")
     ap.add_argument("--out", default="mmb-lite-lessons/09_backend_comparison")
-    ap.add_argument("--fast", action="store_true")
+    ap.add_argument("--fast", action="store_true", help="10 s of simulated time instead of 40")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -42,8 +45,9 @@ def main(argv=None) -> Path:
     (out / "compare.json").write_text(json.dumps(s, indent=2) + "\n")
     print(json.dumps(s, indent=2))
     print(f"wrote {figures.comparison(result, out / 'compare.png')}")
-    return out
+    return {"out": out}
 
 
+# %%
 if __name__ == "__main__":
-    main()
+    main(None if "ipykernel" not in sys.modules else [])
