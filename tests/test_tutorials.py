@@ -1,11 +1,13 @@
-"""Every lesson runs headless and writes its figures; the exercise grader passes the
-solutions and fails the untouched exercise files."""
+"""Every lesson runs headless, writes its figures, and shows what its text says: the
+numbers a docstring states are checked here on the data behind the figures."""
 
 import importlib.util
+import math
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from conftest import ROOT
@@ -19,33 +21,44 @@ LESSONS = {
     "03_planar_walking": ["walk-planar.png", "walk-planar.gif", "setpoints.png"],
     "04_motor_map": ["motor_map.png"],
     "05_learning_automaton": ["fig2_lrp.png", "automata.png"],
-    "06_paper_experiment1": ["probabilities.png", "trajectories.png", "motor_map.png", "events.jsonl"],
-    "07_experiment2_and_faults": ["noise.png", "fault/probabilities.png"],
+    "06_paper_experiment1": ["probabilities.png", "trajectories.png", "motor_map.png", "events.jsonl", "learning.gif"],
+    "07_experiment2_and_faults": ["noise.png", "fault/probabilities.png", "fault/recovery.png", "fault/learning.gif"],
     "08_dart_backend": ["walk-dart.png", "walk-dart.gif", "run/probabilities.png"],
     "09_backend_comparison": ["compare.png", "compare.json"],
 }
 
 
-def _load(path: Path):
-    spec = importlib.util.spec_from_file_location(f"lesson_{path.stem}", path)
+def load_lesson(name: str):
+    path = TUTORIALS / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"lesson_{name}", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
 
 
-def test_every_lesson_is_listed():
+def run_lesson(name, tmp_path, *args):
+    return load_lesson(name).main(["--out", str(tmp_path / name), *args])
+
+
+def test_every_lesson_is_listed_teaches_and_is_a_percent_notebook():
     assert sorted(p.stem for p in TUTORIALS.glob("[0-9][0-9]_*.py")) == sorted(LESSONS)
+    for name in LESSONS:
+        mod = load_lesson(name)
+        assert mod.__doc__ and "Question" in mod.__doc__, name
+        text = (TUTORIALS / f"{name}.py").read_text()
+        assert text.count("\n# %%") >= 3, name                 # Jupytext percent cells
+        assert '"ipykernel" not in sys.modules' in text, name  # runs inside a notebook too
+        fast = text.split('add_argument("--fast"', 1)[1].splitlines()[0]
+        assert "help=" in fast, name                         # --fast says what it shortens
 
 
 @pytest.mark.parametrize("lesson", sorted(LESSONS))
 def test_lesson_runs_headless_and_writes_its_figures(lesson, tmp_path):
     if lesson in ("08_dart_backend", "09_backend_comparison"):
         pytest.importorskip("dartpy")
-    mod = _load(TUTORIALS / f"{lesson}.py")
-    assert mod.__doc__ and "Question" in mod.__doc__          # every lesson teaches
-    out = mod.main(["--out", str(tmp_path / lesson), "--fast"])
+    res = run_lesson(lesson, tmp_path, "--fast")
     for name in LESSONS[lesson]:
-        f = Path(out) / name
+        f = Path(res["out"]) / name
         assert f.is_file() and f.stat().st_size > 0, name
 
 
@@ -55,7 +68,73 @@ def test_lessons_use_only_the_public_api():
         assert "mmb_lite._" not in text and "import _" not in text, path.name
 
 
-EXERCISE_FILES = sorted(p for p in EXERCISES.glob("ex[0-9]_*.py") if not p.stem.endswith("_solution"))
+def test_lesson01_lone_cell_swings_about_28_percent_and_mu_07_has_no_cycle(tmp_path):
+    res = run_lesson("01_cnn_cell", tmp_path, "--fast")
+    assert 0.25 < res["swing_fraction"] < 0.31                 # docstring: "about 28%"
+    assert res["limit_cycle"] == {0.5: True, 0.7: False}
+
+
+def test_lesson02_gaits_lock_and_swing_longer_than_the_lone_cell(tmp_path):
+    res = run_lesson("02_cpg_gaits", tmp_path, "--fast")["gaits"]
+    assert res["tripod"]["lock_error"] < 1e-3                  # "locks exactly"
+    assert res["ripple"]["lock_error"] < 0.05 and res["wave"]["lock_error"] < 0.05
+    for gait in res.values():
+        assert gait["swing_fraction"] > 0.31                   # longer than lesson 1's lone cell
+    assert res["tripod"]["most_in_swing"] == 3
+    assert res["wave"]["most_in_swing"] > 1                    # "more than one leg in the air"
+
+
+def test_lesson03_the_robot_reaches_every_heading_set_point(tmp_path):
+    res = run_lesson("03_planar_walking", tmp_path, "--fast")
+    for target, heading in res["reached"]:
+        assert abs((heading - target + 180) % 360 - 180) < 10, (target, heading)
+    t, p = res["trace"]
+    assert np.hypot(*(p[-1, :2] - p[0, :2])) > 0.1           # it walked, not only turned
+
+
+def test_lesson04_heading_error_to_each_bearing_ends_small_and_amplitude_stays_high(tmp_path):
+    res = run_lesson("04_motor_map", tmp_path)
+    for bearing, err in res["errors"].items():
+        assert np.all((0 <= err) & (err <= 180))               # wrapped: never jumps across +-180
+        assert np.median(err[-50:]) < 45, bearing             # ends within 45 deg of the bearing
+        assert np.median(err[:20]) > np.median(err[-50:]), bearing
+    for bearing, b in res["bearings"].items():
+        assert b["final_amplitude"] > 0.3, bearing             # "still far from a = 0.01"
+        assert b["reached"] >= res["seeds"] // 2, bearing
+
+
+def test_lesson05_lrp_picks_a_good_instantiation(tmp_path):
+    res = run_lesson("05_learning_automaton", tmp_path, "--fast")
+    won = res["L_R-P (0.5, 0.6)"]["winners"]
+    assert won[[1, 4, 5]].sum() > 0.9                          # k = 2, 5, 6: success .85 .93 .75
+
+
+def fault_run(seed, out):
+    from mmb_lite import Experiment, load
+
+    lesson = load_lesson("07_experiment2_and_faults")
+    sc = load(lesson.FAULT_SCENARIO)
+    Experiment(sc, seed=seed).run(out=str(out))
+    from mmb_lite.viz import animate
+
+    return lesson.before_and_after(animate.read_run(out).events, lesson.fault_cycle(sc))
+
+
+@pytest.mark.slow
+def test_lesson07_fault_recovery_converges_before_and_after_in_4_of_5_seeds(tmp_path):
+    ok = 0
+    for seed in range(1, 6):
+        before, after = fault_run(seed, tmp_path / f"s{seed}")
+        ok += bool(before and before[1] == 1 and after and after[1] == 2)
+    assert ok >= 4, ok
+
+
+def test_lesson07_fast_smoke_marks_the_fault(tmp_path):
+    res = run_lesson("07_experiment2_and_faults", tmp_path, "--fast")
+    assert res["fault"] == 10 and len(res["events"]) == 6
+
+
+EXERCISE_FILES = sorted(EXERCISES.glob("ex[0-9]_*.py"))
 
 
 def _grade(exercise: str, path: Path) -> subprocess.CompletedProcess:
@@ -65,16 +144,14 @@ def _grade(exercise: str, path: Path) -> subprocess.CompletedProcess:
 
 @pytest.mark.parametrize("path", EXERCISE_FILES, ids=[p.stem for p in EXERCISE_FILES])
 def test_grader_passes_the_solution(path):
-    ex = path.stem.split("_")[0]
-    res = _grade(ex, path.with_name(path.stem + "_solution.py"))
+    res = _grade("auto", EXERCISES / "solutions" / path.name)
     assert res.returncode == 0, res.stdout + res.stderr
     assert res.stdout.strip().splitlines()[-1].endswith(" 0 failed")
 
 
 @pytest.mark.parametrize("path", EXERCISE_FILES, ids=[p.stem for p in EXERCISE_FILES])
 def test_grader_fails_the_untouched_exercise(path):
-    ex = path.stem.split("_")[0]
-    res = _grade(ex, path)
+    res = _grade("auto", path)
     assert res.returncode == 1, res.stdout + res.stderr
     assert "FAIL" in res.stdout and "passed, 0 failed" not in res.stdout
 
@@ -89,5 +166,5 @@ def test_grader_rejects_a_wrong_reward_design(tmp_path):
 def test_at_least_four_exercises_with_solutions():
     assert len(EXERCISE_FILES) >= 4
     for p in EXERCISE_FILES:
-        assert p.with_name(p.stem + "_solution.py").is_file()
+        assert (EXERCISES / "solutions" / p.name).is_file()
         assert ">>> EXERCISE" in p.read_text()
