@@ -1,0 +1,167 @@
+"""Time every lesson and write the time column of tutorials/README.md.
+
+    python tutorials/times.py [--write] [--lessons 01 03 ...]
+
+Runs each lesson as its own process, as a student would (``python tutorials/NN_x.py
+--out TMP``), and measures its wall time and CPU time (user + system of the process).
+It also times the GIF writing of the lessons that write one, on the lesson's own
+output, as a share of the lesson's CPU time, and the bare pymunk step (the planar
+engine alone, ``benchmarks/engine_overhead.py``) so that a reader can scale the times
+to another machine. Prints JSON; ``--write`` rewrites the table of tutorials/README.md
+between its ``times:`` markers, naming the machine and its load average.
+
+Lessons 08 and 09 need the [dart] extra; without dartpy they are reported as skipped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import os
+import platform
+import re
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+README = HERE / "README.md"
+BEGIN, END = "<!-- times:begin -->", "<!-- times:end -->"
+
+CONCEPTS = {
+    "01_cnn_cell": ("CNN cell, PWL output, limit cycle (and a parameter set without one)", "—"),
+    "02_cpg_gaits": ("six coupled cells; tripod, ripple, wave; a live gait switch; CNN vs phase CPG", "01"),
+    "03_planar_walking": ("locomotion mapping, steering, heading set-points on the planar robot (PNG + GIF)", "02"),
+    "04_motor_map": ("the Motor Map learning rule on a kinematic pursuit task", "—"),
+    "05_learning_automaton": ("reward instantiations, L_R-P (eqs. 2-3) vs L_R-I vs pursuit, a Fig. 2", "—"),
+    "06_paper_experiment1": ("the paper's experiment 1 end to end (Fig. 2, paths, the learned map, learning.gif)", "03-05"),
+    "07_experiment2_and_faults": ("experiment 2 (noisy detector) and recovery from a dead detector", "06"),
+    "08_dart_backend": ("the same scenario on the 3-D dartpy robot", "06, `[dart]`"),
+    "09_backend_comparison": ("what the 2-D abstraction keeps and loses", "08, `[dart]`"),
+}
+
+
+def machine() -> dict:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(), "system": platform.system()}
+
+
+def bare_pymunk_step_us(repeats: int = 3) -> float:
+    spec = importlib.util.spec_from_file_location("engine_overhead", ROOT / "benchmarks" / "engine_overhead.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return statistics.median(mod.bare("planar", 5.0) for _ in range(repeats))
+
+
+def cpu_children() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def run_lesson(path: Path, out: Path) -> dict:
+    c0, w0 = cpu_children(), time.perf_counter()
+    proc = subprocess.run([sys.executable, str(path), "--out", str(out)], capture_output=True, text=True,
+                          cwd=out.parent, env=dict(os.environ, MPLBACKEND="Agg"))
+    wall, cpu = time.perf_counter() - w0, cpu_children() - c0
+    if proc.returncode != 0:
+        raise SystemExit(f"error: {path.name} failed:\n{proc.stderr[-2000:]}")
+    return {"wall_s": round(wall, 2), "cpu_s": round(cpu, 2), "stdout": proc.stdout}
+
+
+def gif_cpu_s(name: str, out: Path, stdout: str) -> float | None:
+    """CPU seconds the lesson spends writing its GIF (re-timed on the lesson's output)."""
+    from mmb_lite import load
+    from mmb_lite.viz import animate, walk
+
+    if name == "03_planar_walking":
+        m = re.search(r"GIF written in ([0-9.]+) s CPU", stdout)
+        return float(m.group(1)) if m else None
+    if name in ("06_paper_experiment1", "07_experiment2_and_faults"):
+        rundir = out if name.startswith("06") else out / "fault"
+        t = time.process_time()
+        animate.write(rundir, Path(tempfile.mkdtemp()) / "learning.gif")
+        return time.process_time() - t
+    if name == "08_dart_backend":
+        rec = walk.record_walk(load(ROOT / "scenarios" / "paper_exp1.toml"), "dart", seconds=3.0, steer=0.1, every=2)
+        t = time.process_time()
+        walk.walk_gif(rec, Path(tempfile.mkdtemp()) / "walk-dart.gif")
+        return time.process_time() - t
+    return None
+
+
+def table(results: dict, info: dict) -> str:
+    rows = ["| lesson | concept | wall | CPU | GIF share of CPU | needs |", "|---|---|---|---|---|---|"]
+    for name, (concept, needs) in CONCEPTS.items():
+        r = results.get(name)
+        if r is None or r.get("skipped"):
+            wall = cpu = gif = "—" if r is None else "skipped (no dartpy)"
+        else:
+            wall, cpu = f"{r['wall_s']:.1f} s", f"{r['cpu_s']:.1f} s"
+            gif = f"{100 * r['gif_share']:.0f} %" if r.get("gif_share") is not None else ""
+        rows.append(f"| `{name}.py` | {concept} | {wall} | {cpu} | {gif} | {needs} |")
+    done = [r for r in results.values() if not r.get("skipped")]
+    rows.append(f"| **all** | | **{sum(r['wall_s'] for r in done):.1f} s** | **{sum(r['cpu_s'] for r in done):.1f} s** | | |")
+    m = info["machine"]
+    note = (f"\nMeasured by `python tutorials/times.py --write` on {info['date']}: {m['cpu']}, {m['cores']} cores, "
+            f"Python {m['python']}; load average {info['load_before']:.1f} before, {info['load_after']:.1f} after "
+            f"(above the core count means the machine was shared and the times are inflated). "
+            f"Bare pymunk step on this machine: {info['bare_pymunk_step_us']:.1f} µs — to estimate another "
+            f"machine, scale by the ratio of its bare step (`python benchmarks/engine_overhead.py`).")
+    return "\n".join(rows) + "\n" + note
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--write", action="store_true", help="rewrite the time table of tutorials/README.md")
+    ap.add_argument("--lessons", nargs="*", help="lesson numbers to run (default: all)")
+    args = ap.parse_args(argv)
+    try:
+        import dartpy  # noqa: F401
+        have_dart = True
+    except ImportError:
+        have_dart = False
+    info = {"machine": machine(), "date": time.strftime("%Y-%m-%d"), "load_before": os.getloadavg()[0]}
+    info["bare_pymunk_step_us"] = round(bare_pymunk_step_us(), 2)
+    results = {}
+    with tempfile.TemporaryDirectory(prefix="mmb-lite-times-") as tmp:
+        for name in CONCEPTS:
+            if args.lessons and name[:2] not in args.lessons:
+                continue
+            if name[:2] in ("08", "09") and not have_dart:
+                results[name] = {"skipped": True}
+                continue
+            out = Path(tmp) / name
+            r = run_lesson(HERE / f"{name}.py", out)
+            gif = gif_cpu_s(name, out, r.pop("stdout"))
+            if gif is not None:
+                r["gif_cpu_s"] = round(gif, 2)
+                r["gif_share"] = round(gif / r["cpu_s"], 3)
+            results[name] = r
+            print(f"{name}: {r}", file=sys.stderr, flush=True)
+    info["load_after"] = os.getloadavg()[0]
+    done = [r for r in results.values() if not r.get("skipped")]
+    info["total_wall_s"] = round(sum(r["wall_s"] for r in done), 2)
+    info["total_cpu_s"] = round(sum(r["cpu_s"] for r in done), 2)
+    print(json.dumps({"info": info, "lessons": results}, indent=2))
+    if args.write:
+        text = README.read_text(encoding="utf-8")
+        i, j = text.index(BEGIN) + len(BEGIN), text.index(END)
+        README.write_text(text[:i] + "\n" + table(results, info) + "\n" + text[j:], encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
