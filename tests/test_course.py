@@ -3,8 +3,6 @@ nbclient; the student pack holds no solution; the grader works from the teacher 
 
 import subprocess
 import sys
-import zipfile
-
 import pytest
 
 from conftest import ROOT
@@ -23,7 +21,7 @@ def test_notebooks_command_writes_unexecuted_notebooks(tmp_path):
     assert all(not c.get("outputs") for c in nb.cells if c.cell_type == "code")
 
 
-@pytest.mark.parametrize("lesson", ["01_cnn_cell", "05_learning_automaton"])
+@pytest.mark.parametrize("lesson", ["01_cnn_cell", pytest.param("05_learning_automaton", marks=pytest.mark.slow)])
 def test_lessons_execute_as_notebooks(lesson, tmp_path):
     pytest.importorskip("nbclient")
     pytest.importorskip("ipykernel")

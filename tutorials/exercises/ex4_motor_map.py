@@ -14,8 +14,11 @@
 with eta = mm.learning_rate, lambda = mm.amplitude_decay, a = mm.learning_threshold,
 rho = mm.reward_average_rate. Return True if the move was accepted.
 
-The grader trains a Motor Map that uses your rule on the kinematic pursuit task and
-checks that the robot then reaches the target from several bearings.
+The grader checks each part of the rule on random maps and moves (input weight, output
+weight with the wrap, amplitude, running average, acceptance), then trains a Motor Map
+that uses your rule on the kinematic pursuit task and checks that the robot reaches the
+target from several bearings. ``mm`` may be a bare object holding only the arrays and
+parameters above: use nothing else of it.
 Grade: python tutorials/exercises/grade.py ex4 tutorials/exercises/ex4_motor_map.py
 """
 
