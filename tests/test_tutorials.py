@@ -90,6 +90,7 @@ def test_lesson03_the_robot_reaches_every_heading_set_point(tmp_path):
         assert abs((heading - target + 180) % 360 - 180) < 10, (target, heading)
     t, p = res["trace"]
     assert np.hypot(*(p[-1, :2] - p[0, :2])) > 0.1           # it walked, not only turned
+    assert 0.8 < res["speed_measured"] / res["speed_geometric"] < 1.0    # "below the geometric speed"
 
 
 def test_lesson04_heading_error_to_each_bearing_ends_small_and_amplitude_stays_high(tmp_path):

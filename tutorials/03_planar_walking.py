@@ -18,7 +18,8 @@ The GIF is drawn by ``mmb_lite.viz.animate.walk_gif``, which only updates the le
 lines on a fixed background: the lesson prints how long the GIF took next to the whole
 lesson.
 
-Question. The straight-walking speed is a few percent below 2 r sin(A) / ((1 - b) T).
+Question. The straight-walking speed (the lesson measures it on the strides between two
+equal set-points) is below the geometric 2 r sin(A) / ((1 - b) T) that it prints next to it.
 Where is the rest lost? (Look at the feet during the double-stance phases.)
 
 Run: python tutorials/03_planar_walking.py --out DIR
@@ -35,6 +36,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 
 from mmb_lite import assembly, load  # noqa: E402
 from mmb_lite.cosim import Trace  # noqa: E402
@@ -69,15 +71,22 @@ def main(argv=None) -> dict:
     speed = cosim.mapping.geometric_speed(sc.robot.leg_reach_m)
     fig, ax = plt.subplots(figsize=(6.5, 5.5), layout="constrained")
     trace = Trace()
-    reached = []
+    reached, dots = [], []
     for i, heading in enumerate(setpoints):
         cosim.reach(math.radians(heading), record=trace)
         x, y, h = cosim.backend.pose()
         reached.append((heading, math.degrees(h)))
+        dots.append((trace.times[-1], x, y))
         ax.plot(x, y, "o", color="#d73027", ms=5, zorder=3)
         ax.annotate(f"{i + 1}: {heading:+d}°", (x, y), xytext=(6, 6), textcoords="offset points", fontsize=8,
                     bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.8))
     t, p = trace.arrays()
+    # a set-point equal to the one before is one straight stride: its speed, measured
+    straight = [math.hypot(b[1] - a[1], b[2] - a[2]) / (b[0] - a[0])
+                for i, (a, b) in enumerate(zip(dots, dots[1:])) if setpoints[i] == setpoints[i + 1]]
+    measured = float(np.mean(straight))
+    print(f"straight strides: {measured:.3f} m/s measured, {speed:.3f} m/s geometric "
+          f"({100 * (1 - measured / speed):.1f}% below)")
     ax.plot(p[:, 0], p[:, 1], "k-", lw=1)
     ax.set_aspect("equal")
     ax.margins(0.15)
@@ -89,7 +98,8 @@ def main(argv=None) -> dict:
     t_lesson = time.process_time() - t_lesson
     print(f"GIF written in {t_gif:.2f} s CPU of the lesson's {t_lesson:.2f} s CPU")
     print(f"lesson 3: figures in {out}")
-    return {"out": out, "gif_s": t_gif, "lesson_s": t_lesson, "reached": reached, "trace": (t, p)}
+    return {"out": out, "gif_s": t_gif, "lesson_s": t_lesson, "reached": reached, "trace": (t, p),
+            "speed_measured": measured, "speed_geometric": speed}
 
 
 # %%
