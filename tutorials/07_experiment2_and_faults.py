@@ -13,8 +13,10 @@ is pushed down I1 and pulled up I2 at once), and the automaton converges to k = 
 ``continue_after_convergence`` the winner keeps being used; at cycle 10 the I1 detector
 dies (reads 0). k = 1 then has no signal and fails, eq. (3) lowers its probability, and
 learning resumes from the current vector; with I1 = 0, k = 2 is just -(1/I2)^2, succeeds,
-and wins. The lesson prints the cycle at which p passed 0.9 before and after the fault
-(its test checks both over five seeds).
+and its probability passes 0.9. The lesson prints the cycle at which some p_k passed 0.9
+before and after the fault (its slow test checks both, k = 1 before and k = 2 after, in
+at least 4 of 5 seeds). The run goes on to ``max_cycles``: any later failure of the
+winner restarts learning, so the final vector need not be converged.
 
 What to look at. ``noise.png``: success of k = 2, 4, 5 under the noisy detector.
 ``fault/recovery.png``: p_1 and p_2 over the cycles, the fault cycle marked, each cycle's
