@@ -4,7 +4,7 @@ The idea. Experiment 2 of the paper: both chemicals spread with the same gaussia
 detector 2 is noisy. Every instantiation that uses I2 sees a noisy reward increase, so
 its Motor Map learns worse; the automaton learns to rely on chemical 1 alone, k = 2.
 Part A trains and evaluates k = 2, 4, 5 a few times each to show why (the figure says
-how many).
+how many; 40 epochs and the amplitude decay 0.05 of part B's scenario keep it short).
 
 Part B goes beyond the paper: the automaton's probability vector is its *memory*.
 ``scenarios/fault_recovery.toml`` offers two rewards, k = 1: -(1/I1)^2 and
@@ -54,7 +54,7 @@ FAULT_SCENARIO = HERE / "fault_recovery.toml"
 # %%
 def success_rates(trials, epochs, ks=(2, 4, 5)):
     """Train and evaluate each k of experiment 2 ``trials`` times; successes per k."""
-    sc = load(HERE / "paper_exp2.toml", overrides=[f"protocol.epochs={epochs}"])
+    sc = load(HERE / "paper_exp2.toml", overrides=[f"protocol.epochs={epochs}", "behavior.amplitude_decay=0.05"])
     wins = {}
     for k in ks:
         exp = Experiment(sc, seed=k)
@@ -117,13 +117,13 @@ def main(argv=None) -> dict:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
-    trials, epochs = (1, 10) if args.fast else (3, 60)
+    trials, epochs = (1, 10) if args.fast else (3, 40)
     wins = success_rates(trials, epochs)
     fig, ax = plt.subplots(figsize=(5, 3.6), layout="constrained")
     ax.bar([str(k) for k in wins], [w / trials for w in wins.values()], color=["#7b2fbe", "#b8b8b8", "#b8b8b8"])
     ax.set(ylim=(0, 1), xlabel="instantiation k", ylabel="success rate")
     ax.set_title(f"experiment 2, detector 2 noisy (std 0.1 x peak)\nn = {trials} trained maps per k, "
-                 f"{epochs} epochs each", fontsize=9)
+                 f"{epochs} epochs each, amplitude decay 0.05", fontsize=9)
     fig.savefig(out / "noise.png", dpi=100)
     plt.close(fig)
 
