@@ -132,9 +132,9 @@ def main(argv=None) -> dict:
     exp = Experiment(sc, seed=args.seed)
     rundir = out / "fault"
     summary = exp.run(out=str(rundir), quiet=True)
-    for path in figures.draw_run(rundir):
-        print(f"wrote {path}")
-    events = animate.read_run(rundir).events        # one line per cycle, as events.jsonl has it
+    run = animate.read_run(rundir)                  # the run directory, as a reader sees it
+    events = run.events                             # one line per cycle, as events.jsonl has it
+    print(f"wrote {figures.probabilities(events, run.summary, rundir / 'probabilities.png')}")
     fault = fault_cycle(sc)
     before, after = before_and_after(events, fault, sc.learner.stop_probability)
     print("cycle: k, + success / - failure, (c) converged mode:")

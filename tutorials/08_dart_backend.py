@@ -26,7 +26,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 from mmb_lite import Experiment, load  # noqa: E402
-from mmb_lite.viz import figures, walk  # noqa: E402
+from mmb_lite.viz import animate, figures, walk  # noqa: E402
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper_exp1.toml"
 
@@ -42,7 +42,7 @@ def main(argv=None) -> dict:
     sc = load(SCENARIO)
     rec = walk.record_walk(sc, "dart", seconds=2.0 if args.fast else 3.0, steer=0.1, every=2)
     print(f"wrote {walk.walk_figure(rec, out / 'walk-dart.png')}")
-    print(f"wrote {walk.walk_gif(rec, out / 'walk-dart.gif')}")
+    print(f"wrote {animate.walk_gif(rec, out / 'walk-dart.gif')}")
     short = ["protocol.epochs=5", "protocol.max_cycles=1"] if args.fast else ["protocol.epochs=10", "protocol.max_cycles=1"]
     exp = Experiment(load(SCENARIO, overrides=short), backend="dart", seed=1)
     summary = exp.run(out=str(out / "run"), quiet=False)

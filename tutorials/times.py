@@ -97,7 +97,7 @@ def gif_cpu_s(name: str, out: Path, stdout: str) -> float | None:
     if name == "08_dart_backend":
         rec = walk.record_walk(load(ROOT / "scenarios" / "paper_exp1.toml"), "dart", seconds=3.0, steer=0.1, every=2)
         t = time.process_time()
-        walk.walk_gif(rec, Path(tempfile.mkdtemp()) / "walk-dart.gif")
+        animate.walk_gif(rec, Path(tempfile.mkdtemp()) / "walk-dart.gif")
         return time.process_time() - t
     return None
 

@@ -235,9 +235,9 @@ def _mp4(images: list[np.ndarray], fps: float) -> bytes:
 def walk_gif(rec: dict, path: str | Path, fps: int = 15, max_frames: int = 30) -> Path:
     """A GIF of a planar walk recorded by :func:`mmb_lite.viz.walk.record_walk`.
 
-    The same picture as ``walk.walk_gif`` (torso, legs red in stance, blue in swing) but
-    drawn by updating line data on a blitted background: a few milliseconds a frame
-    instead of a full redraw. 3-D records go to ``walk.walk_gif``.
+    The same picture as ``walk.walk_gif`` (torso, legs red in stance, blue in swing; a 3-D
+    stick figure for the dart backend) but drawn by updating line data on a blitted
+    background, with a fixed view: a few milliseconds a frame instead of a full redraw.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from PIL import Image
@@ -246,8 +246,7 @@ def walk_gif(rec: dict, path: str | Path, fps: int = 15, max_frames: int = 30) -
     from . import walk
 
     frames_ = rec["frames"]
-    if "hips" in frames_[0]:
-        return walk.walk_gif(rec, path, fps=fps)
+    three_d = "hips" in frames_[0]
     robot = rec["robot"]
     step = max(1, math.ceil(len(frames_) / max_frames))
     xy = np.array([f["pose"][:2] for f in frames_])
@@ -255,35 +254,53 @@ def walk_gif(rec: dict, path: str | Path, fps: int = 15, max_frames: int = 30) -
     mid = xy.mean(axis=0)
     fig = _figure(figsize=(4.8, 4.2), dpi=80)
     canvas = FigureCanvasAgg(fig)
-    ax = fig.add_subplot(1, 1, 1)
+    ax = fig.add_subplot(1, 1, 1, projection="3d" if three_d else None)
     ax.set(xlim=(mid[0] - span, mid[0] + span), ylim=(mid[1] - span, mid[1] + span), xlabel="x (m)", ylabel="y (m)")
-    ax.set_aspect("equal")
-    ax.plot(xy[:, 0], xy[:, 1], "k:", lw=0.6)
-    torso, = ax.plot([], [], color="k", lw=2)
-    legs = [ax.plot([], [], lw=2)[0] for _ in range(6)]
+    if three_d:
+        ax.set_zlim(0, 0.25)
+        ax.set_zticks([0, 0.25])
+        ax.set_box_aspect((1, 1, 0.25 / (2 * span)))
+        ax.plot(xy[:, 0], xy[:, 1], 0 * xy[:, 0], "k:", lw=0.6)
+        torso, = ax.plot([], [], [], color="k", lw=2)
+        legs = [ax.plot([], [], [], lw=1.6)[0] for _ in range(6)]
+        clock = ax.text2D(0.03, 0.95, " ", transform=ax.transAxes, fontsize=9, va="top")
+    else:
+        ax.set_aspect("equal")
+        ax.plot(xy[:, 0], xy[:, 1], "k:", lw=0.6)
+        torso, = ax.plot([], [], color="k", lw=2)
+        legs = [ax.plot([], [], lw=2)[0] for _ in range(6)]
+        clock = ax.text(0.03, 0.95, " ", transform=ax.transAxes, fontsize=9, va="top")
     ax.set_title(f"{rec['backend']} (red legs: stance)", fontsize=9)
-    clock = ax.text(0.03, 0.95, " ", transform=ax.transAxes, fontsize=9, va="top")
-    fig.tight_layout()
+    if not three_d:
+        fig.tight_layout()
     dynamic = [torso, *legs, clock]
     for a in dynamic:
         a.set_animated(True)
-    canvas.draw()
+    canvas.draw()                    # static parts once; for 3-D this also fixes the projection
     background = canvas.copy_from_bbox(fig.bbox)
     hips = robot.hip_positions()
     images = []
     for i in range(0, len(frames_), step):
         st = frames_[i]
-        x, y, h = st["pose"]
-        c = walk._torso_corners(st["pose"], robot)
-        torso.set_data(c[:, 0], c[:, 1])
-        R = np.array([[math.cos(h), -math.sin(h)], [math.sin(h), math.cos(h)]])
-        for line, hip, foot, down in zip(legs, hips @ R.T + [x, y], st["feet"], st["stance"]):
-            line.set_data([hip[0], foot[0]], [hip[1], foot[1]])
-            line.set_color("#b2182b" if down else "#2166ac")
+        if three_d:
+            c = walk._torso_corners(st["pose"], robot, st["height"], st["torso_rotation"])
+            torso.set_data_3d(c[:, 0], c[:, 1], c[:, 2])
+            for line, hip, knee, foot, down in zip(legs, st["hips"], st["knees"], st["feet"], st["stance"]):
+                seg = np.array([hip, knee, foot])
+                line.set_data_3d(seg[:, 0], seg[:, 1], seg[:, 2])
+                line.set_color("#b2182b" if down else "#2166ac")
+        else:
+            x, y, h = st["pose"]
+            c = walk._torso_corners(st["pose"], robot)
+            torso.set_data(c[:, 0], c[:, 1])
+            R = np.array([[math.cos(h), -math.sin(h)], [math.sin(h), math.cos(h)]])
+            for line, hip, foot, down in zip(legs, hips @ R.T + [x, y], st["feet"], st["stance"]):
+                line.set_data([hip[0], foot[0]], [hip[1], foot[1]])
+                line.set_color("#b2182b" if down else "#2166ac")
         clock.set_text(f"t = {rec['t'][i * rec['every']]:.2f} s")
         canvas.restore_region(background)
         for a in dynamic:
-            fig.draw_artist(a)
+            ax.draw_artist(a) if three_d else fig.draw_artist(a)
         rgb = np.asarray(canvas.buffer_rgba())[..., :3]
         images.append(Image.fromarray(rgb).quantize(colors=16, method=Image.Quantize.FASTOCTREE))
     buf = io.BytesIO()
