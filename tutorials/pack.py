@@ -58,15 +58,26 @@ def copy(src: Path, dst: Path) -> None:
 
 
 def build_wheel(out: Path) -> Path:
+    """``pip wheel`` of this checkout into ``out`` (pip fetches the build backend if needed)."""
     out.mkdir(parents=True, exist_ok=True)
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(out),
-                    str(ROOT)], check=True)
-    return sorted(out.glob("mmb_lite-*.whl"))[-1]
+    proc = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(out), str(ROOT)],
+                          capture_output=True, text=True)
+    wheels = sorted(out.glob("mmb_lite-*.whl"))
+    if proc.returncode != 0 or not wheels:
+        tail = " | ".join(proc.stderr.strip().splitlines()[-3:])
+        raise SystemExit(f"error: building the wheel of mmb-lite failed (use --no-wheel to leave it out): {tail}")
+    return wheels[-1]
 
 
 def write_pack(out: Path, teacher: bool, wheel: bool = True) -> list[Path]:
     if out.exists() and any(out.iterdir()):
         raise SystemExit(f"error: {out}: the folder exists and is not empty")
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:           # the wheel first: a failed build writes nothing
+        whl = build_wheel(Path(tmp)) if wheel else None
+        if whl:
+            copy(whl, out / "wheels" / whl.name)
     files = [p for p in HERE.glob("[0-9][0-9]_*.py")] + [HERE / "README.md"]
     ex = HERE / "exercises"
     files += [ex / "_gap.py"] + sorted(ex.glob("ex[0-9]_*.py"))
@@ -76,7 +87,7 @@ def write_pack(out: Path, teacher: bool, wheel: bool = True) -> list[Path]:
         copy(f, out / f.relative_to(ROOT))
     for f in sorted((ROOT / "scenarios").glob("*.toml")):
         copy(f, out / "scenarios" / f.name)
-    whl = build_wheel(out / "wheels").relative_to(out).as_posix() if wheel else "mmb-lite"
+    whl = f"wheels/{whl.name}" if whl else "mmb-lite"
     readme = STUDENT_README.format(wheel=whl, dart=f"{whl}[dart]" if wheel else "mmb-lite[dart]",
                                    course=f"{whl}[course]" if wheel else "mmb-lite[course]")
     (out / "README.md").write_text(readme + (TEACHER_NOTE if teacher else ""), encoding="utf-8")
