@@ -24,7 +24,7 @@ success or failure; ``fault/learning.gif``: the run as an animation (evaluation 
 probability vector per cycle); ``fault/probabilities.png``: the paper's Fig. 2 of it.
 
 Question. Why does a dead detector turn k = 2 from a wrong reward into a right one, while
-a *noisy* detector (part A) spoils every reward that uses it? Hint: what does each do to
+a *noisy* detector (part A) makes every reward that uses it learn worse? Hint: what does each do to
 the reward increase dR?
 
 Run: python tutorials/07_experiment2_and_faults.py --out DIR [--seed N] [--fast]
