@@ -29,7 +29,7 @@ import time
 import numpy as np
 
 from mmb_lite import assembly, load
-from mmb_lite.control.locomotion import LegCommands
+from mmb_lite.backends.base import LegCommands
 from mmb_lite.rng import Streams
 
 SCENARIO = "scenarios/paper_exp1.toml"

@@ -7,6 +7,8 @@ named in a scenario is built exactly like a built-in one.
 
 from __future__ import annotations
 
+from .control.cpg import FixedStepCPG
+from .control.replay import OrbitReplay
 from .cosim import CoSimulation
 from .learning.reward import RewardSet
 from .plugins import Registry, registry
@@ -33,8 +35,13 @@ def reward_set(sc: Scenario) -> RewardSet:
 
 
 def cpg(sc: Scenario, reg: Registry | None = None):
+    """The CPG plugin; wrapped in :class:`~mmb_lite.control.replay.OrbitReplay` when
+    ``[cpg] replay`` is on and the CPG is a fixed-step one."""
     reg = reg or registry()
-    return reg.load("cpg", sc.cpg.plugin)(gait=sc.cpg.gait, cycle_s=sc.cpg.cycle_s, **sc.cpg.params)
+    c = reg.load("cpg", sc.cpg.plugin)(gait=sc.cpg.gait, cycle_s=sc.cpg.cycle_s, **sc.cpg.params)
+    if sc.cpg.replay and isinstance(c, FixedStepCPG):
+        c = OrbitReplay(c)
+    return c
 
 
 def backend(sc: Scenario, name: str | None = None, reg: Registry | None = None):

@@ -19,6 +19,7 @@ from typing import Sequence
 import numpy as np
 
 from . import assembly
+from .angles import wrap_angle
 from .cosim import Trace
 from .rng import Streams
 from .scenario import Scenario
@@ -58,7 +59,7 @@ def compare_backends(sc: Scenario, backends: tuple[str, str] = ("planar", "dart"
     xy = [np.column_stack([np.interp(t, r["t"], r["pose"][:, 0]), np.interp(t, r["t"], r["pose"][:, 1])]) for r in runs]
     hd = [np.interp(t, r["t"], r["pose"][:, 2]) for r in runs]
     div = np.hypot(*(xy[0] - xy[1]).T)
-    dh = np.degrees((hd[0] - hd[1] + math.pi) % (2 * math.pi) - math.pi)
+    dh = np.degrees(wrap_angle(hd[0] - hd[1]))
     walked = [float(np.sum(np.hypot(*np.diff(r["pose"][:, :2], axis=0).T))) for r in runs]
     dur = [float(r["t"][-1]) for r in runs]
     return {"runs": runs, "t": t, "divergence_m": div, "heading_difference_deg": dh,

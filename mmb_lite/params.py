@@ -107,12 +107,30 @@ class _Required:
 REQUIRED: Any = _Required()
 
 
+def with_defaults(params: Iterable[Param], given: Mapping[str, Any], owner: str) -> dict[str, Any]:
+    """A plugin's keyword arguments with the defaults its ``PARAMS`` declare filled in.
+
+    The one place a plugin's defaults come from: its constructor takes ``**params`` and
+    calls this. Unknown or missing (``REQUIRED``) names raise :class:`TypeError`, as a
+    Python signature would.
+    """
+    params = tuple(params)
+    names = {p.name for p in params}
+    unknown = sorted(set(given) - names)
+    if unknown:
+        raise TypeError(f"{owner} got unexpected parameter(s) {', '.join(unknown)} (known: {', '.join(sorted(names))})")
+    out = {p.name: given.get(p.name, p.default) for p in params}
+    missing = [k for k, v in out.items() if v is REQUIRED]
+    if missing:
+        raise TypeError(f"{owner} missing required parameter(s) {', '.join(missing)}")
+    return out
+
+
 def validate_table(
     table: Mapping[str, Any],
     params: Iterable[Param],
     source: str,
     prefix: str,
-    ignore: Iterable[str] = (),
     owner: str = "",
 ) -> dict[str, Any]:
     """Check a TOML table against declared parameters; fill defaults; reject unknown keys."""
@@ -120,9 +138,8 @@ def validate_table(
         raise ScenarioError(source, prefix, f"expected a table, got {_show(table)}")
     params = tuple(params)
     known = {p.name: p for p in params}
-    ignore = set(ignore)
     for key in table:
-        if key not in known and key not in ignore:
+        if key not in known:
             names = ", ".join(sorted(known)) or "none"
             raise ScenarioError(source, _join(prefix, key), f"unknown key{owner} (known keys: {names})")
     out: dict[str, Any] = {}

@@ -59,6 +59,7 @@ CPG_COMMON = (
     Param("plugin", str, "cnn", "CPG plugin (group mmb_lite.cpg)"),
     Param("gait", str, "tripod", "phase template", choices=("tripod", "ripple", "wave")),
     Param("cycle_s", float, 2.0 / 3.0, "leg cycle time (s)", low=0.05, high=20.0),
+    Param("replay", bool, True, "replay the CPG's float orbit once it repeats (a fixed-step CPG without inputs only; the same numbers, bit for bit)"),
 )
 LOCOMOTION_PARAMS = (
     Param("stride_amplitude_deg", float, 25.0, "coxa protraction amplitude, +/- about lateral (deg)", low=1.0, high=60.0),
@@ -148,6 +149,7 @@ class CPGSpec:
     plugin: str
     gait: str
     cycle_s: float
+    replay: bool
     params: Mapping[str, Any]
 
 
@@ -426,7 +428,7 @@ def _build(raw: dict, source: str, reg: Registry) -> Scenario:
     robot = RobotSpec.from_table(validate_table(_table(raw, "robot", source), ROBOT_PARAMS, source, "robot"))
 
     head, own = _plugin_table(_table(raw, "cpg", source), CPG_COMMON, "cpg", source, "cpg", reg)
-    cpg = CPGSpec(head["plugin"], head["gait"], head["cycle_s"], MappingProxyType(own))
+    cpg = CPGSpec(head["plugin"], head["gait"], head["cycle_s"], head["replay"], MappingProxyType(own))
 
     locomotion = Locomotion(**validate_table(_table(raw, "locomotion", source), LOCOMOTION_PARAMS, source, "locomotion"))
 
@@ -520,7 +522,8 @@ def _to_dict(sc: Scenario) -> dict[str, Any]:
             for s in sc.sensors
         ],
         "robot": vars(sc.robot).copy(),
-        "cpg": {"plugin": sc.cpg.plugin, "gait": sc.cpg.gait, "cycle_s": sc.cpg.cycle_s, **sc.cpg.params},
+        "cpg": {"plugin": sc.cpg.plugin, "gait": sc.cpg.gait, "cycle_s": sc.cpg.cycle_s, "replay": sc.cpg.replay,
+                **sc.cpg.params},
         "locomotion": vars(sc.locomotion).copy(),
         "behavior": {"plugin": sc.behavior.plugin, "inputs": list(sc.behavior.inputs), **sc.behavior.params},
         "reward": {"units": list(sc.reward.units), "intensity_floor": sc.reward.intensity_floor},

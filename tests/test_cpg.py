@@ -5,8 +5,10 @@ import pytest
 
 from mmb_lite.control import cnn_cell
 from mmb_lite.control.cnn_cpg import CNNCPG
+from mmb_lite.control.integrate import rk4_step
 from mmb_lite.control.gaits import GAITS, lag_error, measure_lags
 from mmb_lite.control.phase_cpg import PhaseCPG
+from mmb_lite.control.replay import OrbitReplay
 
 CHECKED = dict(mu=0.5, eps=0.0, s=1.0, i1=-0.3, i2=0.3)
 
@@ -132,7 +134,7 @@ def test_regression_state_after_ten_seconds():
 
 @pytest.mark.parametrize("gait, cycles", [("tripod", 700), ("ripple", 2000)])
 def test_replayed_orbit_is_bit_identical_to_integration(gait, cycles):
-    fast, plain = CNNCPG(gait=gait, cycle_s=0.6667), CNNCPG(gait=gait, cycle_s=0.6667, replay=False)
+    fast, plain = OrbitReplay(CNNCPG(gait=gait, cycle_s=0.6667)), CNNCPG(gait=gait, cycle_s=0.6667)
     for cpg in (fast, plain):
         cpg.reset(np.random.default_rng(3))
     replayed = 0
@@ -144,12 +146,11 @@ def test_replayed_orbit_is_bit_identical_to_integration(gait, cycles):
         assert fast.phase().tobytes() == plain.phase().tobytes()
         assert fast.swing().tobytes() == plain.swing().tobytes()
     assert replayed > 32 * 100              # the orbit did become periodic and was replayed
-    assert not plain.replaying
     assert not fast.phase().flags.writeable  # what is replayed cannot be changed by a caller
 
 
 def test_replay_stops_when_the_state_or_the_step_changes():
-    cpg = CNNCPG(gait="tripod", cycle_s=0.6667)
+    cpg = OrbitReplay(CNNCPG(gait="tripod", cycle_s=0.6667))
     cpg.reset(np.random.default_rng(3))
     for _ in range(32 * 700):
         cpg.advance(cpg.dt)
@@ -170,7 +171,7 @@ def test_replay_stops_when_the_state_or_the_step_changes():
 
 
 def test_one_long_advance_equals_many_single_steps_across_the_replay_start():
-    long, steps = CNNCPG(gait="tripod", cycle_s=0.6667), CNNCPG(gait="tripod", cycle_s=0.6667, replay=False)
+    long, steps = OrbitReplay(CNNCPG(gait="tripod", cycle_s=0.6667)), CNNCPG(gait="tripod", cycle_s=0.6667)
     for cpg in (long, steps):
         cpg.reset(np.random.default_rng(3))
     replaying = []
@@ -189,5 +190,5 @@ def test_plain_float_simulation_is_rk4_on_the_cell_equations():
     xs = cnn_cell.simulate((0.3, -0.8), 20.0, h=0.05, **params)
     x = np.array([0.3, -0.8])
     for k in range(1, len(xs)):
-        x = cnn_cell.rk4(lambda z: cnn_cell.derivative(z, **params), x, 0.05)
+        x = rk4_step(lambda z: cnn_cell.derivative(z, **params), x, 0.05)
         assert np.allclose(xs[k], x, rtol=0, atol=1e-12), k

@@ -2,7 +2,7 @@
 
 Backends only do physics: they build the hexapod from a
 :class:`~mmb_lite.robot.RobotSpec`, take backend-neutral
-:class:`~mmb_lite.control.locomotion.LegCommands`, step, and report the planar pose.
+:class:`LegCommands` (made by the shared locomotion mapping), step, and report the planar pose.
 Nothing about learning, CPG or sensing lives in a backend.
 
 A third-party backend is a class with these members, registered under the entry-point
@@ -12,13 +12,28 @@ group ``mmb_lite.backends``; it then runs with ``--backend NAME`` and should pas
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
-from ..control.locomotion import LegCommands
 from ..params import Param
 from ..robot import RobotSpec
+
+
+@dataclass(slots=True)
+class LegCommands:
+    """What a backend is asked to do with the six legs (L1 L2 L3 R1 R2 R3); arrays (6,).
+
+    The same meaning and units on every backend: a coxa *protraction* angle (rad,
+    positive = foot forward of the lateral neutral direction), whether the foot is in
+    *stance* (on the ground, carrying the body) or swing, and the horizon by which the
+    angles should be reached (the next communication point).
+    """
+
+    protraction: np.ndarray        #: coxa angle (rad), positive = foot forward
+    stance: np.ndarray             #: True = foot on the ground
+    horizon_s: float = 0.0         #: when the angles should be reached (s from now; 0 = asap)
 
 
 class Backend(Protocol):

@@ -32,11 +32,11 @@ import math
 
 import numpy as np
 
-from ..control.locomotion import LegCommands
+from ..angles import wrap_angle
 from ..errors import ScenarioError
 from ..params import Param
 from ..robot import SIDE, RobotSpec
-from .base import check_finite
+from .base import LegCommands, check_finite
 
 _SEGMENT_WIDTH = 0.02
 _MASS_SPLIT = (0.25, 0.35, 0.40)       # coxa, femur, tibia
@@ -248,7 +248,7 @@ class DartBackend:
         """Update the unwrapped heading from the free joint's rotation vector (called
         every step batch, so the heading is never more than a few degrees from the last)."""
         yaw = _yaw_from_rotvec(q[0], q[1], q[2])
-        self._heading += (yaw - self._heading + math.pi) % (2 * math.pi) - math.pi
+        self._heading += wrap_angle(yaw - self._heading)
         return self._heading
 
     def _rotation(self, q: np.ndarray) -> np.ndarray:

@@ -30,10 +30,10 @@ import pymunk
 from pymunk._chipmunk import ffi as _ffi
 from pymunk._chipmunk import lib as _cp  # direct calls on the per-step path (pymunk 7)
 
-from ..control.locomotion import LegCommands
+
 from ..params import Param
 from ..robot import SIDE, RobotSpec
-from .base import check_finite
+from .base import LegCommands, check_finite
 
 G = 9.81
 

@@ -24,6 +24,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from .integrate import PiecewiseAffine, rk4_step
+
 
 def output(x: np.ndarray) -> np.ndarray:
     """Piece-wise linear output y = 0.5(|x+1| - |x-1|), elementwise."""
@@ -43,49 +45,42 @@ def derivative(x: np.ndarray, mu: float = 0.5, eps: float = 0.0, s: float = 1.0,
     return -np.asarray(x, dtype=float) + y @ template_matrix(mu, eps, s).T + np.array([i1, i2])
 
 
-def rk4(f, x: np.ndarray, h: float) -> np.ndarray:
-    """One classical Runge-Kutta step of x' = f(x)."""
-    k1 = f(x)
-    k2 = f(x + 0.5 * h * k1)
-    k3 = f(x + 0.5 * h * k2)
-    k4 = f(x + h * k3)
-    return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-
-
 def simulate(x0, duration: float, h: float = 0.02, mu: float = 0.5, eps: float = 0.0,
              s: float = 1.0, i1: float = -0.3, i2: float = 0.3) -> np.ndarray:
     """States of one cell every ``h`` (cell time units) for ``duration``; shape (n + 1, 2).
 
-    Classical RK4 (:func:`rk4`) on :func:`derivative`, written out on plain floats: a
-    lone cell has two states, and numpy's cost per call would be most of the work.
+    Classical RK4 (:func:`~mmb_lite.control.integrate.rk4_step`) on :func:`derivative`.
     """
-    (a11, a12), (a21, a22) = template_matrix(mu, eps, s).tolist()
+    A_T, bias = template_matrix(mu, eps, s).T, np.array([i1, i2])
 
-    def f(x1: float, x2: float) -> tuple[float, float]:
-        y1 = 0.5 * (abs(x1 + 1.0) - abs(x1 - 1.0))
-        y2 = 0.5 * (abs(x2 + 1.0) - abs(x2 - 1.0))
-        return -x1 + a11 * y1 + a12 * y2 + i1, -x2 + a21 * y1 + a22 * y2 + i2
+    def f(x: np.ndarray) -> np.ndarray:      # derivative(), with A and i built once
+        return -x + np.minimum(np.maximum(x, -1.0), 1.0) @ A_T + bias
 
     n = int(round(duration / h))
-    x1, x2 = (float(v) for v in np.asarray(x0, dtype=float).reshape(2))
-    out = [(x1, x2)]
-    half, sixth = 0.5 * h, h / 6.0
-    for _ in range(n):
-        k1 = f(x1, x2)
-        k2 = f(x1 + half * k1[0], x2 + half * k1[1])
-        k3 = f(x1 + half * k2[0], x2 + half * k2[1])
-        k4 = f(x1 + h * k3[0], x2 + h * k3[1])
-        x1 += sixth * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
-        x2 += sixth * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
-        out.append((x1, x2))
-    return np.array(out)
+    out = np.empty((n + 1, 2))
+    out[0] = x = np.asarray(x0, dtype=float).reshape(2)
+    for k in range(1, n + 1):
+        out[k] = x = rk4_step(f, x, h)
+    return out
 
 
 @lru_cache(maxsize=256)
 def has_limit_cycle(mu: float, eps: float, s: float, i1: float, i2: float,
                     duration: float = 200.0) -> bool:
-    """True when a cell started near the origin ends on a sustained oscillation."""
-    xs = simulate((0.05, 0.05), duration, h=0.05, mu=mu, eps=eps, s=s, i1=i1, i2=i2)
-    tail = xs[len(xs) // 2:]
-    crossings = np.count_nonzero((tail[:-1, 0] < 0) & (tail[1:, 0] >= 0))
-    return crossings >= 3 and np.ptp(tail[:, 0]) > 0.5
+    """True when a cell started near the origin ends on a sustained oscillation.
+
+    Integrated exactly (:class:`~mmb_lite.control.integrate.PiecewiseAffine`: the cell is
+    ``x' = A y(x) + i - x``, affine between the kinks of y) in steps of 0.05: a check
+    every scenario load makes, ten times cheaper than :func:`simulate`'s RK4 on numpy.
+    """
+    cell = PiecewiseAffine(template_matrix(mu, eps, s), np.array([i1, i2]), tau=1.0)
+    h = 0.05
+    x = np.array([0.05, 0.05])
+    n = int(round(duration / h))
+    x1 = np.empty(n)
+    for k in range(n):
+        x = cell.step(x, h)
+        x1[k] = x[0]
+    tail = x1[n // 2:]
+    crossings = np.count_nonzero((tail[:-1] < 0) & (tail[1:] >= 0))
+    return crossings >= 3 and np.ptp(tail) > 0.5

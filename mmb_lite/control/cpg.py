@@ -3,11 +3,15 @@
 A CPG is a continuous-time dynamical system with its own integration step. The
 co-simulation calls :meth:`CPG.advance` at its communication points; the locomotion
 mapping reads each leg's phase and stance/swing state.
+
+A CPG that is also a :class:`FixedStepCPG` (an autonomous system integrated with a fixed
+step, e.g. both built-in ones) can be wrapped by
+:class:`~mmb_lite.control.replay.OrbitReplay`; the scenario's ``[cpg] replay`` does it.
 """
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -33,12 +37,25 @@ class CPG(Protocol):
         """Switch the phase template at run time; the network re-locks by itself."""
 
     def phase(self) -> np.ndarray:
-        """Each leg's phase in [0, 1), 0 at swing onset; shape (6,).
-
-        May be a read-only array. A CPG that hands out the *same* read-only arrays again
-        (as the CNN CPG does when it replays its periodic orbit) lets the locomotion
-        mapping re-use what it computed from them; never change such an array afterwards.
-        """
+        """Each leg's phase in [0, 1), 0 at swing onset; shape (6,); may be read-only."""
 
     def swing(self) -> np.ndarray:
-        """True for legs in swing (lifted); shape (6,); may be read-only, like ``phase``."""
+        """True for legs in swing (lifted); shape (6,); may be read-only."""
+
+
+@runtime_checkable
+class FixedStepCPG(Protocol):
+    """A CPG without inputs, integrated in equal steps of about ``dt``.
+
+    ``advance(duration)`` must equal ``n`` applications of ``step`` with
+    ``n, h = integrate.fixed_steps(duration, dt)``.
+    """
+
+    x: np.ndarray       #: the state; replaced, never changed in place
+    time: float         #: simulated time (s)
+
+    def step(self, x: np.ndarray, h: float) -> np.ndarray:
+        """The state ``h`` seconds after ``x``: a pure function."""
+
+    def readout(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(phase(), swing())`` at state ``x``: a pure function."""

@@ -1,10 +1,9 @@
 """Locomotion mapping: CPG rhythm + steering -> backend-neutral leg commands.
 
-Every backend receives the same :class:`LegCommands` with the same meaning and units:
-per leg (L1 L2 L3 R1 R2 R3) a coxa *protraction* angle (rad, positive = foot forward of
-the lateral neutral direction), whether the foot is in *stance* (on the ground,
-carrying the body) or swing, and the horizon by which the angles should be reached
-(the next communication point: the commands are the CPG's values there).
+Every backend receives the same :class:`~mmb_lite.backends.base.LegCommands`: per leg
+(L1 L2 L3 R1 R2 R3) a coxa *protraction* angle, stance or swing, and the horizon by which
+the angles should be reached (the next communication point: the commands are the CPG's
+values there).
 
 Protraction follows each leg's CPG phase p in [0, 1) (0 at swing onset) as a triangle::
 
@@ -36,24 +35,15 @@ fail in a prototype study: FINDINGS.md.)
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-
 import numpy as np
 
+from ..angles import wrap_angle
+from ..backends.base import LegCommands
 from ..robot import SIDE
-from .orbit import MAX_PERIOD
 
 _LEFT = SIDE > 0
 _TRIANGLE = np.array([-1.0, 1.0, -1.0])      # q at phase 0, b, 1
-
-
-@dataclass(slots=True)
-class LegCommands:
-    """What a backend is asked to do with the six legs; arrays of shape (6,)."""
-
-    protraction: np.ndarray        #: coxa angle (rad), positive = foot forward
-    stance: np.ndarray             #: True = foot on the ground
-    horizon_s: float = 0.0         #: when the angles should be reached (s from now; 0 = asap)
+_MEMO_SIZE = 32768                           # rhythm arrays remembered (see LocomotionMapping)
 
 
 def side_gains(u: float) -> tuple[float, float]:
@@ -83,6 +73,12 @@ class LocomotionMapping:
     cycle_s : leg cycle time (s)
     slew_per_cycle : largest change of a side gain per leg cycle (12 = a full reversal,
         -1 to +1, in a sixth of a cycle: less overshoot when a turn ends)
+
+    A CPG may hand out read-only phase and swing arrays, and the same ones again (the
+    orbit replay does: one pair per recorded step). The mapping remembers what it derived
+    from such a pair (the triangle values and the stance pattern) and re-uses it while
+    the pair stays read-only: the same numbers, and worth more than 5 % of a closed-loop
+    tick (docs/performance.md). Writeable arrays are always mapped afresh.
     """
 
     def __init__(self, amplitude_rad: float, swing_fraction: float, cycle_s: float,
@@ -92,12 +88,12 @@ class LocomotionMapping:
         self.cycle_s = float(cycle_s)
         self.slew = slew_per_cycle / cycle_s
         self._knots = np.array([0.0, self.swing_fraction, 1.0])
-        self._memo: dict[int, tuple] = {}      # read-only phase array -> its commands' parts
+        self._memo: dict[int, tuple] = {}      # id of a read-only phase array -> (phase, swing, q, stance)
         self.reset()
 
     def reset(self) -> None:
-        self._gl = self._gr = 1.0           # the side gains, left and right
-        self._target_l = self._target_r = 1.0
+        self._gain_left = self._gain_right = 1.0
+        self._target_left = self._target_right = 1.0
         self._amp_gains = self.amplitude * self.gains
         self._steer = 0.0
         self._settled = True
@@ -105,7 +101,7 @@ class LocomotionMapping:
     @property
     def gains(self) -> np.ndarray:
         """Each leg's stride gain (its side's), shape (6,)."""
-        return np.where(_LEFT, self._gl, self._gr)
+        return np.where(_LEFT, self._gain_left, self._gain_right)
 
     def geometric_speed(self, leg_reach_m: float) -> float:
         """Forward speed (m/s) the stride geometry allows when walking straight:
@@ -115,17 +111,17 @@ class LocomotionMapping:
 
     def __call__(self, phase: np.ndarray, swing: np.ndarray, steer: float, dt: float) -> LegCommands:
         if steer != self._steer:
-            self._target_l, self._target_r = side_gains(steer)
+            self._target_left, self._target_right = side_gains(steer)
             self._steer = steer
             self._settled = False
         if not self._settled:
             # plain floats: two gains, stepped toward their targets at the slew rate
-            lim = self.slew * dt
-            dl, dr = self._target_l - self._gl, self._target_r - self._gr
-            self._gl += min(max(dl, -lim), lim)
-            self._gr += min(max(dr, -lim), lim)
-            self._amp_gains = np.where(_LEFT, self.amplitude * self._gl, self.amplitude * self._gr)
-            self._settled = max(abs(dl), abs(dr)) <= lim
+            limit = self.slew * dt
+            to_left, to_right = self._target_left - self._gain_left, self._target_right - self._gain_right
+            self._gain_left += min(max(to_left, -limit), limit)
+            self._gain_right += min(max(to_right, -limit), limit)
+            self._amp_gains = np.where(_LEFT, self.amplitude * self._gain_left, self.amplitude * self._gain_right)
+            self._settled = max(abs(to_left), abs(to_right)) <= limit
         memo = self._memo.get(id(phase))
         if memo is not None and memo[0] is phase and memo[1] is swing and not phase.flags.writeable:
             q, stance = memo[2], memo[3]
@@ -133,18 +129,13 @@ class LocomotionMapping:
             q = np.interp(phase, self._knots, _TRIANGLE)    # the triangle q(p), one call
             stance = ~swing
             if not (phase.flags.writeable or swing.flags.writeable):
-                # a CPG replaying its orbit hands out the same read-only arrays every
-                # period: keep what they map to (holding them keeps their ids unique)
-                if len(self._memo) >= MAX_PERIOD:
+                # read-only arrays may come back: keep what they map to (holding them
+                # keeps their ids unique)
+                if len(self._memo) >= _MEMO_SIZE:
                     self._memo.clear()
                 stance.flags.writeable = False
                 self._memo[id(phase)] = (phase, swing, q, stance)
         return LegCommands(self._amp_gains * q, stance, dt)
-
-
-def wrap_angle(a: float) -> float:
-    """An angle wrapped to [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class HeadingSetpoint:

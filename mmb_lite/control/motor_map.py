@@ -54,11 +54,8 @@ import math
 
 import numpy as np
 
+from ..angles import wrap_angle
 from ..params import Param
-
-
-def _wrap(a):
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
 
 class MotorMap:
@@ -130,7 +127,7 @@ class MotorMap:
         y = self.output_weights[c]
         if explore:
             y = y + math.pi * self.amplitudes[c] * self.rng.uniform(-1.0, 1.0)
-        return float(_wrap(y)), c
+        return float(wrap_angle(y)), c
 
     def neighbourhood_of(self, c: int) -> np.ndarray:
         """h_ci over i, shape (N,)."""
@@ -148,7 +145,7 @@ class MotorMap:
             h = self.neighbourhood_of(c)
             eta_h = self.learning_rate * h
             self.input_weights += eta_h[:, None] * (np.asarray(x, dtype=float) - self.input_weights)
-            self.output_weights = _wrap(self.output_weights + eta_h * _wrap(y - self.output_weights))
+            self.output_weights = wrap_angle(self.output_weights + eta_h * wrap_angle(y - self.output_weights))
             self.amplitudes += self.amplitude_decay * h * (self.learning_threshold - self.amplitudes)
             self.accepted[h > 0.5] += 1
         self.reward_averages[c] += self.reward_average_rate * (delta_reward - self.reward_averages[c])

@@ -31,7 +31,8 @@ import numpy as np
 import pytest
 
 from .. import assembly
-from ..control.locomotion import LegCommands
+from ..angles import wrap_angle
+from ..backends.base import LegCommands
 from ..cosim import Trace
 from ..scenario import Scenario, loads
 
@@ -75,24 +76,20 @@ def limits(cosim) -> dict:
     return dict(type(cosim.backend).CONFORMANCE)
 
 
-def _angle(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
-
-
 def test_reset_places_the_robot_at_rest(backend_name):
     cs = make(backend_name)
     for pose in ((0.0, 0.0, 0.0), (1.5, -2.0, math.radians(135)), (-3.0, 0.5, math.radians(-60))):
         cs.place(pose)
         x, y, h = cs.backend.pose()
         assert math.hypot(x - pose[0], y - pose[1]) < 1e-3
-        assert abs(_angle(h - pose[2])) < math.radians(0.1)
+        assert abs(wrap_angle(h - pose[2])) < math.radians(0.1)
         stand = LegCommands(np.zeros(6), np.ones(6, dtype=bool), cs.h)
         for _ in range(int(round(0.5 / cs.h))):
             cs.backend.apply(stand)
             cs.backend.step(cs.substeps)
         x2, y2, h2 = cs.backend.pose()
         assert math.hypot(x2 - pose[0], y2 - pose[1]) < 0.02, "standing still, the robot drifted"
-        assert abs(_angle(h2 - pose[2])) < math.radians(2)
+        assert abs(wrap_angle(h2 - pose[2])) < math.radians(2)
 
 
 def test_pose_is_consistent(backend_name):
@@ -121,7 +118,7 @@ def test_walks_straight_at_its_stride_speed(backend_name):
     assert speed >= lim["speed_fraction"] * geometric, f"{speed:.3f} m/s < {lim['speed_fraction']} x {geometric:.3f}"
     assert speed <= 1.25 * geometric
     walked = math.atan2(y1 - y0, x1 - x0)
-    assert abs(_angle(walked - heading)) < math.radians(lim["heading_error_deg"])
+    assert abs(wrap_angle(walked - heading)) < math.radians(lim["heading_error_deg"])
 
 
 def test_turns_in_place_in_mirror_image(backend_name):
@@ -150,7 +147,7 @@ def test_reaches_heading_setpoints(backend_name, setpoint_deg):
     tr = Trace()
     assert cs.reach(math.radians(setpoint_deg), record=tr)
     _, _, h = cs.backend.pose()
-    assert abs(_angle(h - math.radians(setpoint_deg))) < math.radians(lim["heading_error_deg"])
+    assert abs(wrap_angle(h - math.radians(setpoint_deg))) < math.radians(lim["heading_error_deg"])
     # the turn took real simulated time: at least |angle| / (a generous turn rate)
     assert tr.duration >= abs(math.radians(setpoint_deg)) / math.radians(200.0) + cs.cpg.cycle_s - 2 * cs.h
     assert tr.duration <= scenario().locomotion.turn_timeout_s + cs.cpg.cycle_s + 2 * cs.h

@@ -1,0 +1,180 @@
+"""Replaying a CPG's float orbit once it has become periodic: a layer around any
+autonomous, fixed-step CPG.
+
+A CPG without sensory feedback is an *autonomous* system: its next state depends on its
+present state alone. Integrated with a fixed step it is a deterministic map of a finite
+set (the float64 vectors) onto itself, so its orbit is eventually periodic.
+:class:`OrbitReplay` wraps such a CPG, watches its state at a checkpoint every cycle
+(one dictionary look-up of the state's bytes), and when a checkpoint state comes back it
+records one period — the states and the phase and swing signals read out from them —
+and from then on serves them from the record. These are the numbers integration would
+give, bit for bit (``tests/test_cpg.py`` checks it), at the cost of an index increment.
+How soon the CNN CPG's orbit repeats: docs/performance.md.
+
+What the wrapped CPG must provide (beyond the :class:`~mmb_lite.control.cpg.CPG`
+interface), see :class:`~mmb_lite.control.cpg.FixedStepCPG`:
+
+* ``x`` — its state, an array it never changes in place;
+* ``step(x, h)`` — the pure one-step map (the state ``h`` seconds after ``x``);
+* ``readout(x)`` — ``(phase, swing)`` at state ``x``, a pure function;
+* ``dt``, ``cycle_s``, ``time`` — its step, its cycle and its clock.
+
+Usage::
+
+    cpg = OrbitReplay(CNNCPG(gait="tripod", cycle_s=2 / 3))
+    cpg.advance(600.0)
+    cpg.replaying            # True: the orbit repeated and is being replayed
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from .integrate import fixed_steps
+
+MAX_PERIOD = 32768
+"""Longest period (steps) worth recording: about 20 MB of states and read-outs."""
+
+
+class Orbit:
+    """Detects and records a periodic float orbit of a fixed-step autonomous map.
+
+    Parameters
+    ----------
+    stride : steps between checkpoints (the CPG's steps per cycle)
+    max_period : longest period (steps) worth recording; 0 never records
+    max_checkpoints : checkpoints remembered before the search starts over
+    """
+
+    def __init__(self, stride: int, max_period: int = MAX_PERIOD, max_checkpoints: int = 100_000):
+        self.stride = int(stride)
+        self.max_period = int(max_period)
+        self.max_checkpoints = int(max_checkpoints)
+        self.clear()
+
+    def clear(self, h: float | None = None) -> None:
+        """Forget everything; start watching steps of size ``h``."""
+        self.h = h
+        self.count = 0                     # steps since the last checkpoint
+        self._checkpoints: dict[bytes, int] = {}
+        self.period = 0                    # 0 = not replaying
+        self.index = 0
+        self.states: list[np.ndarray] = []
+        self.readouts: list[tuple] = []
+
+    def checkpoint(self, x: np.ndarray) -> int:
+        """Record the state at a checkpoint; the period (steps) if it was seen before, else 0."""
+        self.count = 0
+        if not self.max_period:
+            return 0
+        key = x.tobytes()
+        n = len(self._checkpoints)
+        seen = self._checkpoints.get(key)
+        if seen is not None:
+            period = (n - seen) * self.stride
+            return period if period <= self.max_period else 0
+        if n >= self.max_checkpoints:
+            self._checkpoints.clear()
+            n = 0
+        self._checkpoints[key] = n
+        return 0
+
+    def record(self, x: np.ndarray, period: int, step: Callable[[np.ndarray], np.ndarray],
+               readout: Callable[[np.ndarray], tuple]) -> bool:
+        """Record one period starting at ``x`` and what ``readout`` derives from each state.
+
+        Returns False (and records nothing) if the orbit does not close after ``period``
+        steps, which cannot happen for a deterministic ``step``.
+        """
+        states = [x]
+        y = x
+        for _ in range(period - 1):
+            y = step(y)
+            states.append(y)
+        if step(y).tobytes() != x.tobytes():
+            return False
+        readouts = [readout(s) for s in states]
+        for arrays in zip(states, *zip(*readouts)):
+            for a in arrays:
+                a.flags.writeable = False     # a caller cannot change what is replayed
+        self.states, self.readouts = states, readouts
+        self.period = period
+        self.index = 0
+        self._checkpoints.clear()
+        return True
+
+
+class OrbitReplay:
+    """A fixed-step CPG that replays its orbit once it repeats (same numbers, bit for bit).
+
+    Everything not defined here (``gait``, ``swing_fraction``, ``tau``, ``state`` ...) is
+    the wrapped CPG's, which is kept in step: its ``x`` and ``time`` are always current.
+    """
+
+    def __init__(self, cpg, max_period: int = MAX_PERIOD):
+        self.cpg = cpg
+        self._orbit = Orbit(max(1, int(round(cpg.cycle_s / cpg.dt))), max_period)
+
+    def __getattr__(self, name: str):
+        return getattr(self.cpg, name)
+
+    @property
+    def replaying(self) -> bool:
+        """True while the periodic float orbit is replayed rather than integrated."""
+        return self._orbit.period > 0
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.cpg.x
+
+    @x.setter
+    def x(self, value) -> None:
+        self.cpg.x = np.array(value, dtype=float).reshape(np.shape(self.cpg.x))
+        self._orbit.clear()
+
+    def reset(self, rng: np.random.Generator | None = None) -> None:
+        self.cpg.reset(rng)
+        self._orbit.clear()
+
+    def set_gait(self, gait: str) -> None:
+        self.cpg.set_gait(gait)
+        self._orbit.clear()
+
+    def advance(self, duration: float) -> None:
+        """Advance ``duration`` seconds: replayed if the orbit is known for this step."""
+        cpg, orbit = self.cpg, self._orbit
+        n, h = fixed_steps(duration, cpg.dt)
+        cpg.time += duration
+        if orbit.period and h == orbit.h:
+            orbit.index = i = (orbit.index + n) % orbit.period
+            cpg.x = orbit.states[i]
+            return
+        if h != orbit.h:
+            orbit.clear(h)
+        step, x, stride = cpg.step, cpg.x, orbit.stride
+        for k in range(n):
+            x = step(x, h)
+            orbit.count += 1
+            if orbit.count == stride:
+                period = orbit.checkpoint(x)
+                if period and orbit.record(x, period, lambda y: step(y, h), cpg.readout):
+                    orbit.index = i = (n - 1 - k) % period
+                    x = orbit.states[i]
+                    break
+        cpg.x = x
+
+    def phase(self) -> np.ndarray:
+        """Each leg's phase in [0, 1); read-only while the orbit is replayed."""
+        orbit = self._orbit
+        if orbit.period:
+            return orbit.readouts[orbit.index][0]
+        return self.cpg.phase()
+
+    def swing(self) -> np.ndarray:
+        """True for legs in swing; read-only while the orbit is replayed."""
+        orbit = self._orbit
+        if orbit.period:
+            return orbit.readouts[orbit.index][1]
+        return self.cpg.swing()
