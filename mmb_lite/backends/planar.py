@@ -1,21 +1,24 @@
 """The planar backend: a top-down pymunk model of the hexapod (plugin ``planar``).
 
-Seen from above there is no gravity and no ground contact, so stance is emulated:
+Seen from above there is no gravity and no ground contact, so stance is emulated, with
+pymunk's public API only:
 
 * the torso is a rigid box; each leg is a rigid bar from its hip to its foot, hinged to
   the torso by a pivot and driven by a :class:`pymunk.SimpleMotor` used as a servo
   (rate = angle error / command horizon, at most ``servo_gain`` x error: the commanded
   angle is reached at the next communication point; torque-limited by
   ``robot.hip_torque_nm``);
-* a foot in stance is pinned to the ground (the space's static body) by a pivot whose
-  force is limited to the Coulomb friction it could carry (``friction x weight / 3``):
-  when the legs fight, feet slip instead of the model exploding;
-* feet in swing are free. Stance pivots are added and removed only between steps.
+* a foot in stance is pinned to the ground (the space's static body) where it touched
+  down, by a pivot whose force is limited to the Coulomb friction it could carry
+  (``friction x weight / 3``): when the legs fight, feet slip instead of the model
+  exploding. Touchdown adds a new pivot to the space, lift-off removes it (between
+  steps), so a foot in swing is free and ``space.constraints`` is what acts.
 
-The six stance pivots are made once and re-used: touchdown re-initialises a pivot at the
-foot (``cpPivotJointInit``: new anchor, no accumulated impulse, exactly a new joint) and
-adds it to the space, lift-off removes it. Both go straight to Chipmunk, so the pivots
-do not appear in ``space.constraints``; the space still frees them correctly.
+Why a new pivot per touchdown rather than one per foot kept in the space with
+``max_force`` 0 in swing: Chipmunk warm-starts every constraint with its last impulse, so
+a kept pivot would push its foot once more in the first step of each swing (no public
+call clears that impulse; a new joint starts from none). Making the pivot costs about as
+much as re-using one (docs/performance.md).
 
 Motor sign: pymunk's ``SimpleMotor`` drives ``b.angular_velocity - a.angular_velocity``
 to ``-rate``, so the servo sets ``rate = -(desired relative angular velocity)``.
@@ -27,11 +30,8 @@ import math
 
 import numpy as np
 import pymunk
-from pymunk._chipmunk import ffi as _ffi
-from pymunk._chipmunk import lib as _cp  # direct calls on the per-step path (pymunk 7)
 
-
-from ..params import Param
+from ..params import Param, with_defaults
 from ..robot import SIDE, RobotSpec
 from .base import LegCommands, check_finite
 
@@ -49,14 +49,14 @@ class PlanarBackend:
     )
     CONFORMANCE = {"speed_fraction": 0.9, "heading_error_deg": 8.0, "turn_rate_min_deg_s": 30.0}
 
-    def __init__(self, robot: RobotSpec, dt_s: float = 0.01, servo_gain: float = 50.0,
-                 damping: float = 0.3, iterations: int = 10):
+    def __init__(self, robot: RobotSpec, **params):
+        p = with_defaults(self.PARAMS, params, "PlanarBackend")
         self.robot = robot
-        self.dt = float(dt_s)
-        self.servo_gain = float(servo_gain)
+        self.dt = float(p["dt_s"])
+        self.servo_gain = float(p["servo_gain"])
         self.space = pymunk.Space()
-        self.space.damping = damping
-        self.space.iterations = iterations
+        self.space.damping = p["damping"]
+        self.space.iterations = p["iterations"]
         self.time = 0.0
         length, width, _ = robot.torso_size_m
         self.torso = pymunk.Body(robot.torso_mass_kg, pymunk.moment_for_box(robot.torso_mass_kg, (length, width)))
@@ -64,6 +64,7 @@ class PlanarBackend:
         self.hips = robot.hip_positions()
         r = robot.leg_reach_m
         self.reach = r
+        self.foot = (r, 0.0)                    # the foot in its leg's frame
         m = robot.leg_mass_kg
         self.legs, self.motors = [], []
         for i in range(6):
@@ -77,20 +78,10 @@ class PlanarBackend:
             self.legs.append(leg)
             self.motors.append(motor)
         self.pin_force = robot.friction * robot.total_mass_kg * G / 3.0
-        # the stance pivots, kept alive here; in the space only while their foot is in stance
-        self.pins = [pymunk.PivotJoint(self.space.static_body, leg, (0.0, 0.0), (r, 0.0)) for leg in self.legs]
-        self._pin_ptrs = [p._constraint for p in self.pins]
-        self._pin_joints = [_ffi.cast("cpPivotJoint *", p) for p in self._pin_ptrs]
-        self._static_ptr = self.space.static_body._body
-        self._foot_local = (r, 0.0)
-        self._torso_ptr = self.torso._body
-        self._leg_ptrs = [leg._body for leg in self.legs]
-        self._motor_ptrs = [m._constraint for m in self.motors]
-        self._pinned = [False] * 6
-        self._space_ptr = self.space._space
-        self._neutral_list = (SIDE * math.pi / 2.0).tolist()
-        self._side_list = SIDE.tolist()
+        self.pins: list[pymunk.PivotJoint | None] = [None] * 6    # the stance pivots
+        self.stance = [False] * 6
         self._neutral = SIDE * math.pi / 2.0
+        self._servo_legs = list(zip(self.legs, self.motors, self._neutral.tolist(), SIDE.tolist()))
         self.reset((0.0, 0.0, 0.0))
 
     # -- protocol -------------------------------------------------------------------
@@ -101,8 +92,6 @@ class PlanarBackend:
     def reset(self, pose) -> None:
         x, y, heading = (float(v) for v in pose)
         self._pose = None
-        for i in range(6):
-            self._unpin(i)
         self.torso.position = (x, y)
         self.torso.angle = heading
         self.torso.velocity = (0.0, 0.0)
@@ -116,40 +105,37 @@ class PlanarBackend:
             leg.velocity = (0.0, 0.0)
             leg.angular_velocity = 0.0
             self.motors[i].rate = 0.0
+        for i in range(6):
+            self._lift_off(i)
         self.space.reindex_static()
         for i in range(6):
-            self._pin(i)
+            self._touch_down(i)
 
     def apply(self, commands: LegCommands) -> None:
         # plain floats over six legs: cheaper than numpy on arrays this small
-        get_angle, set_rate = _cp.cpBodyGetAngle, _cp.cpSimpleMotorSetRate
         torso_angle = self.pose()[2]
         gain = self.servo_gain if commands.horizon_s <= 0 else min(self.servo_gain, 1.0 / commands.horizon_s)
-        prot = commands.protraction.tolist()
         # servo: reach the commanded angle by the command's horizon (dead-beat), but no
         # faster than the gain allows; pymunk's rate sign is reversed
-        for leg, motor, neutral, side, p in zip(self._leg_ptrs, self._motor_ptrs, self._neutral_list,
-                                                self._side_list, prot):
-            set_rate(motor, (get_angle(leg) - torso_angle - (neutral - side * p)) * gain)
+        for (leg, motor, neutral, side), p in zip(self._servo_legs, commands.protraction.tolist()):
+            motor.rate = (leg.angle - torso_angle - (neutral - side * p)) * gain
         stance = commands.stance.tolist()
-        if stance != self._pinned:           # touchdown or lift-off somewhere
+        if stance != self.stance:            # touchdown or lift-off somewhere
             for i in range(6):
-                if stance[i] != self._pinned[i]:
+                if stance[i] != self.stance[i]:
                     if stance[i]:
-                        self._pin(i)
+                        self._touch_down(i)
                     else:
-                        self._unpin(i)
+                        self._lift_off(i)
 
     def step(self, n: int = 1) -> None:
-        # cpSpaceStep directly: no callbacks are registered, so pymunk's wrapper (which
-        # runs post-step callbacks) has nothing to do
-        step, space, dt = _cp.cpSpaceStep, self._space_ptr, self.dt
+        step, dt = self.space.step, self.dt
         for _ in range(n):
-            step(space, dt)
+            step(dt)
         self.time += n * dt
-        p = _cp.cpBodyGetPosition(self._torso_ptr)
         # the pose is read once per step: checked here, handed out by pose() until the next
-        self._pose = x, y, a = p.x, p.y, _cp.cpBodyGetAngle(self._torso_ptr)
+        self._pose = None
+        x, y, a = self.pose()
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(a)):
             check_finite((x, y, a), "torso pose", self.time)
 
@@ -157,8 +143,8 @@ class PlanarBackend:
         """Torso (x, y, heading) after the last step or reset (move bodies only by those)."""
         pose = self._pose
         if pose is None:
-            p = _cp.cpBodyGetPosition(self._torso_ptr)
-            pose = self._pose = p.x, p.y, _cp.cpBodyGetAngle(self._torso_ptr)
+            x, y = self.torso.position
+            pose = self._pose = x, y, self.torso.angle
         return pose
 
     def state(self) -> dict:
@@ -166,20 +152,23 @@ class PlanarBackend:
         return {
             "pose": self.pose(),
             "protraction": -SIDE * (rel - self._neutral),
-            "stance": np.array(self._pinned),
-            "feet": np.array([tuple(leg.local_to_world((self.reach, 0.0))) for leg in self.legs]),
+            "stance": np.array(self.stance),
+            "feet": np.array([tuple(leg.local_to_world(self.foot)) for leg in self.legs]),
         }
 
     # -- stance emulation -------------------------------------------------------------
-    def _pin(self, i: int) -> None:
-        leg = self._leg_ptrs[i]
-        foot = _cp.cpBodyLocalToWorld(leg, self._foot_local)
-        _cp.cpPivotJointInit(self._pin_joints[i], self._static_ptr, leg, foot, self._foot_local)
-        _cp.cpConstraintSetMaxForce(self._pin_ptrs[i], self.pin_force)
-        _cp.cpSpaceAddConstraint(self._space_ptr, self._pin_ptrs[i])
-        self._pinned[i] = True
+    def _touch_down(self, i: int) -> None:
+        """Pin foot ``i`` to the ground where it is now."""
+        leg = self.legs[i]
+        pin = pymunk.PivotJoint(self.space.static_body, leg, leg.local_to_world(self.foot), self.foot)
+        pin.max_force = self.pin_force
+        self.space.add(pin)
+        self.pins[i] = pin
+        self.stance[i] = True
 
-    def _unpin(self, i: int) -> None:
-        if self._pinned[i]:
-            _cp.cpSpaceRemoveConstraint(self._space_ptr, self._pin_ptrs[i])
-        self._pinned[i] = False
+    def _lift_off(self, i: int) -> None:
+        """Free foot ``i``."""
+        if self.pins[i] is not None:
+            self.space.remove(self.pins[i])
+            self.pins[i] = None
+        self.stance[i] = False
