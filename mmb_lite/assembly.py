@@ -20,7 +20,7 @@ from .world.sensors import Detector, Senses
 def fields(sc: Scenario, reg: Registry | None = None) -> dict:
     """Chemical name -> field object."""
     reg = reg or registry()
-    return {c.name: reg.load("fields", c.field.plugin)(**c.field.params) for c in sc.world.chemicals}
+    return {c.name: reg.load("fields", c.field)(**c.params) for c in sc.world.chemicals}
 
 
 def senses(sc: Scenario, streams: Streams, reg: Registry | None = None) -> Senses:
@@ -47,7 +47,7 @@ def cpg(sc: Scenario, reg: Registry | None = None):
 def backend(sc: Scenario, name: str | None = None, reg: Registry | None = None):
     """The physics backend ``name`` (default: the scenario's), built from ``[robot]``."""
     reg = reg or registry()
-    name = name or sc.scenario.backend
+    name = name or sc.meta.backend
     cls = reg.load("backends", name, sc.source, "--backend")
     return cls(sc.robot, **sc.backend_params(name, reg))
 
@@ -55,7 +55,7 @@ def backend(sc: Scenario, name: str | None = None, reg: Registry | None = None):
 def cosimulation(sc: Scenario, backend_name: str | None = None, reg: Registry | None = None,
                  streams: Streams | None = None) -> CoSimulation:
     """Backend + CPG + locomotion, the CPG started from the ``cpg`` stream and locked."""
-    streams = streams or Streams(sc.scenario.seed)
+    streams = streams or Streams(sc.meta.seed)
     c = cpg(sc, reg)
     c.reset(streams.generator("cpg"))
     c.advance(10 * sc.cpg.cycle_s)

@@ -103,8 +103,8 @@ def _load(args):
 
 def cmd_run(args) -> int:
     sc = _load(args)
-    backend = args.backend or sc.scenario.backend
-    seed = sc.scenario.seed if args.seed is None else args.seed
+    backend = args.backend or sc.meta.backend
+    seed = sc.meta.seed if args.seed is None else args.seed
     if seed < 0:
         raise ScenarioError("--seed", "", f"expected a non-negative integer, got {seed}")
     out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-{backend}-{seed}"
@@ -207,7 +207,7 @@ def cmd_walk(args) -> int:
         raise ScenarioError("--steer", "", f"expected a number in [-1, 1], got {args.steer}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    backend = args.backend or sc.scenario.backend
+    backend = args.backend or sc.meta.backend
     rec = walk.record_walk(sc, backend, args.seconds, args.steer)
     print(f"wrote {walk.walk_figure(rec, out / f'walk-{backend}.png')}")
     if args.gif:

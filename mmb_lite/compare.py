@@ -49,7 +49,7 @@ def run_backend(sc: Scenario, backend: str, setpoints: Sequence[float], seed: in
 def compare_backends(sc: Scenario, backends: tuple[str, str] = ("planar", "dart"), seconds: float = 30.0,
                      seed: int | None = None, setpoints: Sequence[float] | None = None) -> dict:
     """Run both backends; returns their traces and the divergence over time."""
-    seed = sc.scenario.seed if seed is None else seed
+    seed = sc.meta.seed if seed is None else seed
     if setpoints is None:
         per_decision = sc.cpg.cycle_s + 1.0
         setpoints = command_stream(seed, max(1, int(seconds / per_decision)))

@@ -13,8 +13,9 @@ communication points, every ``h`` seconds of simulated time:
   behaviour returns a heading set-point, which :class:`HeadingSetpoint` reaches (turn in
   place, then one leg cycle of stride) before the next decision point.
 
-``run`` returns the readings and poses at decision points and, on request, the pose at
-every communication point (what the critic and the plots need).
+:meth:`CoSimulation.reach` carries out one decision and, on request, records the pose at
+every communication point into a :class:`Trace` (what the critic and the plots need); the
+decisions themselves are made by :mod:`mmb_lite.training`.
 """
 
 from __future__ import annotations
@@ -30,12 +31,11 @@ from .control.locomotion import HeadingSetpoint, LocomotionMapping
 
 @dataclass
 class Trace:
-    """What :meth:`CoSimulation.run` recorded."""
+    """What :meth:`CoSimulation.reach` and :meth:`CoSimulation.walk` recorded."""
 
     times: list = field(default_factory=list)    #: communication-point times (s, since run start)
     poses: list = field(default_factory=list)    #: (x, y, heading) there
-    decisions: int = 0
-    duration: float = 0.0
+    duration: float = 0.0                        #: simulated time recorded (s)
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
         return np.asarray(self.times), np.asarray(self.poses).reshape(-1, 3)

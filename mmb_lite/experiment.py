@@ -29,8 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import assembly
-from .cosim import Trace
+from . import assembly, training
 from .plugins import Registry, registry
 from .rng import Streams
 from .runlog import RunDirectory
@@ -68,8 +67,8 @@ class Experiment:
                  reg: Registry | None = None):
         reg = reg or registry()
         self.scenario = scenario
-        self.backend_name = backend or scenario.scenario.backend
-        self.seed = scenario.scenario.seed if seed is None else int(seed)
+        self.backend_name = backend or scenario.meta.backend
+        self.seed = scenario.meta.seed if seed is None else int(seed)
         self.streams = Streams(self.seed)
         self.cosim = assembly.cosimulation(scenario, self.backend_name, reg, self.streams)
         self.senses = assembly.senses(scenario, self.streams, reg)
@@ -109,45 +108,21 @@ class Experiment:
     def train(self, k: int, start, cycle: int) -> int:
         """Train the Motor Map with instantiation k; returns accepted moves."""
         p = self.scenario.protocol
-        mm, cosim = self.behavior, self.cosim
-        cosim.place(start)
-        z = self.read(cycle)
-        mm.reset(first_input=self.inputs(z))
-        accepted = 0
-        for _ in range(p.epochs):
-            cosim.place(start)
-            z = self.read(cycle)
-            r = self.reward(k, z)
-            for _ in range(p.leg_cycles_per_epoch):
-                x = self.inputs(z)
-                y, c = mm.act(x, explore=True)
-                cosim.reach(y)
-                z = self.read(cycle)
-                r_new = self.reward(k, z)
-                accepted += mm.learn(x, c, y, r_new - r)
-                r = r_new
-        return accepted
+        world = training.RobotWorld(self.cosim, lambda: self.read(cycle), self.inputs)
+        return training.train(self.behavior, world, start, lambda z: self.reward(k, z),
+                              p.epochs, p.leg_cycles_per_epoch)
 
     def evaluate(self, start, cycle: int) -> tuple[np.ndarray, np.ndarray]:
         """Drive the trained map from ``start`` for up to t_max; times and distances."""
-        cosim, mm = self.cosim, self.behavior
-        t_max = self.scenario.protocol.t_max_s
-        cosim.place(start)
-        trace = Trace()
-        trace.times.append(0.0)
-        trace.poses.append(cosim.backend.pose())
         tx, ty = self.target
 
         def arrived(pose) -> bool:
             return self.critic.settled(math.hypot(pose[0] - tx, pose[1] - ty))
 
-        if not arrived(trace.poses[0]):
-            while True:
-                y, _ = mm.act(self.inputs(self.read(cycle)), explore=False)
-                if not cosim.reach(y, record=trace, t_end=t_max, stop=arrived):
-                    break
-        times, poses = trace.arrays()
-        return times, poses
+        world = training.RobotWorld(self.cosim, lambda: self.read(cycle), self.inputs, record=True,
+                                    t_end=self.scenario.protocol.t_max_s, stop=arrived)
+        training.evaluate(self.behavior, world, start)
+        return world.trace.arrays()
 
     def run_cycle(self, cycle: int) -> CycleResult:
         wall0 = time.perf_counter()

@@ -172,3 +172,32 @@ def _plural(s: str) -> str:
 def _show(v: Any) -> str:
     s = repr(v)
     return s if len(s) <= 60 else s[:57] + "..."
+
+
+def table(params: Iterable[Param]):
+    """Class decorator: a frozen dataclass whose fields are ``params`` (in order).
+
+    The parameters are the one declaration of a scenario table: the dataclass's fields,
+    the validation (:func:`validate_table`), the TOML writing (:func:`table_values`) and
+    the reference in docs/scenarios.md all come from them. Fields the class annotates
+    itself (e.g. a plugin's ``params``) follow the declared ones.
+    """
+    params = tuple(params)
+
+    def make(cls):
+        own = dict(cls.__dict__.get("__annotations__", {}))
+        cls.__annotations__ = {**{p.name: _annotation(p) for p in params}, **own}
+        cls.PARAMS = params
+        return dataclass(frozen=True)(cls)
+
+    return make
+
+
+def table_values(obj: Any) -> dict[str, Any]:
+    """The declared values of a :func:`table` instance, by name, in declaration order."""
+    return {p.name: getattr(obj, p.name) for p in type(obj).PARAMS}
+
+
+def _annotation(p: Param) -> str:
+    name = p.type.__name__
+    return name if p.shape is None else f"tuple[{name}, ...]"

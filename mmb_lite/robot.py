@@ -8,11 +8,9 @@ One set of numbers, read by the planar and the 3-D backend alike, so a scenario'
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from .params import Param
+from .params import Param, table
 
 LEGS = ("L1", "L2", "L3", "R1", "R2", "R3")
 """Leg names, in the order of every per-leg array in mmb-lite."""
@@ -52,22 +50,10 @@ ROBOT_PARAMS = (
 )
 
 
-@dataclass(frozen=True)
+@table(ROBOT_PARAMS)
 class RobotSpec:
-    """Geometry and masses of the hexapod (SI units)."""
-
-    preset: str
-    torso_size_m: tuple[float, float, float]
-    torso_mass_kg: float
-    leg_mass_kg: float
-    leg_reach_m: float
-    stance_height_m: float
-    coxa_length_m: float
-    femur_length_m: float
-    tibia_length_m: float
-    foot_radius_m: float
-    friction: float
-    hip_torque_nm: float
+    """Geometry and masses of the hexapod (SI units): the ``[robot]`` table, every key
+    the preset's value unless the scenario overrides it."""
 
     @classmethod
     def from_table(cls, values: dict) -> "RobotSpec":
@@ -84,7 +70,3 @@ class RobotSpec:
         length, width, _ = self.torso_size_m
         x = np.array([0.4, 0.0, -0.4, 0.4, 0.0, -0.4]) * length
         return np.column_stack([x, SIDE * width / 2])
-
-    def stride_length_m(self, amplitude_rad: float) -> float:
-        """Foot travel relative to the hip over one stance: the chord 2 r sin(A)."""
-        return 2.0 * self.leg_reach_m * float(np.sin(amplitude_rad))

@@ -16,7 +16,6 @@ key path and what was expected.
 from __future__ import annotations
 
 import copy
-import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,7 +25,8 @@ from typing import Any, Mapping, Sequence
 import tomli_w
 
 from .errors import ScenarioError
-from .params import REQUIRED, Param, validate_table
+from .overrides import apply_override
+from .params import REQUIRED, Param, table, table_values, validate_table
 from .plugins import Registry, registry
 from .robot import ROBOT_PARAMS, RobotSpec
 
@@ -95,111 +95,89 @@ TOP_LEVEL = ("scenario", "world", "sensors", "robot", "cpg", "locomotion", "beha
              "reward", "learner", "critic", "protocol", "backend")
 
 
-# --------------------------------------------------------------------------- dataclasses
+# --------------------------------------------------------------------------- tables
 
-@dataclass(frozen=True)
-class PluginSpec:
-    """A plugin name and its validated parameters."""
+@table(SCENARIO_PARAMS)
+class Meta:
+    """The ``[scenario]`` table: what the scenario is called and how it runs by default."""
 
-    plugin: str
+
+@table(CHEMICAL_COMMON)
+class Chemical:
+    """One ``[[world.chemicals]]`` table; ``params`` are the field plugin's own keys."""
+
     params: Mapping[str, Any]
 
 
-@dataclass(frozen=True)
-class Meta:
-    name: str
-    seed: int
-    backend: str
-    description: str
-
-
-@dataclass(frozen=True)
-class Chemical:
-    name: str
-    field: PluginSpec
-
-
-@dataclass(frozen=True)
+@table(WORLD_PARAMS)
 class World:
-    target: tuple[float, float]
+    """The ``[world]`` table and its chemicals."""
+
     chemicals: tuple[Chemical, ...]
 
-    def chemical(self, name: str) -> Chemical:
-        return next(c for c in self.chemicals if c.name == name)
 
-
-@dataclass(frozen=True)
+@table(FAULT_PARAMS)
 class Fault:
-    kind: str
-    start_cycle: int
-    start_time_s: float
-    value: float
+    """One scheduled fault of a detector."""
 
 
-@dataclass(frozen=True)
+@table(SENSOR_PARAMS)
 class Sensor:
-    chemical: str
-    noise_std: float
-    relative_noise: float
+    """One ``[[sensors]]`` table."""
+
     faults: tuple[Fault, ...]
 
 
-@dataclass(frozen=True)
+@table(CPG_COMMON)
 class CPGSpec:
-    plugin: str
-    gait: str
-    cycle_s: float
-    replay: bool
+    """The ``[cpg]`` table; ``params`` are the CPG plugin's own keys."""
+
     params: Mapping[str, Any]
 
 
-@dataclass(frozen=True)
+@table(LOCOMOTION_PARAMS)
 class Locomotion:
-    stride_amplitude_deg: float
-    turn_tolerance_deg: float
-    turn_timeout_s: float
-    heading_gain: float
-    max_stride_asymmetry: float
+    """The ``[locomotion]`` table."""
 
 
-@dataclass(frozen=True)
+@table(BEHAVIOR_COMMON)
 class BehaviorSpec:
-    plugin: str
-    inputs: tuple[str, ...]
+    """The ``[behavior]`` table; ``params`` are the behaviour plugin's own keys."""
+
     params: Mapping[str, Any]
 
 
-@dataclass(frozen=True)
+@table(REWARD_PARAMS)
 class RewardSpec:
-    units: tuple[str, ...]
-    intensity_floor: float
+    """The ``[reward]`` table; ``instantiations`` is None unless the file lists them."""
+
     instantiations: tuple[tuple[int, ...], ...] | None
 
 
-@dataclass(frozen=True)
+@table(LEARNER_COMMON)
 class LearnerSpec:
-    plugin: str
-    stop_probability: float
+    """The ``[learner]`` table; ``params`` are the learner plugin's own keys."""
+
     params: Mapping[str, Any]
 
 
-@dataclass(frozen=True)
+@table(CRITIC_COMMON)
+class CriticSpec:
+    """The ``[critic]`` table; ``params`` are the critic plugin's own keys."""
+
+    params: Mapping[str, Any]
+
+
+@table(PROTOCOL_PARAMS)
 class Protocol:
-    epochs: int
-    leg_cycles_per_epoch: int
-    t_max_s: float
-    d_threshold_m: float
-    max_cycles: int
-    continue_after_convergence: bool
-    start: tuple[float, float, float]
-    start_jitter: tuple[float, float]
+    """The ``[protocol]`` table."""
 
 
 @dataclass(frozen=True)
 class Scenario:
     """A validated scenario. Build it with :func:`load`, :func:`loads` or :func:`from_dict`."""
 
-    scenario: Meta
+    meta: Meta
     world: World
     sensors: tuple[Sensor, ...]
     robot: RobotSpec
@@ -208,14 +186,14 @@ class Scenario:
     behavior: BehaviorSpec
     reward: RewardSpec
     learner: LearnerSpec
-    critic: PluginSpec
+    critic: CriticSpec
     protocol: Protocol
     backends: Mapping[str, Mapping[str, Any]]
     source: str = "<dict>"
 
     @property
     def name(self) -> str:
-        return self.scenario.name
+        return self.meta.name
 
     def sensor(self, chemical: str) -> Sensor:
         """The detector of ``chemical`` (an exact, fault-free one if none is declared)."""
@@ -273,7 +251,7 @@ def from_dict(raw: Mapping[str, Any], source: str = "<dict>", overrides: Sequenc
     raw = copy.deepcopy(dict(raw))
     applied: dict[str, str] = {}
     for ov in overrides:
-        key = _apply_override(raw, ov, source)
+        key = apply_override(raw, ov, source)
         applied[key] = ov
     try:
         return _build(raw, source, reg)
@@ -282,65 +260,6 @@ def from_dict(raw: Mapping[str, Any], source: str = "<dict>", overrides: Sequenc
             if exc.key == key or exc.key.startswith(key + ".") or exc.key.startswith(key + "["):
                 raise type(exc)(f"{source} (--set {ov})", exc.key, exc.expected) from None
         raise
-
-
-_SEGMENT = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)$")
-
-
-def _split_key(key: str, source: str, ov: str) -> list[str | int]:
-    parts: list[str | int] = []
-    for seg in key.split("."):
-        m = _SEGMENT.match(seg)
-        if m:
-            parts.append(m.group(1))
-            parts.extend(int(i) for i in re.findall(r"\[(\d+)\]", m.group(2)))
-        elif seg.isdigit() and parts:
-            parts.append(int(seg))
-        else:
-            raise ScenarioError(source, "", f"--set {ov}: expected key.path=value with key segments like 'learner.beta' or 'world.chemicals[0].sigma'")
-    return parts
-
-
-def _apply_override(raw: dict, ov: str, source: str) -> str:
-    key, sep, text = ov.partition("=")
-    key = key.strip()
-    if not sep or not key:
-        raise ScenarioError(source, "", f"--set {ov!r}: expected key.path=value")
-    try:
-        value = tomllib.loads(f"v = {text.strip()}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = text.strip()  # a bare word, e.g. learner.plugin=lri
-    parts = _split_key(key, source, ov)
-    node: Any = raw
-    path = ""
-    for i, part in enumerate(parts[:-1]):
-        path = _fmt_path(path, part)
-        nxt = parts[i + 1]
-        if isinstance(part, int):
-            if not isinstance(node, list) or part >= len(node):
-                raise ScenarioError(f"{source} (--set {ov})", path, "no such list element")
-            node = node[part]
-        else:
-            if not isinstance(node, dict):
-                raise ScenarioError(f"{source} (--set {ov})", path, "not a table")
-            node = node.setdefault(part, [] if isinstance(nxt, int) else {})
-    last = parts[-1]
-    path = _fmt_path(path, last)
-    if isinstance(last, int):
-        if not isinstance(node, list) or last >= len(node):
-            raise ScenarioError(f"{source} (--set {ov})", path, "no such list element")
-        node[last] = value
-    else:
-        if not isinstance(node, dict):
-            raise ScenarioError(f"{source} (--set {ov})", path, "not a table")
-        node[last] = value
-    return path
-
-
-def _fmt_path(path: str, part: str | int) -> str:
-    if isinstance(part, int):
-        return f"{path}[{part}]"
-    return f"{path}.{part}" if path else part
 
 
 def _table(raw: Mapping, key: str, source: str, required: bool = False) -> dict:
@@ -397,8 +316,8 @@ def _build(raw: dict, source: str, reg: Registry) -> Scenario:
             raise ScenarioError(source, f"{key}.name", f"duplicate chemical name {head['name']!r}")
         if "/" in head["name"] or not head["name"].strip():
             raise ScenarioError(source, f"{key}.name", f"expected a name without '/', got {head['name']!r}")
-        chemicals.append(Chemical(head["name"], PluginSpec(head["field"], MappingProxyType(own))))
-    world = World(world_head["target"], tuple(chemicals))
+        chemicals.append(Chemical(**head, params=MappingProxyType(own)))
+    world = World(**world_head, chemicals=tuple(chemicals))
     names = [c.name for c in chemicals]
 
     def need_chemical(name: str, key: str) -> None:
@@ -428,7 +347,7 @@ def _build(raw: dict, source: str, reg: Registry) -> Scenario:
     robot = RobotSpec.from_table(validate_table(_table(raw, "robot", source), ROBOT_PARAMS, source, "robot"))
 
     head, own = _plugin_table(_table(raw, "cpg", source), CPG_COMMON, "cpg", source, "cpg", reg)
-    cpg = CPGSpec(head["plugin"], head["gait"], head["cycle_s"], head["replay"], MappingProxyType(own))
+    cpg = CPGSpec(**head, params=MappingProxyType(own))
 
     locomotion = Locomotion(**validate_table(_table(raw, "locomotion", source), LOCOMOTION_PARAMS, source, "locomotion"))
 
@@ -437,15 +356,15 @@ def _build(raw: dict, source: str, reg: Registry) -> Scenario:
         raise ScenarioError(source, "behavior.inputs", "expected at least one chemical name")
     for i, name in enumerate(head["inputs"]):
         need_chemical(name, f"behavior.inputs[{i}]")
-    behavior = BehaviorSpec(head["plugin"], head["inputs"], MappingProxyType(own))
+    behavior = BehaviorSpec(**head, params=MappingProxyType(own))
 
     reward = _build_reward(_table(raw, "reward", source, required=True), names, source)
 
     head, own = _plugin_table(_table(raw, "learner", source), LEARNER_COMMON, "learners", source, "learner", reg)
-    learner = LearnerSpec(head["plugin"], head["stop_probability"], MappingProxyType(own))
+    learner = LearnerSpec(**head, params=MappingProxyType(own))
 
     head, own = _plugin_table(_table(raw, "critic", source), CRITIC_COMMON, "critics", source, "critic", reg)
-    critic = PluginSpec(head["plugin"], MappingProxyType(own))
+    critic = CriticSpec(**head, params=MappingProxyType(own))
 
     protocol = Protocol(**validate_table(_table(raw, "protocol", source), PROTOCOL_PARAMS, source, "protocol"))
 
@@ -496,7 +415,7 @@ def _build_reward(table: dict, chemicals: list[str], source: str) -> RewardSpec:
                 raise ScenarioError(source, key, f"duplicate instantiation {list(row)}")
             out.append(row)
         inst = tuple(out)
-    return RewardSpec(units, head["intensity_floor"], inst)
+    return RewardSpec(**head, instantiations=inst)
 
 
 # --------------------------------------------------------------------------- writing
@@ -510,26 +429,21 @@ def _plain(v: Any) -> Any:
 
 
 def _to_dict(sc: Scenario) -> dict[str, Any]:
+    def plugin_table(spec) -> dict[str, Any]:       # the common keys, then the plugin's own
+        return {**table_values(spec), **spec.params}
+
     d: dict[str, Any] = {
-        "scenario": vars(sc.scenario).copy(),
-        "world": {
-            "target": list(sc.world.target),
-            "chemicals": [{"name": c.name, "field": c.field.plugin, **c.field.params} for c in sc.world.chemicals],
-        },
-        "sensors": [
-            {"chemical": s.chemical, "noise_std": s.noise_std, "relative_noise": s.relative_noise,
-             "faults": [vars(f).copy() for f in s.faults]}
-            for s in sc.sensors
-        ],
-        "robot": vars(sc.robot).copy(),
-        "cpg": {"plugin": sc.cpg.plugin, "gait": sc.cpg.gait, "cycle_s": sc.cpg.cycle_s, "replay": sc.cpg.replay,
-                **sc.cpg.params},
-        "locomotion": vars(sc.locomotion).copy(),
-        "behavior": {"plugin": sc.behavior.plugin, "inputs": list(sc.behavior.inputs), **sc.behavior.params},
-        "reward": {"units": list(sc.reward.units), "intensity_floor": sc.reward.intensity_floor},
-        "learner": {"plugin": sc.learner.plugin, "stop_probability": sc.learner.stop_probability, **sc.learner.params},
-        "critic": {"plugin": sc.critic.plugin, **sc.critic.params},
-        "protocol": vars(sc.protocol).copy(),
+        "scenario": table_values(sc.meta),
+        "world": {**table_values(sc.world), "chemicals": [plugin_table(c) for c in sc.world.chemicals]},
+        "sensors": [{**table_values(s), "faults": [table_values(f) for f in s.faults]} for s in sc.sensors],
+        "robot": table_values(sc.robot),
+        "cpg": plugin_table(sc.cpg),
+        "locomotion": table_values(sc.locomotion),
+        "behavior": plugin_table(sc.behavior),
+        "reward": table_values(sc.reward),
+        "learner": plugin_table(sc.learner),
+        "critic": plugin_table(sc.critic),
+        "protocol": table_values(sc.protocol),
         "backend": {k: dict(v) for k, v in sc.backends.items()},
     }
     if sc.reward.instantiations is not None:
@@ -542,48 +456,3 @@ def _to_dict(sc: Scenario) -> dict[str, Any]:
     if not d["backend"]:
         del d["backend"]
     return _plain(d)
-
-
-
-# --------------------------------------------------------------------------- reference
-
-def reference_markdown(reg: Registry | None = None) -> str:
-    """The key reference of docs/scenarios.md, generated from the declarations."""
-    from .robot import ROBOT_PARAMS
-
-    reg = reg or registry()
-
-    def toml(v) -> str:                     # a default as it is written in a scenario file
-        if isinstance(v, (list, tuple)):
-            return "[" + ", ".join(toml(e) for e in v) + "]"
-        return tomli_w.dumps({"v": v}).split("=", 1)[1].strip()
-
-    def rows(params):
-        out = ["| key | default | expected | meaning |", "|---|---|---|---|"]
-        for p in params:
-            default = "required" if p.required else ("preset" if p.default is None else f"`{toml(p.default)}`")
-            out.append(f"| `{p.name}` | {default} | {p.describe()} | {p.doc} |")
-        return "\n".join(out)
-
-    sections = [
-        ("[scenario]", SCENARIO_PARAMS), ("[world]", WORLD_PARAMS),
-        ("[[world.chemicals]] (plus the field plugin's keys)", CHEMICAL_COMMON),
-        ("[[sensors]]", SENSOR_PARAMS), ("sensors[].faults[]", FAULT_PARAMS), ("[robot]", ROBOT_PARAMS),
-        ("[cpg] (plus the CPG plugin's keys)", CPG_COMMON), ("[locomotion]", LOCOMOTION_PARAMS),
-        ("[behavior] (plus the behaviour plugin's keys)", BEHAVIOR_COMMON),
-        ("[reward] (plus optional `instantiations`, a list of 0/1 vectors)", REWARD_PARAMS),
-        ("[learner] (plus the learner plugin's keys)", LEARNER_COMMON),
-        ("[critic] (plus the critic plugin's keys)", CRITIC_COMMON), ("[protocol]", PROTOCOL_PARAMS),
-    ]
-    text = [f"### `{title}`\n\n{rows(params)}\n" for title, params in sections]
-    text.append("## Plugin keys\n")
-    groups = {"fields": "[[world.chemicals]]", "cpg": "[cpg]", "behaviors": "[behavior]",
-              "learners": "[learner]", "critics": "[critic]", "backends": "[backend.NAME]"}
-    for group, table in groups.items():
-        for name in reg.names(group):
-            info = reg.info(group, name)
-            if info.distribution not in ("mmb-lite", "mmb_lite"):
-                continue
-            params = reg.params(group, name)
-            text.append(f"### `{table}` — {group} plugin `{name}`\n\n" + (rows(params) if params else "no keys") + "\n")
-    return "\n".join(text)

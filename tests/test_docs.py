@@ -2,17 +2,16 @@
 
 import re
 
-from mmb_lite.scenario import reference_markdown
+from mmb_lite.reference import MARKER, reference_markdown
 
 from conftest import ROOT
 
 
 def test_scenario_reference_is_generated_from_the_declarations():
     text = (ROOT / "docs" / "scenarios.md").read_text()
-    marker = "tests/test_docs.py keeps it current -->\n"
-    assert marker in text
-    assert text.split(marker, 1)[1] == reference_markdown(), \
-        "docs/scenarios.md is stale: regenerate it with mmb_lite.scenario.reference_markdown()"
+    assert MARKER in text
+    assert text.split(MARKER, 1)[1] == reference_markdown(), \
+        "docs/scenarios.md is stale: regenerate it with python -m mmb_lite.reference"
 
 
 def test_readme_first_screen_has_exactly_two_setup_commands():

@@ -1,5 +1,6 @@
 """Scenario files: round trip, every class of validation error, overrides, plugins."""
 
+import dataclasses
 import subprocess
 import sys
 import textwrap
@@ -20,7 +21,8 @@ def test_round_trip_of_a_full_scenario(exp1_path, tmp_path):
     text = sc.to_toml()
     again = loads(text, source="resolved.toml")
     assert again.to_dict() == sc.to_dict()
-    assert again == sc.__class__(**{**vars(again), "source": again.source})
+    assert dataclasses.replace(again, source=sc.source) == sc       # equal in every table
+    assert again != sc.replace(["learner.beta=0.3"])                  # (and equality can fail)
     # the resolved file names every default explicitly
     data = tomllib.loads(text)
     assert data["behavior"]["neurons"] == 12
@@ -103,7 +105,7 @@ def test_malformed_toml_and_missing_file(tmp_path, capsys):
 def test_set_overrides_apply_and_are_validated(exp1_path, capsys):
     sc = load(exp1_path, overrides=["learner.beta=0.3", "world.chemicals[0].sigma=2"])
     assert sc.learner.params == {"beta": 0.3, "gamma": 0.6}
-    assert sc.world.chemicals[0].field.params["sigma"] == 2.0
+    assert sc.world.chemicals[0].params["sigma"] == 2.0
     # a whole table as a TOML inline table; a bare word is a string
     sc = load(exp1_path, overrides=["learner={plugin = 'lri', beta = 0.4}", "cpg.gait=wave"])
     assert sc.learner.plugin == "lri" and sc.learner.params == {"beta": 0.4} and sc.cpg.gait == "wave"

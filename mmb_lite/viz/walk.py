@@ -19,7 +19,7 @@ def record_walk(sc: Scenario, backend: str, seconds: float = 4.0, steer: float =
     """Walk with constant steering; returns per-frame backend states and stance."""
     from ..rng import Streams
 
-    cosim = assembly.cosimulation(sc, backend, streams=Streams(sc.scenario.seed if seed is None else seed))
+    cosim = assembly.cosimulation(sc, backend, streams=Streams(sc.meta.seed if seed is None else seed))
     cosim.place((0.0, 0.0, 0.0))
     frames, times, stance = [], [], []
     n = int(round(seconds / cosim.h))
