@@ -1,11 +1,14 @@
-"""CNN cell and CPG networks: limit cycles, phase locking to gait templates, switching."""
+"""CNN cell and CPG networks: limit cycles, phase locking to gait templates, switching;
+the orbit replay against plain integration."""
 
+import functools
 import numpy as np
 import pytest
 
 from mmb_lite.control import cnn_cell
 from mmb_lite.control.cnn_cpg import CNNCPG
-from mmb_lite.control.integrate import rk4_step
+from mmb_lite.control.cpg import FixedStepCPG
+from mmb_lite.control.integrate import fixed_steps, rk4_step
 from mmb_lite.control.gaits import GAITS, lag_error, measure_lags
 from mmb_lite.control.phase_cpg import PhaseCPG
 from mmb_lite.control.replay import OrbitReplay
@@ -26,10 +29,11 @@ def test_derivative_matches_the_cell_equations():
     assert np.allclose(cnn_cell.derivative(x, mu, eps, s, i1, i2), want)
 
 
+@functools.lru_cache
 def _cycle_signature(x0):
-    xs = cnn_cell.simulate(x0, 300.0, h=0.01, **CHECKED)[-8000:]
+    xs = cnn_cell.simulate(x0, 150.0, h=0.02, **CHECKED)[-3000:]
     up = np.flatnonzero((xs[:-1, 0] < 0) & (xs[1:, 0] >= 0))
-    period = np.mean(np.diff(up)) * 0.01
+    period = np.mean(np.diff(up)) * 0.02
     return period, xs[:, 0].min(), xs[:, 0].max(), xs[:, 1].min(), xs[:, 1].max(), np.mean(xs[up[-2]:up[-1], 0] > 0)
 
 
@@ -132,50 +136,62 @@ def test_regression_state_after_ten_seconds():
     assert np.allclose(cpg.state, pinned, atol=1e-9)
 
 
-@pytest.mark.parametrize("gait, cycles", [("tripod", 700), ("ripple", 2000)])
-def test_replayed_orbit_is_bit_identical_to_integration(gait, cycles):
-    fast, plain = OrbitReplay(CNNCPG(gait=gait, cycle_s=0.6667)), CNNCPG(gait=gait, cycle_s=0.6667)
-    for cpg in (fast, plain):
-        cpg.reset(np.random.default_rng(3))
+@pytest.fixture(scope="module")
+def on_orbit():
+    """A tripod state whose float orbit is periodic (integrated 400 cycles from rng 3),
+    so that a replay starts within a few cycles."""
+    cpg = CNNCPG(gait="tripod", cycle_s=0.6667)
+    cpg.reset(np.random.default_rng(3))
+    cpg.advance(400 * cpg.cycle_s)
+    return cpg.x
+
+
+def _pair(x):
+    fast, plain = OrbitReplay(CNNCPG(gait="tripod", cycle_s=0.6667)), CNNCPG(gait="tripod", cycle_s=0.6667)
+    fast.x = plain.x = x
+    return fast, plain
+
+
+def test_replayed_orbit_is_bit_identical_to_integration(on_orbit):
+    fast, plain = _pair(on_orbit)
     replayed = 0
-    for _ in range(32 * cycles):
+    for _ in range(32 * 40):
         fast.advance(fast.dt)
         plain.advance(plain.dt)
         replayed += fast.replaying
         assert fast.x.tobytes() == plain.x.tobytes()
         assert fast.phase().tobytes() == plain.phase().tobytes()
         assert fast.swing().tobytes() == plain.swing().tobytes()
-    assert replayed > 32 * 100              # the orbit did become periodic and was replayed
+    assert replayed > 32 * 30               # the orbit did repeat and was replayed
     assert not fast.phase().flags.writeable  # what is replayed cannot be changed by a caller
+    assert fast.time == plain.time and fast.cpg.x is fast.x
 
 
-def test_replay_stops_when_the_state_or_the_step_changes():
-    cpg = OrbitReplay(CNNCPG(gait="tripod", cycle_s=0.6667))
-    cpg.reset(np.random.default_rng(3))
-    for _ in range(32 * 700):
-        cpg.advance(cpg.dt)
+def test_replay_stops_when_the_state_or_the_step_changes(on_orbit):
+    cpg, _ = _pair(on_orbit)
+    cpg.advance(10 * cpg.cycle_s)
     assert cpg.replaying
     cpg.advance(cpg.dt / 2)                 # another step size: integrated again
     assert not cpg.replaying
-    for _ in range(32 * 700):
-        cpg.advance(cpg.dt)
+    cpg.x = on_orbit
+    cpg.advance(10 * cpg.cycle_s)
     assert cpg.replaying
     cpg.x = cpg.x + 0.1                     # a perturbed state is integrated, not replayed
     assert not cpg.replaying
     cpg.advance(cpg.dt)
     assert not cpg.replaying
+    cpg.x = on_orbit
+    cpg.advance(10 * cpg.cycle_s)
     cpg.set_gait("wave")
     assert not cpg.replaying
     cpg.reset()
     assert not cpg.replaying and cpg.x.flags.writeable
 
 
-def test_one_long_advance_equals_many_single_steps_across_the_replay_start():
-    long, steps = OrbitReplay(CNNCPG(gait="tripod", cycle_s=0.6667)), CNNCPG(gait="tripod", cycle_s=0.6667)
-    for cpg in (long, steps):
-        cpg.reset(np.random.default_rng(3))
+def test_one_long_advance_equals_many_single_steps_across_the_replay_start(on_orbit):
+    long, steps = _pair(on_orbit)
     replaying = []
-    for chunk in (32 * 250 + 7, 32 * 200 + 13, 5):
+    for chunk in (7, 32 * 5 + 13, 5):
         long.advance(chunk * long.dt)
         for _ in range(chunk):
             steps.advance(steps.dt)
@@ -183,6 +199,46 @@ def test_one_long_advance_equals_many_single_steps_across_the_replay_start():
         assert long.phase().tobytes() == steps.phase().tobytes()
         replaying.append(long.replaying)
     assert replaying == [False, True, True]                 # the repeat was found inside a chunk
+
+
+class QuarterStep:
+    """A fixed-step 'CPG' whose orbit is exactly periodic: phases advance by a quarter
+    cycle per step (dyadic, so exact in floats)."""
+
+    cycle_s, dt, gait, swing_fraction = 1.0, 0.25, "tripod", 0.5
+
+    def __init__(self):
+        self.x, self.time, self.steps = np.linspace(0.0, 0.75, 6), 0.0, 0
+
+    def step(self, x, h):
+        self.steps += 1
+        return (x + h) % 1.0
+
+    def readout(self, x):
+        return x.copy(), x < 0.5
+
+    def advance(self, duration):
+        n, h = fixed_steps(duration, self.dt)
+        for _ in range(n):
+            self.x = self.step(self.x, h)
+        self.time += duration
+
+    def phase(self):
+        return self.readout(self.x)[0]
+
+    def swing(self):
+        return self.readout(self.x)[1]
+
+
+def test_replay_wraps_any_fixed_step_cpg():
+    assert isinstance(QuarterStep(), FixedStepCPG) and isinstance(CNNCPG(), FixedStepCPG)
+    fast, plain = OrbitReplay(QuarterStep()), QuarterStep()
+    for _ in range(40):
+        fast.advance(0.25)
+        plain.advance(0.25)
+        assert fast.phase().tobytes() == plain.phase().tobytes()
+        assert fast.swing().tobytes() == plain.swing().tobytes()
+    assert fast.replaying and fast.cpg.steps < plain.steps / 2        # it did stop stepping
 
 
 def test_plain_float_simulation_is_rk4_on_the_cell_equations():

@@ -189,3 +189,23 @@ def test_planar_validation_does_not_import_dartpy(exp1_path):
     code = (f"import sys; from mmb_lite import cli; assert cli.main(['validate', {str(exp1_path)!r}]) == 0; "
             "assert 'dartpy' not in sys.modules")
     subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
+
+
+def test_every_built_in_plugin_takes_its_defaults_from_its_params():
+    """A plugin states each default once: in PARAMS (a constructor default for a declared
+    name must not exist, or must be the same value)."""
+    import inspect
+
+    reg = Registry()
+    checked = 0
+    for group in ("backends", "cpg", "behaviors", "learners", "fields", "critics"):
+        for name in reg.names(group):
+            cls = reg.load(group, name)
+            signature = inspect.signature(cls.__init__).parameters
+            for p in cls.PARAMS:
+                if p.name in signature and signature[p.name].default is not inspect.Parameter.empty:
+                    assert signature[p.name].default == p.default, (group, name, p.name)
+                else:
+                    assert any(v.kind is inspect.Parameter.VAR_KEYWORD for v in signature.values()), (group, name)
+                checked += 1
+    assert checked > 40

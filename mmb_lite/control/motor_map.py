@@ -55,7 +55,7 @@ import math
 import numpy as np
 
 from ..angles import wrap_angle
-from ..params import Param
+from ..params import Param, with_defaults
 
 
 class MotorMap:
@@ -76,25 +76,21 @@ class MotorMap:
               choices=("random", "most_trained")),
     )
 
-    def __init__(self, n_inputs: int, rng: np.random.Generator, neurons: int = 12,
-                 learning_rate: float = 0.5, learning_threshold: float = 0.01,
-                 amplitude_decay: float = 0.02, initial_amplitude: float = 1.0,
-                 reward_average_rate: float = 0.3, neighbourhood: str = "winner_take_all",
-                 neighbourhood_width: float = 1.0, input_init: str = "first_input",
-                 output_init: str = "random", tie_break: str = "most_trained"):
+    def __init__(self, n_inputs: int, rng: np.random.Generator, **params):
+        p = with_defaults(self.PARAMS, params, "MotorMap")
         self.n_inputs = int(n_inputs)
         self.rng = rng
-        self.neurons = int(neurons)
-        self.learning_rate = learning_rate
-        self.learning_threshold = learning_threshold
-        self.amplitude_decay = amplitude_decay
-        self.initial_amplitude = initial_amplitude
-        self.reward_average_rate = reward_average_rate
-        self.neighbourhood = neighbourhood
-        self.neighbourhood_width = neighbourhood_width
-        self.input_init = input_init
-        self.output_init = output_init
-        self.tie_break = tie_break
+        self.neurons = int(p["neurons"])
+        self.learning_rate = p["learning_rate"]
+        self.learning_threshold = p["learning_threshold"]
+        self.amplitude_decay = p["amplitude_decay"]
+        self.initial_amplitude = p["initial_amplitude"]
+        self.reward_average_rate = p["reward_average_rate"]
+        self.neighbourhood = p["neighbourhood"]
+        self.neighbourhood_width = p["neighbourhood_width"]
+        self.input_init = p["input_init"]
+        self.output_init = p["output_init"]
+        self.tie_break = p["tie_break"]
         self.reset(np.zeros(self.n_inputs))
 
     def reset(self, first_input: np.ndarray) -> None:

@@ -27,7 +27,7 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-from ..params import Param
+from ..params import Param, with_defaults
 
 
 class LearningAutomaton(ABC):
@@ -91,10 +91,10 @@ class LinearRewardPenalty(LearningAutomaton):
         Param("gamma", float, 0.6, "penalty step of eq. (3)", low=0.0, high=1.0, high_open=True),
     )
 
-    def __init__(self, M: int, rng: np.random.Generator, stop_probability: float = 0.9,
-                 beta: float = 0.5, gamma: float = 0.6):
+    def __init__(self, M: int, rng: np.random.Generator, stop_probability: float = 0.9, **params):
+        p = with_defaults(LinearRewardPenalty.PARAMS, params, "LinearRewardPenalty")
         super().__init__(M, rng, stop_probability)
-        self.beta, self.gamma = float(beta), float(gamma)
+        self.beta, self.gamma = float(p["beta"]), float(p["gamma"])
 
     def update(self, k: int, success: bool) -> None:
         self.p = lrp_update(self.p, k, success, self.beta, self.gamma)
@@ -106,8 +106,9 @@ class LinearRewardInaction(LinearRewardPenalty):
 
     PARAMS = (_BETA,)
 
-    def __init__(self, M: int, rng: np.random.Generator, stop_probability: float = 0.9, beta: float = 0.5):
-        super().__init__(M, rng, stop_probability, beta=beta, gamma=0.0)
+    def __init__(self, M: int, rng: np.random.Generator, stop_probability: float = 0.9, **params):
+        p = with_defaults(LinearRewardInaction.PARAMS, params, "LinearRewardInaction")
+        super().__init__(M, rng, stop_probability, beta=p["beta"], gamma=0.0)
 
 
 class LinearRewardEpsilonPenalty(LinearRewardPenalty):
@@ -118,10 +119,10 @@ class LinearRewardEpsilonPenalty(LinearRewardPenalty):
         Param("epsilon", float, 0.1, "penalty as a fraction of beta", low=0.0, high=1.0, high_open=True),
     )
 
-    def __init__(self, M: int, rng: np.random.Generator, stop_probability: float = 0.9,
-                 beta: float = 0.5, epsilon: float = 0.1):
-        super().__init__(M, rng, stop_probability, beta=beta, gamma=epsilon * beta)
-        self.epsilon = float(epsilon)
+    def __init__(self, M: int, rng: np.random.Generator, stop_probability: float = 0.9, **params):
+        p = with_defaults(LinearRewardEpsilonPenalty.PARAMS, params, "LinearRewardEpsilonPenalty")
+        super().__init__(M, rng, stop_probability, beta=p["beta"], gamma=p["epsilon"] * p["beta"])
+        self.epsilon = float(p["epsilon"])
 
 
 class Pursuit(LearningAutomaton):
@@ -138,10 +139,10 @@ class Pursuit(LearningAutomaton):
         Param("optimism", float, 1.0, "estimate of an instantiation never tried", low=0.0, high=1.0),
     )
 
-    def __init__(self, M: int, rng: np.random.Generator, stop_probability: float = 0.9,
-                 beta: float = 0.3, optimism: float = 1.0):
+    def __init__(self, M: int, rng: np.random.Generator, stop_probability: float = 0.9, **params):
+        p = with_defaults(Pursuit.PARAMS, params, "Pursuit")
         super().__init__(M, rng, stop_probability)
-        self.beta, self.optimism = float(beta), float(optimism)
+        self.beta, self.optimism = float(p["beta"]), float(p["optimism"])
         self.trials = np.zeros(self.M)
         self.successes = np.zeros(self.M)
 

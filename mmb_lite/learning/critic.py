@@ -18,16 +18,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..params import Param
+from ..params import Param, with_defaults
 
 
 class DistanceCritic:
     PARAMS = (Param("rule", str, "any_time", "when the distance counts", choices=("any_time", "at_end")),)
 
-    def __init__(self, d_threshold_m: float, t_max_s: float, rule: str = "any_time"):
+    def __init__(self, d_threshold_m: float, t_max_s: float, **params):
         self.d_threshold = float(d_threshold_m)
         self.t_max = float(t_max_s)
-        self.rule = rule
+        self.rule = with_defaults(self.PARAMS, params, "DistanceCritic")["rule"]
 
     def settled(self, distance: float) -> bool:
         """True once the verdict cannot change (the evaluation may stop early)."""

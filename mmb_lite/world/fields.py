@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from ..params import REQUIRED, Param
+from ..params import REQUIRED, Param, with_defaults
 
 _CENTER = Param("center", float, REQUIRED, "source position (m)", low=-1e4, high=1e4, shape=2)
 _PEAK = Param("peak", float, 1.0, "intensity at the source", low=0.0, high=1e6, low_open=True)
@@ -25,9 +25,10 @@ class Gaussian:
     PARAMS = (_CENTER, _PEAK,
               Param("sigma", float, 1.5, "spread (m)", low=0.0, high=1e4, low_open=True))
 
-    def __init__(self, center, peak: float = 1.0, sigma: float = 1.5):
-        self.center = np.asarray(center, dtype=float)
-        self.peak, self.sigma = float(peak), float(sigma)
+    def __init__(self, **params):
+        p = with_defaults(self.PARAMS, params, "Gaussian")
+        self.center = np.asarray(p["center"], dtype=float)
+        self.peak, self.sigma = float(p["peak"]), float(p["sigma"])
         self.scale = self.peak
 
     def __call__(self, x, y):
@@ -40,8 +41,8 @@ class Constant:
 
     PARAMS = (Param("value", float, 0.5, "intensity everywhere", low=0.0, high=1e6, low_open=True),)
 
-    def __init__(self, value: float = 0.5):
-        self.value = float(value)
+    def __init__(self, **params):
+        self.value = float(with_defaults(self.PARAMS, params, "Constant")["value"])
         self.scale = self.value
 
     def __call__(self, x, y):
@@ -54,9 +55,10 @@ class InverseDistance:
     PARAMS = (_CENTER, _PEAK,
               Param("length_m", float, 1.0, "distance at which I falls to peak/2 (m)", low=0.0, high=1e4, low_open=True))
 
-    def __init__(self, center, peak: float = 1.0, length_m: float = 1.0):
-        self.center = np.asarray(center, dtype=float)
-        self.peak, self.length = float(peak), float(length_m)
+    def __init__(self, **params):
+        p = with_defaults(self.PARAMS, params, "InverseDistance")
+        self.center = np.asarray(p["center"], dtype=float)
+        self.peak, self.length = float(p["peak"]), float(p["length_m"])
         self.scale = self.peak
 
     def __call__(self, x, y):
@@ -84,13 +86,13 @@ class Plume:
               Param("diffusivity", float, 0.05, "cross-wind diffusivity D (m^2/s)", low=0.0, high=100.0, low_open=True),
               Param("source_size_m", float, 0.3, "s0 (m)", low=0.0, high=100.0, low_open=True))
 
-    def __init__(self, center, peak: float = 1.0, wind_deg: float = 0.0, wind_speed: float = 0.5,
-                 diffusivity: float = 0.05, source_size_m: float = 0.3):
-        self.center = np.asarray(center, dtype=float)
-        self.peak = float(peak)
-        a = math.radians(wind_deg)
+    def __init__(self, **params):
+        p = with_defaults(self.PARAMS, params, "Plume")
+        self.center = np.asarray(p["center"], dtype=float)
+        self.peak = float(p["peak"])
+        a = math.radians(p["wind_deg"])
         self.wind = np.array([math.cos(a), math.sin(a)])
-        self.U, self.D, self.s0 = float(wind_speed), float(diffusivity), float(source_size_m)
+        self.U, self.D, self.s0 = float(p["wind_speed"]), float(p["diffusivity"]), float(p["source_size_m"])
         self.scale = self.peak
 
     def __call__(self, x, y):
