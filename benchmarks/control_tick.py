@@ -1,8 +1,10 @@
 """Micro-benchmark of one control tick: CPG step + locomotion mapping + a Motor Map
 decision, without physics. Prints JSON (median of repeats, µs per call).
 
-The CNN CPG is timed twice: integrating every step (``replay = false``, as in a run's
-first few hundred leg cycles) and replaying its periodic orbit (the rest of a run).
+The CNN CPG is timed three ways: integrating every step with the exact piece-wise affine
+integrator (the default, as in a run's first few hundred leg cycles, or with
+``replay = false``), integrating with RK4 (``integrator = "rk4"``), and wrapped in the
+orbit replay once its orbit repeats (the rest of a run).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import numpy as np
 from mmb_lite.control.cnn_cpg import CNNCPG
 from mmb_lite.control.locomotion import HeadingSetpoint, LocomotionMapping
 from mmb_lite.control.motor_map import MotorMap
+from mmb_lite.control.replay import OrbitReplay
 
 
 def bench(fn, n: int, repeats: int) -> float:
@@ -35,11 +38,12 @@ def main() -> None:
     ap.add_argument("-n", type=int, default=20000)
     ap.add_argument("--repeats", type=int, default=5)
     args = ap.parse_args()
-    integrating = CNNCPG(cycle_s=2 / 3, replay=False)
-    replaying = CNNCPG(cycle_s=2 / 3)
-    for cpg in (integrating, replaying):
+    integrating = CNNCPG(cycle_s=2 / 3)
+    rk4 = CNNCPG(cycle_s=2 / 3, integrator="rk4")
+    replaying = OrbitReplay(CNNCPG(cycle_s=2 / 3))
+    for cpg in (integrating, rk4, replaying):
         cpg.advance(1000 * cpg.cycle_s)           # long enough for the orbit to repeat
-    assert replaying.replaying and not integrating.replaying
+    assert replaying.replaying
     mm = MotorMap(2, np.random.default_rng(0))
     mm.reset(np.array([0.2, 1.0]))
     x = np.array([0.25, 1.0])
@@ -50,7 +54,7 @@ def main() -> None:
         mm.learn(x, c, y, 0.01)
 
     res = {}
-    for label, cpg in (("integrating", integrating), ("replaying", replaying)):
+    for label, cpg in (("integrating", integrating), ("integrating_rk4", rk4), ("replaying", replaying)):
         mapping = LocomotionMapping(math.radians(25), cpg.swing_fraction, cpg.cycle_s)
         ctrl = HeadingSetpoint(math.radians(3), 4.0, 1.0, 0.5, cpg.cycle_s)
 

@@ -1,16 +1,23 @@
 """Closed-loop cost per physics step against the bare physics engine, per backend.
 
-For each backend: the *bare* engine steps the same robot with constant commands and no
-Python controller; the *closed loop* is the co-simulation of paper_exp1 walking and
-turning (CPG + locomotion mapping + heading controller + sensors + Motor Map decisions +
-physics). Both are timed in this process on this machine, median of repeats; the ratio
-is closed / bare. The closed loop is timed in the state a run spends its time in: after
-``--warmup`` simulated seconds (less than one learning cycle of paper_exp1), by which the
-CNN CPG replays its periodic orbit (``cpg_replaying``); ``cold_start_step_us`` is the
-first ``--seconds`` from a fresh start, before that. For the planar backend the engine is
-also timed through ``cpSpaceStep`` directly, as the backend calls it (``bare_raw_step_us``,
-``ratio_vs_raw``): pymunk's ``Space.step`` wrapper costs about 0.5 us of the bare step.
-Prints JSON::
+For each backend the *closed loop* is the co-simulation of paper_exp1 walking and turning
+(CPG + locomotion mapping + heading controller + sensors + Motor Map decisions + the
+backend's servo and stance code + physics). The *bare* engine is the same robot under the
+same joint commands, recorded from the closed loop and replayed open-loop straight into
+the engine's public API, with nothing of mmb-lite in the loop:
+
+* planar: per communication step the six hip motor rates are set, a ground pivot is made
+  and added at each touchdown and removed at each lift-off, then ``space.step`` runs;
+* dart: per communication step the skeleton's joint-velocity commands are set, then
+  ``world.step`` runs.
+
+So the ratio closed / bare is what mmb-lite adds to the engine's own work. Both are timed
+in this process on this machine, interleaved, median of repeats. The closed loop is timed
+in the state a run spends its time in: after ``--warmup`` simulated seconds (less than
+one learning cycle of paper_exp1), by which the CNN CPG replays its periodic orbit
+(``cpg_replaying``); ``cold_start_step_us`` is the first ``--seconds`` from a fresh start.
+``mapping_memo`` (planar): the same closed loop with the locomotion mapping's memo of
+replayed rhythm arrays switched off, and the memo's share of that step. Prints JSON::
 
     {"planar": {"bare_step_us": .., "closed_loop_step_us": .., "ratio": ..}, "dart": {...}}
 
@@ -29,44 +36,10 @@ import time
 import numpy as np
 
 from mmb_lite import assembly, load
-from mmb_lite.backends.base import LegCommands
 from mmb_lite.rng import Streams
 
 SCENARIO = "scenarios/paper_exp1.toml"
-
-
-def bare(name: str, sim_seconds: float, raw: bool = False) -> float:
-    """µs per physics step of the engine alone (constant commands, no controller).
-
-    Through the engine's public Python API; ``raw`` (planar only) calls Chipmunk's
-    ``cpSpaceStep`` directly, as the planar backend does, without pymunk's wrapper.
-    """
-    sc = load(SCENARIO)
-    backend = assembly.backend(sc, name)
-    backend.reset((0.0, 0.0, 0.0))
-    backend.apply(LegCommands(np.zeros(6), np.ones(6, dtype=bool)))
-    n = int(sim_seconds / backend.dt)
-    if name == "planar" and raw:
-        from pymunk._chipmunk import lib
-
-        step, space, dt = lib.cpSpaceStep, backend.space._space, backend.dt
-        t = time.perf_counter()
-        for _ in range(n):
-            step(space, dt)
-    elif name == "planar":
-        step, dt = backend.space.step, backend.dt
-        t = time.perf_counter()
-        for _ in range(n):
-            step(dt)
-    elif name == "dart":
-        step = backend.world.step
-        t = time.perf_counter()
-        for _ in range(n):
-            step(False)
-    else:
-        t = time.perf_counter()
-        backend.step(n)
-    return (time.perf_counter() - t) / n * 1e6
+START = (0.0, 0.0, 0.0)
 
 
 class ClosedLoop:
@@ -79,7 +52,7 @@ class ClosedLoop:
         self.senses = assembly.senses(sc, streams)
         self.mm = assembly.behavior(sc, streams)
         self.rewards = assembly.reward_set(sc)
-        self.cosim.place((0.0, 0.0, 0.0))
+        self.cosim.place(START)
         x0, y0, _ = self.cosim.backend.pose()
         self.z = self.senses.read(x0, y0)
         self.mm.reset(first_input=self.z / self.senses.scales)
@@ -107,6 +80,69 @@ class ClosedLoop:
         steps = (cosim.time - steps0) / cosim.backend.dt
         return elapsed / steps * 1e6
 
+    def record(self, sim_seconds: float) -> list:
+        """The joint commands the backend gives its engine over ``sim_seconds`` from START,
+        one entry per communication step (not timed)."""
+        backend, log = self.cosim.backend, []
+        apply, step = backend.apply, backend.step
+        substeps = self.cosim.substeps
+
+        def recording_apply(commands):
+            apply(commands)
+            if hasattr(backend, "motors"):             # planar: motor rates, stance
+                log.append(([m.rate for m in backend.motors], list(backend.stance), substeps))
+            else:                                      # dart: joint-velocity commands
+                log.append((backend.skel.getCommands().copy(), None, substeps))
+
+        backend.apply = recording_apply
+        try:
+            self.cosim.place(START)
+            self.run(sim_seconds)
+        finally:
+            del backend.apply
+        return log
+
+
+def bare(name: str, log: list, dt: float) -> float:
+    """µs per physics step of the engine alone, replaying ``log`` open-loop with step ``dt``."""
+    sc = load(SCENARIO)
+    backend = assembly.backend(sc, name)
+    backend.set_dt(dt)
+    backend.reset(START)
+    dt = backend.dt
+    steps = sum(n for _, _, n in log)
+    if name == "planar":
+        import pymunk
+
+        space, motors, legs, static = backend.space, backend.motors, backend.legs, backend.space.static_body
+        foot, force = backend.foot, backend.pin_force
+        pins = list(backend.pins)
+        stance = list(backend.stance)
+        t = time.perf_counter()
+        for rates, new_stance, n in log:
+            for motor, rate in zip(motors, rates):
+                motor.rate = rate
+            if new_stance != stance:
+                for i in range(6):
+                    if new_stance[i] and not stance[i]:
+                        pin = pymunk.PivotJoint(static, legs[i], legs[i].local_to_world(foot), foot)
+                        pin.max_force = force
+                        space.add(pin)
+                        pins[i] = pin
+                    elif stance[i] and not new_stance[i]:
+                        space.remove(pins[i])
+                stance = new_stance
+            for _ in range(n):
+                space.step(dt)
+        return (time.perf_counter() - t) / steps * 1e6
+    skel, world = backend.skel, backend.world
+    t = time.perf_counter()
+    for commands, _, n in log:
+        skel.setCommands(commands)
+        for _ in range(n):
+            world.step(False)
+    return (time.perf_counter() - t) / steps * 1e6
+
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -122,14 +158,14 @@ def main() -> None:
             loop = ClosedLoop(name)
             cold = loop.run(args.seconds)
             loop.run(args.warmup)
-            b, c, r = [], [], []
-            for _ in range(args.repeats):    # interleaved: a slow spell of the machine hits both
-                b.append(bare(name, args.seconds))
+            log = loop.record(args.seconds)
+            b, c, m = [], [], []
+            for _ in range(args.repeats):    # interleaved: a slow spell of the machine hits all
+                b.append(bare(name, log, loop.cosim.backend.dt))
                 c.append(loop.run(args.seconds))
                 if name == "planar":
-                    r.append(bare(name, args.seconds, raw=True))
+                    m.append(_without_mapping_memo(loop, args.seconds))
             replaying = getattr(loop.cosim.cpg, "replaying", None)
-            raw = statistics.median(r) if r else None
         except Exception as exc:  # noqa: BLE001 - report, do not hide, a backend that cannot run
             out[name] = {"error": f"{type(exc).__name__}: {exc}"}
             continue
@@ -139,10 +175,30 @@ def main() -> None:
                      "warmup_sim_s": args.warmup, "cpg_replaying": replaying,
                      "cold_start_step_us": round(cold, 2),
                      "bare_all_us": [round(v, 2) for v in b], "closed_all_us": [round(v, 2) for v in c]}
-        if raw is not None:
-            out[name].update(bare_raw_step_us=round(raw, 2), ratio_vs_raw=round(cm / raw, 2))
+        if m:
+            mm = statistics.median(m)
+            out[name]["mapping_memo"] = {"closed_loop_without_memo_step_us": round(mm, 2),
+                                         "memo_share_of_closed_loop_step": round((mm - cm) / mm, 3)}
     out["machine"] = {"python": platform.python_version(), "processor": platform.machine()}
     print(json.dumps(out, indent=2))
+
+
+class _NoMemo(dict):
+    """A memo that never remembers."""
+
+    def __setitem__(self, key, value) -> None:
+        pass
+
+
+def _without_mapping_memo(loop: ClosedLoop, seconds: float) -> float:
+    """The closed loop with the locomotion mapping's memo switched off (every tick maps
+    the rhythm afresh): what the memo saves."""
+    mapping = loop.cosim.mapping
+    memo, mapping._memo = mapping._memo, _NoMemo()    # the one private name a benchmark touches
+    try:
+        return loop.run(seconds)
+    finally:
+        mapping._memo = memo
 
 
 if __name__ == "__main__":

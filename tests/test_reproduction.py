@@ -8,7 +8,8 @@
 * Experiment 2: runs converge to k = 2.
 
 The seeds are the first ones (1, 2, ...), never chosen by outcome. Runs go in parallel on
-two processes.
+two processes. The full-protocol sets are ``slow`` (``pytest -m slow``, minutes); the
+learning-switched-off set (4 seeds x 5 cycles) runs by default.
 """
 
 from concurrent.futures import ProcessPoolExecutor
@@ -37,6 +38,7 @@ def exp1_runs():
     return _runs("paper_exp1.toml", [1, 2, 3, 4, 5, 6])
 
 
+@pytest.mark.slow
 def test_exp1_converges_to_an_instantiation_that_maximises_I1(exp1_runs):
     # 20 seeds: all converged into {2, 5, 6} (docs/reproduction.md), the slowest in 65
     # cycles. Another CPU's floats can change a trajectory, so one of six may stay
@@ -46,6 +48,7 @@ def test_exp1_converges_to_an_instantiation_that_maximises_I1(exp1_runs):
     assert all(w in (2, 5, 6) for w in winners if w is not None), winners
 
 
+@pytest.mark.slow
 def test_exp1_unsuitable_instantiations_rarely_succeed(exp1_runs):
     trials = [(k, ok) for _, cycles in exp1_runs for k, ok in cycles if k not in (2, 5, 6)]
     assert len(trials) >= 8
@@ -59,6 +62,7 @@ def test_exp1_with_learning_switched_off_luck_rarely_passes_the_critic():
     assert sum(evaluations) / len(evaluations) <= 0.15          # "well under a quarter"
 
 
+@pytest.mark.slow
 def test_exp2_learns_to_disregard_the_noisy_detector():
     runs = _runs("paper_exp2.toml", [1, 2, 3, 4, 5])
     winners = [s["winner"] for s, _ in runs]

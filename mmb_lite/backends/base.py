@@ -48,6 +48,11 @@ class Backend(Protocol):
     """Thresholds this backend promises in the conformance suite, e.g.
     ``{"speed_fraction": 0.9, "heading_error_deg": 8.0, "max_tilt_deg": 0.0}``."""
 
+    DIMENSIONS: ClassVar[int]
+    """2 for a planar (top-down) model, 3 for a 3-D one; what plots draw. Its
+    :meth:`state` has ``pose``, ``stance`` and ``feet``; a 3-D one also ``hips``,
+    ``knees``, ``height`` and ``torso_rotation``."""
+
     dt: float   #: physics step (s)
 
     def set_dt(self, dt: float) -> None:

@@ -92,6 +92,7 @@ class DartBackend:
         Param("joint_damping", float, 0.02, "viscous damping of every leg joint (N m s/rad)", low=0.0, high=100.0),
         Param("collision_detector", str, "dart", "contact detector", choices=("dart", "bullet", "ode", "fcl")),
     )
+    DIMENSIONS = 3
     CONFORMANCE = {"speed_fraction": 0.8, "heading_error_deg": 12.0, "turn_rate_min_deg_s": 30.0, "max_tilt_deg": 25.0}
 
     def __init__(self, robot: RobotSpec, dt_s: float = 0.002, servo_gain: float = 40.0,

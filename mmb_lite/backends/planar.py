@@ -47,6 +47,7 @@ class PlanarBackend:
         Param("damping", float, 0.3, "velocity kept per second by every body (pymunk damping)", low=0.0, high=1.0),
         Param("iterations", int, 10, "pymunk solver iterations", low=1, high=1000),
     )
+    DIMENSIONS = 2
     CONFORMANCE = {"speed_fraction": 0.9, "heading_error_deg": 8.0, "turn_rate_min_deg_s": 30.0}
 
     def __init__(self, robot: RobotSpec, **params):

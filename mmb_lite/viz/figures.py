@@ -11,22 +11,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .canvas import new_figure, save_figure
+
 VIOLET = "#7b2fbe"
 GREY = "#b8b8b8"
 OK, FAIL = "#1a9850", "#d73027"
-
-
-def _figure(**kw):
-    from matplotlib.figure import Figure
-
-    return Figure(**kw)
-
-
-def _save(fig, path: Path) -> Path:
-    from .._atomic import save_figure
-
-    save_figure(fig, path)
-    return path
 
 
 def probabilities(events: list[dict], summary: dict, path: Path, ncols: int = 10) -> Path:
@@ -41,7 +30,7 @@ def probabilities(events: list[dict], summary: dict, path: Path, ncols: int = 10
     n = len(events) + 1
     ncols = min(ncols, n)
     nrows = math.ceil(n / ncols)
-    fig = _figure(figsize=(1.6 * ncols, 1.35 * nrows + 0.8), layout="constrained")
+    fig = new_figure(figsize=(1.6 * ncols, 1.35 * nrows + 0.8), layout="constrained")
     axes = fig.subplots(nrows, ncols, squeeze=False, sharey=True)
     ks = np.arange(1, M + 1)
     for i, ax in enumerate(axes.flat):
@@ -70,7 +59,7 @@ def probabilities(events: list[dict], summary: dict, path: Path, ncols: int = 10
         ax.axhline(0.9, color="k", lw=0.5, ls=":")
     fig.suptitle(f"{summary['scenario']} ({summary['backend']}, seed {summary['seed']}): "
                  "probability vector per cycle (violet: selected; edge green = success)", fontsize=9)
-    return _save(fig, Path(path))
+    return save_figure(fig, Path(path))
 
 
 def _split_paths(arrays) -> list[np.ndarray]:
@@ -89,7 +78,7 @@ def trajectories(scenario, arrays, path: Path) -> Path:
     pts = np.concatenate(paths + [np.array([[tx, ty]]), arrays["start"][:, :2]])
     lo, hi = pts.min(axis=0) - 0.6, pts.max(axis=0) + 0.6
     gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], 160), np.linspace(lo[1], hi[1], 160))
-    fig = _figure(figsize=(6.5, 5.5), layout="constrained")
+    fig = new_figure(figsize=(6.5, 5.5), layout="constrained")
     ax = fig.subplots()
     im = ax.pcolormesh(gx, gy, fields[name](gx, gy), cmap="Blues", shading="auto")
     fig.colorbar(im, ax=ax, label=f"{name} intensity")
@@ -107,7 +96,7 @@ def trajectories(scenario, arrays, path: Path) -> Path:
     ax.set_ylabel("y (m)")
     ax.legend(fontsize=7, loc="upper left")
     ax.set_title(f"{scenario.name}: evaluation paths of every cycle")
-    return _save(fig, Path(path))
+    return save_figure(fig, Path(path))
 
 
 def motor_map(scenario, arrays, path: Path, cycle: int | None = None) -> Path:
@@ -128,7 +117,7 @@ def motor_map(scenario, arrays, path: Path, cycle: int | None = None) -> Path:
         idx = cycle - 1
     W, V = arrays["input_weights"][idx], arrays["output_weights"][idx]
     k = int(arrays["k"][idx])
-    fig = _figure(figsize=(11, 4.8), layout="constrained")
+    fig = new_figure(figsize=(11, 4.8), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2)
     sc = ax1.scatter(W[:, 0], W[:, 1] if W.shape[1] > 1 else np.zeros(len(W)), c=np.degrees(V),
                      cmap="twilight", vmin=-180, vmax=180, s=40, zorder=3)
@@ -160,7 +149,7 @@ def motor_map(scenario, arrays, path: Path, cycle: int | None = None) -> Path:
     ax2.set_title("commanded heading over the world (greedy)", fontsize=9)
     ax2.set_xlabel("x (m)")
     ax2.set_ylabel("y (m)")
-    return _save(fig, Path(path))
+    return save_figure(fig, Path(path))
 
 
 def draw_run(rundir) -> list[Path]:
@@ -184,7 +173,7 @@ def draw_run(rundir) -> list[Path]:
 
 def comparison(result: dict, path: Path) -> Path:
     """Both backends' paths for the same command stream, and their divergence in time."""
-    fig = _figure(figsize=(11, 4.6), layout="constrained")
+    fig = new_figure(figsize=(11, 4.6), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2, width_ratios=[1.1, 1])
     colors = ["#2166ac", "#b2182b"]
     for r, c in zip(result["runs"], colors):
@@ -206,4 +195,4 @@ def comparison(result: dict, path: Path) -> Path:
     ax3.plot(result["t"], np.abs(result["heading_difference_deg"]), color="#7b2fbe", lw=0.8, alpha=0.7)
     ax3.set_ylabel("|heading difference| (deg)", color="#7b2fbe")
     ax2.set_title("how far the 2-D abstraction drifts from the 3-D robot", fontsize=9)
-    return _save(fig, Path(path))
+    return save_figure(fig, Path(path))

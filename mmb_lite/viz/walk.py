@@ -11,12 +11,13 @@ import numpy as np
 from .. import assembly
 from ..robot import LEGS
 from ..scenario import Scenario
-from .figures import _figure, _save
+from .canvas import new_figure, save_figure
 
 
 def record_walk(sc: Scenario, backend: str, seconds: float = 4.0, steer: float = 0.0,
                 every: int = 1, seed: int | None = None) -> dict:
-    """Walk with constant steering; returns per-frame backend states and stance."""
+    """Walk with constant steering; returns per-frame backend states and stance, and the
+    backend's declared ``DIMENSIONS`` (2: top-down drawing; 3: 3-D stick figure)."""
     from ..rng import Streams
 
     cosim = assembly.cosimulation(sc, backend, streams=Streams(sc.meta.seed if seed is None else seed))
@@ -30,7 +31,7 @@ def record_walk(sc: Scenario, backend: str, seconds: float = 4.0, steer: float =
         if i % every == 0:
             frames.append(cosim.backend.state())
     return {"frames": frames, "t": np.array(times), "stance": np.array(stance), "every": every,
-            "robot": sc.robot, "backend": backend}
+            "robot": sc.robot, "backend": backend, "dimensions": getattr(cosim.backend, "DIMENSIONS", 2)}
 
 
 def _torso_corners(pose, robot, z=None, R=None):
@@ -59,10 +60,10 @@ def _draw_frame(ax, st, robot, three_d: bool):
             ax.plot([hip[0], foot[0]], [hip[1], foot[1]], color="#b2182b" if down else "#2166ac", lw=2)
 
 
-def walk_figure(rec: dict, path: Path) -> Path:
+def walknew_figure(rec: dict, path: Path) -> Path:
     """Snapshots of the robot and the footfall pattern (black = stance)."""
-    three_d = "hips" in rec["frames"][0]
-    fig = _figure(figsize=(11, 4.8), layout="constrained")
+    three_d = rec["dimensions"] == 3
+    fig = new_figure(figsize=(11, 4.8), layout="constrained")
     if three_d:
         ax = fig.add_subplot(1, 2, 1, projection="3d")
     else:
@@ -96,7 +97,7 @@ def walk_figure(rec: dict, path: Path) -> Path:
     ax2.invert_yaxis()
     ax2.set_xlabel("time (s)")
     ax2.set_title("footfall pattern (black: foot on the ground)", fontsize=9)
-    return _save(fig, Path(path))
+    return save_figure(fig, Path(path))
 
 
 def walk_gif(rec: dict, path: Path, fps: int = 15) -> Path:
@@ -108,8 +109,8 @@ def walk_gif(rec: dict, path: Path, fps: int = 15) -> Path:
 
     from ..runlog import atomic_write
 
-    three_d = "hips" in rec["frames"][0]
-    fig = _figure(figsize=(4.8, 4.2))
+    three_d = rec["dimensions"] == 3
+    fig = new_figure(figsize=(4.8, 4.2))
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 1, 1, projection="3d" if three_d else None)
     frames = rec["frames"]

@@ -1,0 +1,26 @@
+"""Headless matplotlib figures, saved atomically (a killed run never leaves half a PNG)."""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+from ..runlog import atomic_write
+
+
+def new_figure(**kw):
+    """A matplotlib Figure without pyplot (no GUI backend, no global figure list)."""
+    from matplotlib.figure import Figure
+
+    return Figure(**kw)
+
+
+def save_figure(fig, path: Path, dpi: int = 120) -> Path:
+    """Render ``fig`` and write it to ``path`` atomically; returns ``path``."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(fig)
+    buf = io.BytesIO()
+    fig.savefig(buf, format=Path(path).suffix.lstrip(".") or "png", dpi=dpi)
+    atomic_write(Path(path), buf.getvalue())
+    return Path(path)
