@@ -138,7 +138,7 @@ def test_adding_a_sensor_does_not_change_another_sensors_noise(exp1_path):
 
 
 def _detector(*faults, noise=0.0, rel=0.0):
-    return Detector("I1", Constant(2.0), Sensor("I1", noise, rel, tuple(faults)), np.random.default_rng(0))
+    return Detector("I1", Constant(value=2.0), Sensor("I1", noise, rel, tuple(faults)), np.random.default_rng(0))
 
 
 def test_sensor_faults():
@@ -149,7 +149,7 @@ def test_sensor_faults():
     assert drift.read(0, 0, time=5.0) == 2.0
     assert drift.read(0, 0, time=10.0) == pytest.approx(2.0)
     assert drift.read(0, 0, time=30.0) == pytest.approx(4.0)
-    g = Gaussian((0.0, 0.0), peak=1.0, sigma=1.0)
+    g = Gaussian(center=(0.0, 0.0), peak=1.0, sigma=1.0)
     stuck = Detector("I1", g, Sensor("I1", 0.0, 0.0, (Fault("stuck", 3, 0.0, 0.0),)), np.random.default_rng(0))
     assert stuck.read(0.0, 0.0, cycle=2) == 1.0
     held = stuck.read(1.0, 0.0, cycle=3)
@@ -164,16 +164,16 @@ def test_sensor_faults():
 
 
 def test_fields():
-    g = Gaussian((1.0, 2.0), peak=4.0, sigma=1.5)
+    g = Gaussian(center=(1.0, 2.0), peak=4.0, sigma=1.5)
     assert g(1.0, 2.0) == pytest.approx(4.0)
     assert g(1.0 + 1.5, 2.0) == pytest.approx(4.0 * math.exp(-0.5))
     assert g.scale == 4.0
     xs = np.linspace(-3, 3, 7)
     assert g(xs, 0 * xs).shape == (7,)
-    inv = InverseDistance((0.0, 0.0), peak=2.0, length_m=1.0)
+    inv = InverseDistance(center=(0.0, 0.0), peak=2.0, length_m=1.0)
     assert inv(1.0, 0.0) == pytest.approx(1.0) and inv(0.0, 3.0) == pytest.approx(0.5)
-    p = Plume((0.0, 0.0), peak=1.0, wind_deg=0.0, wind_speed=0.5, diffusivity=0.05)
+    p = Plume(center=(0.0, 0.0), peak=1.0, wind_deg=0.0, wind_speed=0.5, diffusivity=0.05)
     assert p(0.0, 0.0) == pytest.approx(1.0)
     assert p(2.0, 0.0) > 0.3 > p(-2.0, 0.0)            # downwind ridge, nothing upwind
     assert p(2.0, 0.0) > p(2.0, 0.5) > p(2.0, 1.0)       # decays across the wind
-    assert Constant(0.5)(np.zeros(3), np.zeros(3)).tolist() == [0.5] * 3
+    assert Constant(value=0.5)(np.zeros(3), np.zeros(3)).tolist() == [0.5] * 3

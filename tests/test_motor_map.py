@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from mmb_lite.control.motor_map import MotorMap
-from mmb_lite.toy import PursuitTask, evaluate, train
+from mmb_lite.training import evaluate, train
+from mmb_lite.world.kinematic import KinematicPursuit, inverse_intensity_reward
 
 
 def _angle_error(a, b):
@@ -44,10 +45,11 @@ def test_kinematic_pursuit_reaches_the_target_from_every_bearing(bearing_deg):
     reached, errors = 0, []
     seeds = range(12)
     for seed in seeds:
-        task = PursuitTask(target=target, rng=np.random.default_rng(1000 + seed))
+        task = KinematicPursuit(target=target, rng=np.random.default_rng(1000 + seed))
         mm = MotorMap(n_inputs=1, rng=np.random.default_rng(seed))
-        train(mm, task, start=(0.0, 0.0))
-        reached += evaluate(mm, task, (0.0, 0.0)).min() <= 1.0
+        train(mm, task, (0.0, 0.0), inverse_intensity_reward)      # 100 epochs x 4 decisions
+        assert evaluate(mm, task, (0.0, 0.0), max_decisions=12) == 12
+        reached += task.distances().min() <= 1.0
         y, _ = mm.act(np.array([math.exp(-2.5 ** 2 / 4.5)]), explore=False)
         errors.append(_angle_error(y, b))
     assert reached >= 7                           # FINDINGS: 0.72-0.93 of evaluations
@@ -57,10 +59,11 @@ def test_kinematic_pursuit_reaches_the_target_from_every_bearing(bearing_deg):
 def test_an_untrained_map_does_not_reach_the_target():
     reached = 0
     for seed in range(20):
-        task = PursuitTask(target=(2.5, 0.0), rng=np.random.default_rng(seed))
+        task = KinematicPursuit(target=(2.5, 0.0), rng=np.random.default_rng(seed))
         mm = MotorMap(n_inputs=1, rng=np.random.default_rng(seed), learning_rate=0.0)
-        train(mm, task, start=(0.0, 0.0))
-        reached += evaluate(mm, task, (0.0, 0.0)).min() <= 1.0
+        train(mm, task, (0.0, 0.0), inverse_intensity_reward)
+        evaluate(mm, task, (0.0, 0.0), max_decisions=12)
+        reached += task.distances().min() <= 1.0
     assert reached <= 5
 
 
