@@ -126,6 +126,11 @@ class OrbitReplay:
         return self._orbit.period > 0
 
     @property
+    def period(self) -> int:
+        """Length (steps) of the orbit being replayed; 0 while integrating."""
+        return self._orbit.period
+
+    @property
     def x(self) -> np.ndarray:
         return self.cpg.x
 

@@ -60,7 +60,7 @@ def _draw_frame(ax, st, robot, three_d: bool):
             ax.plot([hip[0], foot[0]], [hip[1], foot[1]], color="#b2182b" if down else "#2166ac", lw=2)
 
 
-def walknew_figure(rec: dict, path: Path) -> Path:
+def walk_figure(rec: dict, path: Path) -> Path:
     """Snapshots of the robot and the footfall pattern (black = stance)."""
     three_d = rec["dimensions"] == 3
     fig = new_figure(figsize=(11, 4.8), layout="constrained")
