@@ -11,7 +11,9 @@ Start with ``mmb-lite run scenarios/paper_exp1.toml --plots`` or the lessons in
 
 * :func:`load` a scenario, :class:`Experiment` to run it;
 * :mod:`mmb_lite.control` (CPGs, locomotion, Motor Map), :mod:`mmb_lite.learning`
-  (reward set, automata, critic), :mod:`mmb_lite.world` (fields, detectors);
+  (reward set, automata, critic), :mod:`mmb_lite.world` (fields, detectors, the kinematic
+  pursuit task);
+* :mod:`mmb_lite.training`: the Motor Map's training and evaluation loops, in any world;
 * :mod:`mmb_lite.assembly` to build any component from a scenario.
 """
 
