@@ -7,6 +7,7 @@ import textwrap
 import tomllib
 from importlib import metadata
 
+import numpy as np
 import pytest
 import tomli_w
 
@@ -209,3 +210,12 @@ def test_every_built_in_plugin_takes_its_defaults_from_its_params():
                     assert any(v.kind is inspect.Parameter.VAR_KEYWORD for v in signature.values()), (group, name)
                 checked += 1
     assert checked > 40
+    from mmb_lite.control.motor_map import MotorMap
+    from mmb_lite.world.fields import Gaussian
+
+    rng = np.random.default_rng(0)
+    assert MotorMap(1, rng).neurons == 12 and MotorMap(1, rng, neurons=5).neurons == 5
+    with pytest.raises(TypeError, match="nuerons"):
+        MotorMap(1, rng, nuerons=5)                         # a typo is an error, not ignored
+    with pytest.raises(TypeError, match="center"):
+        Gaussian(peak=2.0)                                  # a required parameter

@@ -118,6 +118,8 @@ class OrbitReplay:
         self._orbit = Orbit(max(1, int(round(cpg.cycle_s / cpg.dt))), max_period)
 
     def __getattr__(self, name: str):
+        if name == "cpg":                    # not set yet (e.g. while unpickling)
+            raise AttributeError(name)
         return getattr(self.cpg, name)
 
     @property
