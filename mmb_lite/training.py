@@ -61,11 +61,13 @@ class Behavior(Protocol):
 
 
 def train(behavior: Behavior, world: MotorMapWorld, start, reward: Reward, epochs: int = 100,
-          decisions: int = 4) -> int:
+          decisions: int = 4, observe: Callable[[np.ndarray, int, float, float, bool], None] | None = None) -> int:
     """The paper's training on one learning example; returns the accepted moves.
 
     The map is reset at the start's input, then ``epochs`` epochs of ``decisions``
     decisions, each epoch from ``start``. ``reward(reading)`` is R of eq. (1).
+    ``observe(x, winner, action, delta_reward, accepted)``, if given, is called after each
+    learning step (to log how the map learns; it must not act on the world).
     """
     world.place(start)
     behavior.reset(first_input=world.inputs(world.sense()))
@@ -80,7 +82,10 @@ def train(behavior: Behavior, world: MotorMapWorld, start, reward: Reward, epoch
             world.act(y)
             z = world.sense()
             r_new = reward(z)
-            accepted += behavior.learn(x, c, y, r_new - r)
+            ok = behavior.learn(x, c, y, r_new - r)
+            if observe is not None:
+                observe(x, c, y, r_new - r, ok)
+            accepted += ok
             r = r_new
     return accepted
 

@@ -48,8 +48,10 @@ class LogMap:
 
 
 def test_train_is_epochs_of_decisions_from_the_start_with_one_reading_per_state():
-    world, mm = LogWorld(), LogMap()
-    accepted = train(mm, world, (1.0, 2.0, 0.0), reward=lambda z: 2.0 * z[0], epochs=3, decisions=4)
+    world, mm, seen = LogWorld(), LogMap(), []
+    accepted = train(mm, world, (1.0, 2.0, 0.0), reward=lambda z: 2.0 * z[0], epochs=3, decisions=4,
+                     observe=lambda *step: seen.append(step))
+    assert len(seen) == 12 and seen[0][1:] == (3, 0.5, 2.0, True)
     assert accepted == 12                                    # every dR = +2 was accepted
     assert mm.log[0] == ("reset", [0.0])                     # reset at the start's input
     assert [c[0] for c in world.calls].count("place") == 1 + 3
