@@ -114,6 +114,7 @@ def bare(name: str, log: list, dt: float) -> float:
     if name == "planar":
         import pymunk
 
+        set_rate = pymunk.SimpleMotor.rate.fset            # as the backend sets it
         space, motors, legs, static = backend.space, backend.motors, backend.legs, backend.space.static_body
         foot, force = backend.foot, backend.pin_force
         pins = list(backend.pins)
@@ -121,7 +122,7 @@ def bare(name: str, log: list, dt: float) -> float:
         t = time.perf_counter()
         for rates, new_stance, n in log:
             for motor, rate in zip(motors, rates):
-                motor.rate = rate
+                set_rate(motor, rate)
             if new_stance != stance:
                 for i in range(6):
                     if new_stance[i] and not stance[i]:

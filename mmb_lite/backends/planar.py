@@ -36,6 +36,7 @@ from ..robot import SIDE, RobotSpec
 from .base import LegCommands, check_finite
 
 G = 9.81
+_SET_RATE = pymunk.SimpleMotor.rate.fset
 
 
 class PlanarBackend:
@@ -117,9 +118,12 @@ class PlanarBackend:
         torso_angle = self.pose()[2]
         gain = self.servo_gain if commands.horizon_s <= 0 else min(self.servo_gain, 1.0 / commands.horizon_s)
         # servo: reach the commanded angle by the command's horizon (dead-beat), but no
-        # faster than the gain allows; pymunk's rate sign is reversed
+        # faster than the gain allows; pymunk's rate sign is reversed. The rate is set
+        # through the property's setter itself: ``motor.rate = v`` would first pass
+        # pymunk's typing-helper __setattr__, which costs as much as the setter.
+        set_rate = _SET_RATE
         for (leg, motor, neutral, side), p in zip(self._servo_legs, commands.protraction.tolist()):
-            motor.rate = (leg.angle - torso_angle - (neutral - side * p)) * gain
+            set_rate(motor, (leg.angle - torso_angle - (neutral - side * p)) * gain)
         stance = commands.stance.tolist()
         if stance != self.stance:            # touchdown or lift-off somewhere
             for i in range(6):

@@ -116,6 +116,7 @@ class OrbitReplay:
     def __init__(self, cpg, max_period: int = MAX_PERIOD):
         self.cpg = cpg
         self._orbit = Orbit(max(1, int(round(cpg.cycle_s / cpg.dt))), max_period)
+        self._steps = (None, 0, 0.0)         # (duration, n, h) of the last advance
 
     def __getattr__(self, name: str):
         if name == "cpg":                    # not set yet (e.g. while unpickling)
@@ -152,7 +153,10 @@ class OrbitReplay:
     def advance(self, duration: float) -> None:
         """Advance ``duration`` seconds: replayed if the orbit is known for this step."""
         cpg, orbit = self.cpg, self._orbit
-        n, h = fixed_steps(duration, cpg.dt)
+        last, n, h = self._steps
+        if duration != last:                 # the co-simulation always advances by the same h
+            n, h = fixed_steps(duration, cpg.dt)
+            self._steps = (duration, n, h)
         cpg.time += duration
         if orbit.period and h == orbit.h:
             orbit.index = i = (orbit.index + n) % orbit.period
