@@ -248,3 +248,19 @@ def test_plain_float_simulation_is_rk4_on_the_cell_equations():
     for k in range(1, len(xs)):
         x = rk4_step(lambda z: cnn_cell.derivative(z, **params), x, 0.05)
         assert np.allclose(xs[k], x, rtol=0, atol=1e-12), k
+
+
+def test_exact_step_is_the_closed_form_solution_in_the_linear_region():
+    """Inside |x| <= 1 a cell is x' = (A - I) x + i with A - I = [[mu, -s], [s, mu]]:
+    x(h) = e^{mu h} R(s h) (x0 + M^-1 i) - M^-1 i. The exact integrator must give it."""
+    from mmb_lite.control.integrate import PiecewiseAffine
+
+    mu, s, i = 0.5, 1.0, np.array([-0.3, 0.3])
+    cell = PiecewiseAffine(cnn_cell.template_matrix(mu, 0.0, s), i, tau=1.0)
+    M = np.array([[mu, -s], [s, mu]])
+    x0, h = np.array([0.1, -0.2]), 0.05
+    offset = np.linalg.solve(M, i)
+    c, sn = np.cos(s * h), np.sin(s * h)
+    want = np.exp(mu * h) * np.array([[c, -sn], [sn, c]]) @ (x0 + offset) - offset
+    assert np.allclose(cell.step(x0, h), want, rtol=0, atol=1e-13)
+    assert np.abs(want).max() < 1.0                         # still in the linear region
