@@ -33,7 +33,6 @@ import platform
 import statistics
 import time
 
-import numpy as np
 
 from mmb_lite import assembly, load
 from mmb_lite.rng import Streams

@@ -13,7 +13,6 @@ heading it reaches) and what it loses (slip, body sway, a different stride).
 
 from __future__ import annotations
 
-import math
 from typing import Sequence
 
 import numpy as np
