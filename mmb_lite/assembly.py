@@ -7,6 +7,8 @@ named in a scenario is built exactly like a built-in one.
 
 from __future__ import annotations
 
+from .control.cpg import FixedStepCPG
+from .control.replay import OrbitReplay
 from .cosim import CoSimulation
 from .learning.reward import RewardSet
 from .plugins import Registry, registry
@@ -18,7 +20,7 @@ from .world.sensors import Detector, Senses
 def fields(sc: Scenario, reg: Registry | None = None) -> dict:
     """Chemical name -> field object."""
     reg = reg or registry()
-    return {c.name: reg.load("fields", c.field.plugin)(**c.field.params) for c in sc.world.chemicals}
+    return {c.name: reg.load("fields", c.field)(**c.params) for c in sc.world.chemicals}
 
 
 def senses(sc: Scenario, streams: Streams, reg: Registry | None = None) -> Senses:
@@ -33,15 +35,20 @@ def reward_set(sc: Scenario) -> RewardSet:
 
 
 def cpg(sc: Scenario, reg: Registry | None = None):
+    """The CPG plugin; wrapped in :class:`~mmb_lite.control.replay.OrbitReplay` when
+    ``[cpg] replay`` is on and the CPG is a fixed-step one."""
     reg = reg or registry()
-    return reg.load("cpg", sc.cpg.plugin)(gait=sc.cpg.gait, cycle_s=sc.cpg.cycle_s, **sc.cpg.params)
+    c = reg.load("cpg", sc.cpg.plugin)(gait=sc.cpg.gait, cycle_s=sc.cpg.cycle_s, **sc.cpg.params)
+    if sc.cpg.replay and isinstance(c, FixedStepCPG):
+        c = OrbitReplay(c)
+    return c
 
 
 def backend(sc: Scenario, name: str | None = None, reg: Registry | None = None):
     """The physics backend ``name`` (default: the scenario's), built from ``[robot]``."""
     reg = reg or registry()
     source, key = ("--backend", "") if name else (sc.source, "scenario.backend")   # blame who named it
-    name = name or sc.scenario.backend
+    name = name or sc.meta.backend
     cls = reg.load("backends", name, source, key)
     return cls(sc.robot, **sc.backend_params(name, reg))
 
@@ -49,7 +56,7 @@ def backend(sc: Scenario, name: str | None = None, reg: Registry | None = None):
 def cosimulation(sc: Scenario, backend_name: str | None = None, reg: Registry | None = None,
                  streams: Streams | None = None) -> CoSimulation:
     """Backend + CPG + locomotion, the CPG started from the ``cpg`` stream and locked."""
-    streams = streams or Streams(sc.scenario.seed)
+    streams = streams or Streams(sc.meta.seed)
     c = cpg(sc, reg)
     c.reset(streams.generator("cpg"))
     c.advance(10 * sc.cpg.cycle_s)

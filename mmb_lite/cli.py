@@ -170,8 +170,8 @@ def cmd_run(args) -> int:
         if not args.scenario:
             raise ScenarioError("run", "", "expected a scenario file (or --resume RUNDIR)")
         sc = _load(args)
-        backend = args.backend or sc.scenario.backend
-        seed = sc.scenario.seed if args.seed is None else args.seed
+        backend = args.backend or sc.meta.backend
+        seed = sc.meta.seed if args.seed is None else args.seed
         out = Path(args.out) if args.out is not None else Path("runs") / f"{sc.name}-{backend}-{seed}"
         exp = Experiment(sc, backend=backend, seed=seed)
         units = sc.reward.units
@@ -325,7 +325,7 @@ def cmd_walk(args) -> int:
         raise ScenarioError("--out", "", "expected a directory path, got an empty string")
     out = Path(args.out)
     prepare_directory(out, "--out")
-    backend = args.backend or sc.scenario.backend
+    backend = args.backend or sc.meta.backend
     rec = walk.record_walk(sc, backend, args.seconds, args.steer)
     print(f"wrote {walk.walk_figure(rec, out / f'walk-{backend}.png')}")
     if args.gif:

@@ -13,12 +13,12 @@ heading it reaches) and what it loses (slip, body sway, a different stride).
 
 from __future__ import annotations
 
-import math
 from typing import Sequence
 
 import numpy as np
 
 from . import assembly
+from .angles import wrap_angle
 from .cosim import Trace
 from .rng import Streams
 from .scenario import Scenario
@@ -48,7 +48,7 @@ def run_backend(sc: Scenario, backend: str, setpoints: Sequence[float], seed: in
 def compare_backends(sc: Scenario, backends: tuple[str, str] = ("planar", "dart"), seconds: float = 30.0,
                      seed: int | None = None, setpoints: Sequence[float] | None = None) -> dict:
     """Run both backends; returns their traces and the divergence over time."""
-    seed = sc.scenario.seed if seed is None else seed
+    seed = sc.meta.seed if seed is None else seed
     if setpoints is None:
         per_decision = sc.cpg.cycle_s + 1.0
         setpoints = command_stream(seed, max(1, int(seconds / per_decision)))
@@ -58,7 +58,7 @@ def compare_backends(sc: Scenario, backends: tuple[str, str] = ("planar", "dart"
     xy = [np.column_stack([np.interp(t, r["t"], r["pose"][:, 0]), np.interp(t, r["t"], r["pose"][:, 1])]) for r in runs]
     hd = [np.interp(t, r["t"], r["pose"][:, 2]) for r in runs]
     div = np.hypot(*(xy[0] - xy[1]).T)
-    dh = np.degrees((hd[0] - hd[1] + math.pi) % (2 * math.pi) - math.pi)
+    dh = np.degrees(wrap_angle(hd[0] - hd[1]))
     walked = [float(np.sum(np.hypot(*np.diff(r["pose"][:, :2], axis=0).T))) for r in runs]
     dur = [float(r["t"][-1]) for r in runs]
     return {"runs": runs, "t": t, "divergence_m": div, "heading_difference_deg": dh,

@@ -107,12 +107,30 @@ class _Required:
 REQUIRED: Any = _Required()
 
 
+def with_defaults(params: Iterable[Param], given: Mapping[str, Any], owner: str) -> dict[str, Any]:
+    """A plugin's keyword arguments with the defaults its ``PARAMS`` declare filled in.
+
+    The one place a plugin's defaults come from: its constructor takes ``**params`` and
+    calls this. Unknown or missing (``REQUIRED``) names raise :class:`TypeError`, as a
+    Python signature would.
+    """
+    params = tuple(params)
+    names = {p.name for p in params}
+    unknown = sorted(set(given) - names)
+    if unknown:
+        raise TypeError(f"{owner} got unexpected parameter(s) {', '.join(unknown)} (known: {', '.join(sorted(names))})")
+    out = {p.name: given.get(p.name, p.default) for p in params}
+    missing = [k for k, v in out.items() if v is REQUIRED]
+    if missing:
+        raise TypeError(f"{owner} missing required parameter(s) {', '.join(missing)}")
+    return out
+
+
 def validate_table(
     table: Mapping[str, Any],
     params: Iterable[Param],
     source: str,
     prefix: str,
-    ignore: Iterable[str] = (),
     owner: str = "",
 ) -> dict[str, Any]:
     """Check a TOML table against declared parameters; fill defaults; reject unknown keys."""
@@ -120,9 +138,8 @@ def validate_table(
         raise ScenarioError(source, prefix, f"expected a table, got {_show(table)}")
     params = tuple(params)
     known = {p.name: p for p in params}
-    ignore = set(ignore)
     for key in table:
-        if key not in known and key not in ignore:
+        if key not in known:
             names = ", ".join(sorted(known)) or "none"
             raise ScenarioError(source, _join(prefix, key), f"unknown key{owner} (known keys: {names})")
     out: dict[str, Any] = {}
@@ -155,3 +172,32 @@ def _plural(s: str) -> str:
 def _show(v: Any) -> str:
     s = repr(v)
     return s if len(s) <= 60 else s[:57] + "..."
+
+
+def table(params: Iterable[Param]):
+    """Class decorator: a frozen dataclass whose fields are ``params`` (in order).
+
+    The parameters are the one declaration of a scenario table: the dataclass's fields,
+    the validation (:func:`validate_table`), the TOML writing (:func:`table_values`) and
+    the reference in docs/scenarios.md all come from them. Fields the class annotates
+    itself (e.g. a plugin's ``params``) follow the declared ones.
+    """
+    params = tuple(params)
+
+    def make(cls):
+        own = dict(cls.__dict__.get("__annotations__", {}))
+        cls.__annotations__ = {**{p.name: _annotation(p) for p in params}, **own}
+        cls.PARAMS = params
+        return dataclass(frozen=True)(cls)
+
+    return make
+
+
+def table_values(obj: Any) -> dict[str, Any]:
+    """The declared values of a :func:`table` instance, by name, in declaration order."""
+    return {p.name: getattr(obj, p.name) for p in type(obj).PARAMS}
+
+
+def _annotation(p: Param) -> str:
+    name = p.type.__name__
+    return name if p.shape is None else f"tuple[{name}, ...]"

@@ -9,7 +9,8 @@
 * Experiment 2: runs converge to k = 2.
 
 The seeds are the first ones (1, 2, ...), never chosen by outcome. Runs go in parallel on
-two processes.
+two processes. The full-protocol sets are ``slow`` (``pytest -m slow``, minutes); the
+learning-switched-off set (6 seeds x 5 cycles, one epoch each) runs by default.
 """
 
 from concurrent.futures import ProcessPoolExecutor
@@ -38,6 +39,7 @@ def exp1_runs():
     return _runs("paper_exp1.toml", [1, 2, 3, 4, 5, 6])
 
 
+@pytest.mark.slow
 def test_exp1_converges_to_an_instantiation_that_maximises_I1(exp1_runs):
     # 20 seeds: all converged into {2, 5, 6} (docs/reproduction.md), the slowest in 65
     # cycles. Another CPU's floats can change a trajectory, so one of six may stay
@@ -47,6 +49,7 @@ def test_exp1_converges_to_an_instantiation_that_maximises_I1(exp1_runs):
     assert all(w in (2, 5, 6) for w in winners if w is not None), winners
 
 
+@pytest.mark.slow
 def test_exp1_unsuitable_instantiations_rarely_succeed(exp1_runs):
     trials = [(k, ok) for _, cycles in exp1_runs for k, ok in cycles if k not in (2, 5, 6)]
     assert len(trials) >= 8
@@ -54,12 +57,16 @@ def test_exp1_unsuitable_instantiations_rarely_succeed(exp1_runs):
 
 
 def test_exp1_with_learning_switched_off_luck_rarely_passes_the_critic():
-    runs = _runs("paper_exp1.toml", [1, 2, 3, 4], ["behavior.learning_rate=0.0", "protocol.max_cycles=5"])
+    # with learning off the training epochs teach the map nothing, so one epoch per cycle
+    # tests the same claim at a fraction of the cost (the default suite's reduced set)
+    runs = _runs("paper_exp1.toml", [1, 2, 3, 4, 5, 6],
+                 ["behavior.learning_rate=0.0", "protocol.max_cycles=5", "protocol.epochs=1"])
     evaluations = [ok for _, cycles in runs for _, ok in cycles]
-    assert len(evaluations) == 20
+    assert len(evaluations) == 30
     assert sum(evaluations) / len(evaluations) <= 0.15          # "well under a quarter"
 
 
+@pytest.mark.slow
 def test_exp2_learns_to_disregard_the_noisy_detector():
     runs = _runs("paper_exp2.toml", [1, 2, 3, 4, 5])
     winners = [s["winner"] for s, _ in runs]

@@ -1,11 +1,13 @@
 """Scenario files: round trip, every class of validation error, overrides, plugins."""
 
+import dataclasses
 import subprocess
 import sys
 import textwrap
 import tomllib
 from importlib import metadata
 
+import numpy as np
 import pytest
 import tomli_w
 
@@ -20,7 +22,8 @@ def test_round_trip_of_a_full_scenario(exp1_path, tmp_path):
     text = sc.to_toml()
     again = loads(text, source="resolved.toml")
     assert again.to_dict() == sc.to_dict()
-    assert again == sc.__class__(**{**vars(again), "source": again.source})
+    assert dataclasses.replace(again, source=sc.source) == sc       # equal in every table
+    assert again != sc.replace(["learner.beta=0.3"])                  # (and equality can fail)
     # the resolved file names every default explicitly
     data = tomllib.loads(text)
     assert data["behavior"]["neurons"] == 12
@@ -103,7 +106,7 @@ def test_malformed_toml_and_missing_file(tmp_path, capsys):
 def test_set_overrides_apply_and_are_validated(exp1_path, capsys):
     sc = load(exp1_path, overrides=["learner.beta=0.3", "world.chemicals[0].sigma=2"])
     assert sc.learner.params == {"beta": 0.3, "gamma": 0.6}
-    assert sc.world.chemicals[0].field.params["sigma"] == 2.0
+    assert sc.world.chemicals[0].params["sigma"] == 2.0
     # a whole table as a TOML inline table; a bare word is a string
     sc = load(exp1_path, overrides=["learner={plugin = 'lri', beta = 0.4}", "cpg.gait=wave"])
     assert sc.learner.plugin == "lri" and sc.learner.params == {"beta": 0.4} and sc.cpg.gait == "wave"
@@ -187,3 +190,32 @@ def test_planar_validation_does_not_import_dartpy(exp1_path):
     code = (f"import sys; from mmb_lite import cli; assert cli.main(['validate', {str(exp1_path)!r}]) == 0; "
             "assert 'dartpy' not in sys.modules")
     subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
+
+
+def test_every_built_in_plugin_takes_its_defaults_from_its_params():
+    """A plugin states each default once: in PARAMS (a constructor default for a declared
+    name must not exist, or must be the same value)."""
+    import inspect
+
+    reg = Registry()
+    checked = 0
+    for group in ("backends", "cpg", "behaviors", "learners", "fields", "critics"):
+        for name in reg.names(group):
+            cls = reg.load(group, name)
+            signature = inspect.signature(cls.__init__).parameters
+            for p in cls.PARAMS:
+                if p.name in signature and signature[p.name].default is not inspect.Parameter.empty:
+                    assert signature[p.name].default == p.default, (group, name, p.name)
+                else:
+                    assert any(v.kind is inspect.Parameter.VAR_KEYWORD for v in signature.values()), (group, name)
+                checked += 1
+    assert checked > 40
+    from mmb_lite.control.motor_map import MotorMap
+    from mmb_lite.world.fields import Gaussian
+
+    rng = np.random.default_rng(0)
+    assert MotorMap(1, rng).neurons == 12 and MotorMap(1, rng, neurons=5).neurons == 5
+    with pytest.raises(TypeError, match="nuerons"):
+        MotorMap(1, rng, nuerons=5)                         # a typo is an error, not ignored
+    with pytest.raises(TypeError, match="center"):
+        Gaussian(peak=2.0)                                  # a required parameter

@@ -54,11 +54,8 @@ import math
 
 import numpy as np
 
-from ..params import Param
-
-
-def _wrap(a):
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+from ..angles import wrap_angle
+from ..params import Param, with_defaults
 
 
 class MotorMap:
@@ -83,25 +80,21 @@ class MotorMap:
     #: cycle, a behaviour that keeps learning across cycles would need all of it
     STATE = ("input_weights", "output_weights", "amplitudes", "reward_averages", "accepted")
 
-    def __init__(self, n_inputs: int, rng: np.random.Generator, neurons: int = 12,
-                 learning_rate: float = 0.5, learning_threshold: float = 0.01,
-                 amplitude_decay: float = 0.02, initial_amplitude: float = 1.0,
-                 reward_average_rate: float = 0.3, neighbourhood: str = "winner_take_all",
-                 neighbourhood_width: float = 1.0, input_init: str = "first_input",
-                 output_init: str = "random", tie_break: str = "most_trained"):
+    def __init__(self, n_inputs: int, rng: np.random.Generator, **params):
+        p = with_defaults(self.PARAMS, params, "MotorMap")
         self.n_inputs = int(n_inputs)
         self.rng = rng
-        self.neurons = int(neurons)
-        self.learning_rate = learning_rate
-        self.learning_threshold = learning_threshold
-        self.amplitude_decay = amplitude_decay
-        self.initial_amplitude = initial_amplitude
-        self.reward_average_rate = reward_average_rate
-        self.neighbourhood = neighbourhood
-        self.neighbourhood_width = neighbourhood_width
-        self.input_init = input_init
-        self.output_init = output_init
-        self.tie_break = tie_break
+        self.neurons = int(p["neurons"])
+        self.learning_rate = p["learning_rate"]
+        self.learning_threshold = p["learning_threshold"]
+        self.amplitude_decay = p["amplitude_decay"]
+        self.initial_amplitude = p["initial_amplitude"]
+        self.reward_average_rate = p["reward_average_rate"]
+        self.neighbourhood = p["neighbourhood"]
+        self.neighbourhood_width = p["neighbourhood_width"]
+        self.input_init = p["input_init"]
+        self.output_init = p["output_init"]
+        self.tie_break = p["tie_break"]
         self.reset(np.zeros(self.n_inputs))
 
     def reset(self, first_input: np.ndarray) -> None:
@@ -134,7 +127,7 @@ class MotorMap:
         y = self.output_weights[c]
         if explore:
             y = y + math.pi * self.amplitudes[c] * self.rng.uniform(-1.0, 1.0)
-        return float(_wrap(y)), c
+        return float(wrap_angle(y)), c
 
     def neighbourhood_of(self, c: int) -> np.ndarray:
         """h_ci over i, shape (N,)."""
@@ -152,7 +145,7 @@ class MotorMap:
             h = self.neighbourhood_of(c)
             eta_h = self.learning_rate * h
             self.input_weights += eta_h[:, None] * (np.asarray(x, dtype=float) - self.input_weights)
-            self.output_weights = _wrap(self.output_weights + eta_h * _wrap(y - self.output_weights))
+            self.output_weights = wrap_angle(self.output_weights + eta_h * wrap_angle(y - self.output_weights))
             self.amplitudes += self.amplitude_decay * h * (self.learning_threshold - self.amplitudes)
             self.accepted[h > 0.5] += 1
         self.reward_averages[c] += self.reward_average_rate * (delta_reward - self.reward_averages[c])
