@@ -152,6 +152,11 @@ class Experiment:
     def run_cycle(self, cycle: int) -> CycleResult:
         wall0 = time.perf_counter()
         sim0 = self.cosim.time
+        # -- issue 14 (memory): convergence-relative sensor faults; protocol.after_change --
+        if self.senses.begin_cycle(cycle, self.learner.converged) and self.scenario.protocol.after_change == "restart":
+            self.learner.restart()
+            self.converged_mode = False
+        # -- end issue 14 --
         mode = "converged" if self.converged_mode else "learning"
         k = int(np.argmax(self.learner.p)) if self.converged_mode else self.learner.select()
         self.current_k = k
@@ -196,6 +201,8 @@ class Experiment:
                     if not p.continue_after_convergence:
                         break
                     self.converged_mode = True
+                if self.senses.settled(self.learner.converged):    # issue 14: every change re-learnt
+                    break
                 if rd:
                     rd.write_summary(self.summary(time.perf_counter() - wall0, finished=False))
         except BaseException as exc:
@@ -228,7 +235,7 @@ class Experiment:
             "probabilities": [round(float(v), 12) for v in self.learner.p],
             "sim_time_s": round(r.sim_time, 6),
             "wall_time_s": round(r.wall_time, 4),
-        }
+        } | ({"sensor_change": self.senses.changes[r.cycle]} if r.cycle in self.senses.changes else {})  # issue 14
 
     def summary(self, wall: float, finished: bool, error: str | None = None) -> dict:
         winner = self.learner.winner

@@ -49,11 +49,16 @@ SENSOR_PARAMS = (
     Param("relative_noise", float, 0.0, "std of multiplicative noise (fraction of the reading)", low=0.0, high=10.0),
 )
 FAULT_PARAMS = (
-    Param("kind", str, REQUIRED, "dead (reads 0), stuck (holds its last reading), drift (offset grows by `value` per s), bias (offset `value`)",
-          choices=("dead", "stuck", "drift", "bias")),
+    Param("kind", str, REQUIRED, "dead (reads 0), stuck (holds its last reading), drift (offset grows by `value` per s), bias (offset `value`), "
+          "invert (reads `value` - reading: the source at the target seen as a sink)",
+          choices=("dead", "stuck", "drift", "bias", "invert")),
     Param("start_cycle", int, 1, "first learning cycle (1-based) with the fault", low=1),
     Param("start_time_s", float, 0.0, "simulated experiment time from which the fault acts", low=0.0),
-    Param("value", float, 0.0, "bias offset, or drift rate per second", low=-1e6, high=1e6),
+    Param("value", float, 0.0, "bias offset, drift rate per second, or invert's background level", low=-1e6, high=1e6),
+    # issue 14 (memory): faults placed relative to convergence; -1 = off
+    Param("after_convergence_cycles", int, -1, "begin N cycles after the learner first converged (-1: off)", low=-1),
+    Param("end_after_reconvergence_cycles", int, -1,
+          "end N cycles after the learner converged again after the fault began (-1: never)", low=-1),
 )
 CPG_COMMON = (
     Param("plugin", str, "cnn", "CPG plugin (group mmb_lite.cpg)"),
@@ -87,6 +92,8 @@ PROTOCOL_PARAMS = (
     Param("d_threshold_m", float, 1.0, "critic's success distance (m)", low=0.0, high=1e4, low_open=True),
     Param("max_cycles", int, 60, "cap on learning cycles", low=1, high=100000),
     Param("continue_after_convergence", bool, False, "keep running to max_cycles: the winner is used until it fails, then learning resumes"),
+    Param("after_change", str, "continue", "when a sensor fault begins or ends: continue from the current p (the paper's memory) "
+          "or restart from uniform p", choices=("continue", "restart")),
     Param("start", float, (0.0, 0.0, 0.0), "start x, y (m) and heading (deg)", low=-1e4, high=1e4, shape=3),
     Param("start_jitter", float, (0.0, 0.0), "new start each cycle: uniform +/- position (m), +/- heading (deg)", low=0.0, high=1e4, shape=2),
 )
@@ -133,6 +140,8 @@ class Fault:
     start_cycle: int
     start_time_s: float
     value: float
+    after_convergence_cycles: int = -1
+    end_after_reconvergence_cycles: int = -1
 
 
 @dataclass(frozen=True)
@@ -191,6 +200,7 @@ class Protocol:
     continue_after_convergence: bool
     start: tuple[float, float, float]
     start_jitter: tuple[float, float]
+    after_change: str = "continue"
 
 
 @dataclass(frozen=True)

@@ -43,6 +43,10 @@ class LearningAutomaton(ABC):
         self.stop_probability = float(stop_probability)
         self.p = np.full(self.M, 1.0 / self.M)
 
+    def restart(self) -> None:
+        """Forget every past trial: p uniform again (learning from scratch)."""
+        self.p = np.full(self.M, 1.0 / self.M)
+
     def select(self) -> int:
         """Draw an instantiation (0-based) according to p."""
         return int(self.rng.choice(self.M, p=self.p))
@@ -142,6 +146,11 @@ class Pursuit(LearningAutomaton):
                  beta: float = 0.3, optimism: float = 1.0):
         super().__init__(M, rng, stop_probability)
         self.beta, self.optimism = float(beta), float(optimism)
+        self.trials = np.zeros(self.M)
+        self.successes = np.zeros(self.M)
+
+    def restart(self) -> None:
+        super().restart()
         self.trials = np.zeros(self.M)
         self.successes = np.zeros(self.M)
 

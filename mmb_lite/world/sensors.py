@@ -9,10 +9,21 @@ then, once a fault is active (c >= start_cycle and t >= start_time_s):
 * ``dead``  — z = 0;
 * ``stuck`` — z holds the reading taken when the fault began;
 * ``drift`` — z + value (t - t_onset);
-* ``bias``  — z + value.
+* ``bias``  — z + value;
+* ``invert`` — value - z: an exact detector reads this when the source at the target has
+  become a sink in a background ``value`` (what was the highest reading is the lowest).
 
 Each detector draws its noise from its own generator, so adding a detector leaves the
 others' noise unchanged. Faults apply in the order listed.
+
+**Faults placed relative to convergence** (for studying the automaton's memory: the
+change must come after convergence on every seed, whatever cycle that is). With
+``after_convergence_cycles = N`` a fault begins ``N`` cycles after the cycle c1 in which the
+learner first converged (it acts from cycle c1 + N + 1); with
+``end_after_reconvergence_cycles = M`` it ends ``M`` cycles after the cycle c2 in which the
+learner converged again after the fault began (it acts up to cycle c2 + M; the change is
+undone). The experiment tells the detectors the learner's state at the start of every
+cycle (:meth:`Senses.begin_cycle`); ``start_cycle`` and ``start_time_s`` still apply.
 """
 
 from __future__ import annotations
@@ -31,6 +42,52 @@ class Detector:
         self.faults = spec.faults
         self.rng = rng
         self._onset: dict[int, tuple[float, float]] = {}
+        # convergence-relative faults: index -> {"first": c, "last": c or None, "left": bool}
+        self._window: dict[int, dict] = {}
+        self._relative = [i for i, f in enumerate(self.faults) if getattr(f, "after_convergence_cycles", -1) >= 0]
+
+    def _acts(self, i: int, f, cycle: int, time: float) -> bool:
+        if cycle < f.start_cycle or time < f.start_time_s:
+            return False
+        if i not in self._relative:
+            return True
+        w = self._window.get(i)
+        return w is not None and cycle >= w["first"] and (w["last"] is None or cycle <= w["last"])
+
+    def begin_cycle(self, cycle: int, converged: bool, first_converged: int | None) -> list[tuple[int, str]]:
+        """Place the convergence-relative faults for ``cycle`` (see the module docstring).
+
+        ``converged``: the learner's state before this cycle; ``first_converged``: the cycle
+        in which it first converged (or None). Returns the (fault index, "begin" or "end")
+        that happen at the start of this cycle.
+        """
+        events = []
+        for i in self._relative:
+            f = self.faults[i]
+            w = self._window.get(i)
+            if w is None:
+                if first_converged is not None and cycle == first_converged + f.after_convergence_cycles + 1:
+                    self._window[i] = {"first": cycle, "last": None, "left": False}
+                    events.append((i, "begin"))
+                continue
+            if w["last"] is None and f.end_after_reconvergence_cycles >= 0 and cycle > w["first"]:
+                if not converged:
+                    w["left"] = True
+                elif w["left"]:                     # converged again, in cycle - 1
+                    w["last"] = cycle - 1 + f.end_after_reconvergence_cycles
+            if w["last"] is not None and cycle == w["last"] + 1:
+                events.append((i, "end"))
+        return events
+
+    def relative_faults_done(self, cycle: int) -> bool:
+        """Every convergence-relative fault has begun, and ended before ``cycle`` if it ends."""
+        for i in self._relative:
+            w = self._window.get(i)
+            if w is None:
+                return False
+            if self.faults[i].end_after_reconvergence_cycles >= 0 and (w["last"] is None or cycle <= w["last"]):
+                return False
+        return True
 
     def true_value(self, x: float, y: float) -> float:
         return float(self.field(x, y))
@@ -42,7 +99,7 @@ class Detector:
             n1, n2 = self.rng.standard_normal(2)
             z = value + self.noise_std * n1 + self.relative_noise * value * n2
         for i, f in enumerate(self.faults):
-            if cycle < f.start_cycle or time < f.start_time_s:
+            if not self._acts(i, f, cycle, time):
                 continue
             if i not in self._onset:
                 self._onset[i] = (time, z)
@@ -55,6 +112,8 @@ class Detector:
                 z = z + f.value * (time - t0)
             elif f.kind == "bias":
                 z = z + f.value
+            elif f.kind == "invert":
+                z = f.value - z
         return float(z)
 
 
@@ -69,5 +128,37 @@ class Senses:
         self.chemicals = tuple(d.chemical for d in detectors)
         self.scales = np.array([d.field.scale for d in detectors])
 
+        self._first_converged: int | None = None
+        self._left_since_change = False
+        self._cycle = 0
+        self.changes: dict[int, list[str]] = {}     #: cycle -> ["I1 begin", ...]
+
     def read(self, x: float, y: float, cycle: int = 1, time: float = 0.0) -> np.ndarray:
         return np.array([d.read(x, y, cycle, time) for d in self.detectors])
+
+    def begin_cycle(self, cycle: int, converged: bool) -> list[str]:
+        """Tell the detectors the learner's state before ``cycle`` (``converged``: some
+        p_k > stop_probability). Returns the changes at the start of this cycle, e.g.
+        ``["I1 begin"]`` when a convergence-relative fault of the I1 detector begins (also
+        kept in ``changes``)."""
+        self._cycle = cycle
+        if converged and self._first_converged is None:
+            self._first_converged = cycle - 1
+        if not converged:
+            self._left_since_change = True
+        out = [f"{d.chemical} {what}" for d in self.detectors
+               for _, what in d.begin_cycle(cycle, converged, self._first_converged)]
+        if out:
+            self.changes[cycle] = out
+            self._left_since_change = False
+        return out
+
+    def settled(self, converged: bool) -> bool:
+        """After a cycle: True when there are convergence-relative faults, every one has
+        begun and (if it ends) ended, and the learner has left convergence and converged
+        again since the last change — nothing more will happen in this run."""
+        if not any(d._relative for d in self.detectors) or not self.changes:
+            return False
+        if not all(d.relative_faults_done(self._cycle) for d in self.detectors):
+            return False
+        return self._left_since_change and converged
