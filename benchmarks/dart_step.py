@@ -2,7 +2,7 @@
 
 For each physics step ``dt`` (``--dts``, ms; the co-simulation rounds it so that an integer
 number of steps fits the CPG's communication step h = 20.8 ms: 1 -> 0.99, 2 -> 2.08,
-3 -> 2.98, 4 -> 4.17, 5 -> 5.21 ms) this script builds paper_exp1's 3-D robot
+3 -> 2.98, 4 -> 4.17, 5 -> 5.21, 7 -> 6.94, 10 -> 10.4 ms) this script builds paper_exp1's 3-D robot
 (``--set backend.dart.dt_s=...``, plus any ``--set`` given here) and measures, in one process:
 
 * the **backend conformance suite** (``mmb_lite.testing.conformance``), every check;
@@ -26,7 +26,7 @@ Deviations are relative to the ``--reference`` step (1 ms). Prints JSON::
      "wall_per_sim_s": [...], "wall_per_sim_s_median": .., "speedup_vs_baseline": ..,
      "deviation_vs_reference": {...}}, ...}}
 
-Usage: python benchmarks/dart_step.py [--dts 1 2 3 4 5] [--epochs 50] [--repeats 3]
+Usage: python benchmarks/dart_step.py [--dts 1 2 3 4 5 7 10] [--epochs 50] [--repeats 3]
        [--timing-epochs 8] [--set backend.dart.servo_gain=40 ...]
 """
 
@@ -107,8 +107,10 @@ def turn_rate(cs) -> float:
     return statistics.mean(rates)
 
 
-def decisions(sc, cs, epochs: int, seed: int = 0) -> tuple[dict, float, float]:
-    """Epochs of decisions as the protocol makes them. Returns (stats, sim s, wall s)."""
+def decisions(sc, cs, epochs: int, seed: int = 0, with_state: bool = True) -> tuple[dict, float, float]:
+    """Epochs of decisions as the protocol makes them. Returns (stats, sim s, wall s).
+
+    ``with_state``: also read the torso's tilt and height after each decision (not while timing)."""
     rng = np.random.default_rng(seed)
     x0, y0, h0 = sc.protocol.start
     jp, jh = sc.protocol.start_jitter
@@ -130,9 +132,12 @@ def decisions(sc, cs, epochs: int, seed: int = 0) -> tuple[dict, float, float]:
             turned = before if m == 0 else tr.poses[m - 1]
             after = tr.poses[-1]
             dx, dy = after[0] - turned[0], after[1] - turned[1]
+            st = cs.backend.state() if with_state else {}
             rows.append((abs(math.degrees(_wrap(target - before[2]))), cs.heading.turn_time,
                          abs(math.degrees(_wrap(target - turned[2]))), math.hypot(dx, dy),
-                         abs(math.degrees(_wrap(math.atan2(dy, dx) - target)))))
+                         abs(math.degrees(_wrap(math.atan2(dy, dx) - target))),
+                         math.degrees(max(abs(st.get("roll", 0.0)), abs(st.get("pitch", 0.0)))),
+                         st.get("height", math.nan)))
     wall = time.perf_counter() - t
     a = np.array(rows)
     big = a[:, 0] > 90.0
@@ -147,13 +152,16 @@ def decisions(sc, cs, epochs: int, seed: int = 0) -> tuple[dict, float, float]:
         "direction_error_deg_median": float(np.median(a[:, 4])),
         "direction_error_deg_p90": float(np.percentile(a[:, 4], 90)),
         "direction_error_deg_max": float(a[:, 4].max()),
+        "tilt_deg_max": float(a[:, 5].max()),
+        "torso_height_m_mean": float(np.mean(a[:, 6])),
+        "torso_height_m_std": float(np.std(a[:, 6])),
     }
     return stats, sim, wall
 
 
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--dts", type=float, nargs="+", default=[1.0, 2.0, 3.0, 4.0, 5.0], help="physics steps (ms)")
+    ap.add_argument("--dts", type=float, nargs="+", default=[1.0, 2.0, 3.0, 4.0, 5.0, 7.0, 10.0], help="physics steps (ms)")
     ap.add_argument("--reference", type=float, default=1.0, help="reference step (ms)")
     ap.add_argument("--baseline", type=float, default=2.0, help="step the speed-up is measured against (ms)")
     ap.add_argument("--epochs", type=int, default=50, help="epochs of decisions for the behaviour statistics")
@@ -161,6 +169,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--set", dest="sets", action="append", default=[], help="extra scenario override for every dt")
     ap.add_argument("--no-conformance", action="store_true")
+    ap.add_argument("--timing-only", action="store_true", help="only the wall-time repeats (no suite, no behaviour)")
     args = ap.parse_args(argv)
     dts = sorted(set(args.dts) | {args.reference, args.baseline})
     out = {"machine": f"{platform.node()} {platform.processor() or platform.machine()}",
@@ -171,24 +180,28 @@ def main(argv=None) -> dict:
         built[d] = (sc, cs)
         cfg = {"dt_ms": cs.backend.dt * 1000.0, "substeps": cs.substeps}
         out["h_ms"] = cs.h * 1000.0
+        cfg["wall_per_sim_s"] = []
+        out["configs"][f"{d:g}"] = cfg
+        if args.timing_only:
+            continue
         if not args.no_conformance:
             cfg["conformance"] = run_conformance(d, args.sets)
             cfg["conformance_passes"] = all(v == "pass" for v in cfg["conformance"].values())
         cfg["stride_speed_m_s"] = stride_speed(cs)
         cfg["turn_rate_deg_s"] = turn_rate(cs)
         cfg["decisions"], _, _ = decisions(sc, cs, args.epochs)
-        cfg["wall_per_sim_s"] = []
-        out["configs"][f"{d:g}"] = cfg
     for _ in range(args.repeats):                       # interleaved: load drift hits every dt alike
         for d in dts:
             sc, cs = built[d]
-            _, sim, wall = decisions(sc, cs, args.timing_epochs, seed=1)
+            _, sim, wall = decisions(sc, cs, args.timing_epochs, seed=1, with_state=False)
             out["configs"][f"{d:g}"]["wall_per_sim_s"].append(wall / sim)
     ref = out["configs"][f"{args.reference:g}"]
     base = out["configs"][f"{args.baseline:g}"]
     for key, cfg in out["configs"].items():
         cfg["wall_per_sim_s_median"] = statistics.median(cfg["wall_per_sim_s"])
         cfg["speedup_vs_baseline"] = statistics.median(base["wall_per_sim_s"]) / cfg["wall_per_sim_s_median"]
+        if args.timing_only:
+            continue
 
         def rel(a, b):
             return (a - b) / b
