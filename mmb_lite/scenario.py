@@ -456,6 +456,9 @@ def _build(raw: dict, source: str, reg: Registry) -> Scenario:
     critic = PluginSpec(head["plugin"], MappingProxyType(own))
 
     protocol = Protocol(**validate_table(_table(raw, "protocol", source), PROTOCOL_PARAMS, source, "protocol"))
+    if not protocol.continue_after_convergence and any(f.after_convergence_cycles >= 0 for s in sensors for f in s.faults):
+        raise ScenarioError(source, "protocol.continue_after_convergence",     # issue 14
+                            "must be true when a fault is placed after convergence (faults[].after_convergence_cycles)")
 
     backends = {}
     for name, table in _table(raw, "backend", source).items():

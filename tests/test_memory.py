@@ -111,3 +111,12 @@ def test_phases_count_cycles_from_each_change_to_reconvergence():
     ph = phases(events, 0.9, suitable=[[2, 5, 6], [1, 7, 8], [2, 5, 6]])
     assert [(p["start"], p["converged_cycle"], p["winner"], p["cycles"], p["suitable"]) for p in ph] == [
         (1, 2, 2, 2, True), (4, 7, 7, 4, True), (8, None, None, None, None)]
+
+
+def test_a_fault_after_convergence_needs_the_run_to_go_on_after_it(tmp_path, capsys):
+    from mmb_lite.cli import main
+
+    code = main(["validate", "scenarios/memory_sink.toml", "--set", "protocol.continue_after_convergence=false"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1
+    assert "memory_sink.toml" in err[0] and "protocol.continue_after_convergence" in err[0]
