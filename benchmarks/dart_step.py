@@ -14,16 +14,18 @@ number of steps fits the CPG's communication step h = 20.8 ms: 1 -> 0.99, 2 -> 2
   every dt). Per decision: the time the turn took, the heading error when it ended, the
   stride's length and its **walked-direction error** (direction of the stride's
   displacement against the set-point);
-* **wall time per simulated second** of that decision workload, ``--repeats`` times,
-  configurations interleaved so that load drifts hit all alike; the median is reported and
-  the speed-up is the median against the ``--baseline`` step (today's 2 ms) measured in
-  the same run.
+* **wall time and CPU time per simulated second** of that decision workload, ``--repeats``
+  times, configurations interleaved so that load drifts hit all alike; the medians are
+  reported and the speed-ups are the medians against the ``--baseline`` step (2 ms, the
+  default before this study) measured in the same run. On a loaded machine the CPU-time
+  ratio is the steadier of the two.
 
 Deviations are relative to the ``--reference`` step (1 ms). Prints JSON::
 
     {"machine": .., "h_ms": .., "configs": {"2": {"dt_ms": .., "conformance": {...},
      "stride_speed_m_s": .., "turn_rate_deg_s": .., "decisions": {...},
      "wall_per_sim_s": [...], "wall_per_sim_s_median": .., "speedup_vs_baseline": ..,
+     "cpu_per_sim_s": [...], "cpu_per_sim_s_median": .., "cpu_speedup_vs_baseline": ..,
      "deviation_vs_reference": {...}}, ...}}
 
 Usage: python benchmarks/dart_step.py [--dts 1 2 3 4 5 7 10] [--epochs 50] [--repeats 3]
@@ -108,7 +110,7 @@ def turn_rate(cs) -> float:
 
 
 def decisions(sc, cs, epochs: int, seed: int = 0, with_state: bool = True) -> tuple[dict, float, float]:
-    """Epochs of decisions as the protocol makes them. Returns (stats, sim s, wall s).
+    """Epochs of decisions as the protocol makes them. Returns (stats, sim s, (wall s, CPU s)).
 
     ``with_state``: also read the torso's tilt and height after each decision (not while timing)."""
     rng = np.random.default_rng(seed)
@@ -117,7 +119,7 @@ def decisions(sc, cs, epochs: int, seed: int = 0, with_state: bool = True) -> tu
     per_epoch = sc.protocol.leg_cycles_per_epoch
     rows = []
     sim = 0.0
-    t = time.perf_counter()
+    t, cpu = time.perf_counter(), time.process_time()
     for _ in range(epochs):
         r, phi = jp * math.sqrt(rng.uniform()), rng.uniform(-math.pi, math.pi)
         start = (x0 + r * math.cos(phi), y0 + r * math.sin(phi), math.radians(h0 + rng.uniform(-jh, jh)))
@@ -139,6 +141,7 @@ def decisions(sc, cs, epochs: int, seed: int = 0, with_state: bool = True) -> tu
                          math.degrees(max(abs(st.get("roll", 0.0)), abs(st.get("pitch", 0.0)))),
                          st.get("height", math.nan)))
     wall = time.perf_counter() - t
+    cpu = time.process_time() - cpu
     a = np.array(rows)
     big = a[:, 0] > 90.0
     stats = {
@@ -156,7 +159,7 @@ def decisions(sc, cs, epochs: int, seed: int = 0, with_state: bool = True) -> tu
         "torso_height_m_mean": float(np.mean(a[:, 6])),
         "torso_height_m_std": float(np.std(a[:, 6])),
     }
-    return stats, sim, wall
+    return stats, sim, (wall, cpu)
 
 
 def main(argv=None) -> dict:
@@ -180,7 +183,7 @@ def main(argv=None) -> dict:
         built[d] = (sc, cs)
         cfg = {"dt_ms": cs.backend.dt * 1000.0, "substeps": cs.substeps}
         out["h_ms"] = cs.h * 1000.0
-        cfg["wall_per_sim_s"] = []
+        cfg["wall_per_sim_s"], cfg["cpu_per_sim_s"] = [], []
         out["configs"][f"{d:g}"] = cfg
         if args.timing_only:
             continue
@@ -193,13 +196,16 @@ def main(argv=None) -> dict:
     for _ in range(args.repeats):                       # interleaved: load drift hits every dt alike
         for d in dts:
             sc, cs = built[d]
-            _, sim, wall = decisions(sc, cs, args.timing_epochs, seed=1, with_state=False)
+            _, sim, (wall, cpu) = decisions(sc, cs, args.timing_epochs, seed=1, with_state=False)
             out["configs"][f"{d:g}"]["wall_per_sim_s"].append(wall / sim)
+            out["configs"][f"{d:g}"]["cpu_per_sim_s"].append(cpu / sim)
     ref = out["configs"][f"{args.reference:g}"]
     base = out["configs"][f"{args.baseline:g}"]
     for key, cfg in out["configs"].items():
         cfg["wall_per_sim_s_median"] = statistics.median(cfg["wall_per_sim_s"])
         cfg["speedup_vs_baseline"] = statistics.median(base["wall_per_sim_s"]) / cfg["wall_per_sim_s_median"]
+        cfg["cpu_per_sim_s_median"] = statistics.median(cfg["cpu_per_sim_s"])
+        cfg["cpu_speedup_vs_baseline"] = statistics.median(base["cpu_per_sim_s"]) / cfg["cpu_per_sim_s_median"]
         if args.timing_only:
             continue
 

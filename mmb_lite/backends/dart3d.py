@@ -85,7 +85,8 @@ class DartBackend:
     """Articulated 3-D hexapod with gravity and foot contacts. Slower: for full runs."""
 
     PARAMS = (
-        Param("dt_s", float, 0.002, "physics step (s); stable from 1 to 5 ms", low=1e-4, high=0.01),
+        Param("dt_s", float, 0.01, "physics step (s), fitted to the CPG step (10.4 ms at 1.5 Hz); see docs/studies.md, 3-D physics step",
+              low=1e-4, high=0.01),
         Param("servo_gain", float, 40.0, "joint servo gain (1/s): velocity = gain x angle error", low=0.0, high=1e4),
         Param("max_joint_speed", float, 12.0, "largest commanded joint speed (rad/s)", low=0.1, high=1000.0),
         Param("lift_m", float, 0.03, "foot lift in swing (m)", low=0.0, high=1.0),
@@ -94,7 +95,7 @@ class DartBackend:
     )
     CONFORMANCE = {"speed_fraction": 0.8, "heading_error_deg": 12.0, "turn_rate_min_deg_s": 30.0, "max_tilt_deg": 25.0}
 
-    def __init__(self, robot: RobotSpec, dt_s: float = 0.002, servo_gain: float = 40.0,
+    def __init__(self, robot: RobotSpec, dt_s: float = 0.01, servo_gain: float = 40.0,
                  max_joint_speed: float = 12.0, lift_m: float = 0.03, joint_damping: float = 0.02,
                  collision_detector: str = "dart"):
         dart = _import_dartpy()
