@@ -11,7 +11,9 @@ count). For each phase this module reports:
 * ``converged_cycle``, ``winner`` (k, 1-based) and ``cycles`` = converged_cycle - start + 1,
   the learning cycles the phase took, the change's own cycle included; None if the run
   ended first;
-* ``suitable`` — whether the winner is in the phase's suitable set, when one is given.
+* ``suitable`` — whether the winner is in the phase's suitable set, when one is given;
+* ``previous_winner`` and its ``previous_winner_trials`` / ``previous_winner_successes`` in
+  this phase (after a change: does the old winner fail?).
 
 Usage::
 
@@ -51,6 +53,12 @@ def phases(events: Sequence[dict], stop_probability: float = 0.9,
                 ph["winner"] = 1 + e["probabilities"].index(top)
                 ph["cycles"] = e["cycle"] - start + 1
                 break
+        previous = out[-1]["winner"] if out else None
+        if previous is not None:                  # how the old winner fared after the change
+            tried = [e for e in events if e["cycle"] >= start and (end is None or e["cycle"] < end) and e["k"] == previous]
+            ph["previous_winner"] = previous
+            ph["previous_winner_trials"] = len(tried)
+            ph["previous_winner_successes"] = sum(bool(e["success"]) for e in tried)
         if suitable is not None and j < len(suitable):
             ph["suitable"] = None if ph["winner"] is None else ph["winner"] in suitable[j]
         out.append(ph)

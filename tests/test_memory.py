@@ -99,18 +99,20 @@ def test_memory_scenario_change_reaches_the_learner(after_change):
 def test_phases_count_cycles_from_each_change_to_reconvergence():
     from mmb_lite.memory import phases
 
-    def ev(c, top, k=1, change=None):
+    def ev(c, top, k=1, change=None, success=False):
         p = [(1 - top) / 7] * 8
         p[k - 1] = top
-        return {"cycle": c, "probabilities": p} | ({"sensor_change": change} if change else {})
+        return {"cycle": c, "k": k, "success": success, "probabilities": p} | ({"sensor_change": change} if change else {})
 
-    events = [ev(1, 0.3), ev(2, 0.95, 2), ev(3, 0.95, 2),             # converged on k = 2 in cycle 2
-              ev(4, 0.95, 2, ["I1 begin"]),                          # the winner survived the change once
+    events = [ev(1, 0.3), ev(2, 0.95, 2, success=True), ev(3, 0.95, 2, success=True),   # converged on k = 2
+              ev(4, 0.95, 2, ["I1 begin"], success=True),            # the winner survived the change once
               ev(5, 0.38, 2), ev(6, 0.6, 7), ev(7, 0.92, 7),         # ... then left and re-converged on 7
               ev(8, 0.92, 7, ["I1 end"]), ev(9, 0.5, 7)]             # undone; the run ended unconverged
     ph = phases(events, 0.9, suitable=[[2, 5, 6], [1, 7, 8], [2, 5, 6]])
     assert [(p["start"], p["converged_cycle"], p["winner"], p["cycles"], p["suitable"]) for p in ph] == [
         (1, 2, 2, 2, True), (4, 7, 7, 4, True), (8, None, None, None, None)]
+    assert (ph[1]["previous_winner"], ph[1]["previous_winner_trials"], ph[1]["previous_winner_successes"]) == (2, 2, 1)
+    assert (ph[2]["previous_winner"], ph[2]["previous_winner_trials"], ph[2]["previous_winner_successes"]) == (7, 2, 0)
 
 
 def test_a_fault_after_convergence_needs_the_run_to_go_on_after_it(tmp_path, capsys):
