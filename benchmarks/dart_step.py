@@ -29,7 +29,8 @@ Deviations are relative to the ``--reference`` step (1 ms). Prints JSON::
      "deviation_vs_reference": {...}}, ...}}
 
 Usage: python benchmarks/dart_step.py [--dts 1 2 3 4 5 7 10] [--epochs 50] [--repeats 3]
-       [--timing-epochs 8] [--set backend.dart.servo_gain=40 ...]
+       [--timing-epochs 8] [--set backend.dart.servo_gain=40 ...] > out.json
+       python benchmarks/dart_step.py --table out.json      # the markdown table of docs/studies.md
 """
 
 from __future__ import annotations
@@ -162,6 +163,26 @@ def decisions(sc, cs, epochs: int, seed: int = 0, with_state: bool = True) -> tu
     return stats, sim, (wall, cpu)
 
 
+def table(out: dict) -> str:
+    """The markdown table of docs/studies.md ("3-D physics step") from this script's JSON."""
+    rows = ["| step asked (ms) | step run (ms) | steps per h | conformance | stride speed (m/s) | turn rate (deg/s) "
+            "| decision stride (m), mean +- sd | walked-direction error (deg), median / p90 / max | turn rate > 90 deg (deg/s) "
+            "| largest deviation from 1 ms | max tilt (deg) | wall / sim s, median | speed-up vs 2 ms, wall | CPU / sim s, median | speed-up vs 2 ms, CPU |",
+            "|" + "---|" * 15]
+    for key, c in out["configs"].items():
+        d = c["decisions"]
+        dev = max(c["deviation_vs_reference"].values(), key=abs)
+        conf = "not run" if "conformance" not in c else "pass" if c["conformance_passes"] else "FAIL " + ", ".join(
+            n for n, v in c.get("conformance", {}).items() if v != "pass")
+        rows.append(f"| {key} | {c['dt_ms']:.2f} | {c['substeps']} | {conf} | {c['stride_speed_m_s']:.3f} "
+                    f"| {c['turn_rate_deg_s']:.1f} | {d['stride_m_mean']:.3f} +- {d['stride_m_std']:.3f} "
+                    f"| {d['direction_error_deg_median']:.1f} / {d['direction_error_deg_p90']:.1f} / {d['direction_error_deg_max']:.1f} "
+                    f"| {d['turn_rate_deg_s_median_over_90deg']:.1f} | {100 * dev:+.1f} % | {d['tilt_deg_max']:.1f} "
+                    f"| {c['wall_per_sim_s_median']:.3f} | {c['speedup_vs_baseline']:.2f} "
+                    f"| {c['cpu_per_sim_s_median']:.3f} | {c['cpu_speedup_vs_baseline']:.2f} |")
+    return "\n".join(rows) + "\n"
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dts", type=float, nargs="+", default=[1.0, 2.0, 3.0, 4.0, 5.0, 7.0, 10.0], help="physics steps (ms)")
@@ -173,7 +194,12 @@ def main(argv=None) -> dict:
     ap.add_argument("--set", dest="sets", action="append", default=[], help="extra scenario override for every dt")
     ap.add_argument("--no-conformance", action="store_true")
     ap.add_argument("--timing-only", action="store_true", help="only the wall-time repeats (no suite, no behaviour)")
+    ap.add_argument("--table", metavar="JSON", help="print the markdown table of a saved run's JSON and exit")
     args = ap.parse_args(argv)
+    if args.table:
+        with open(args.table, encoding="utf-8") as fh:
+            print(table(json.load(fh)), end="")
+        return {}
     dts = sorted(set(args.dts) | {args.reference, args.baseline})
     out = {"machine": f"{platform.node()} {platform.processor() or platform.machine()}",
            "sets": args.sets, "configs": {}}
