@@ -75,8 +75,8 @@ def test_restart_forgets_every_trial(cls):
 
 @pytest.mark.parametrize("after_change", ["continue", "restart"])
 def test_memory_scenario_change_reaches_the_learner(after_change):
-    sc = load("scenarios/memory_sink.toml", [f"protocol.after_change={after_change!r}".replace("'", '"'),
-                                               "protocol.epochs=1"])
+    sc = load("scenarios/memory_sink.toml", [f'protocol.after_change="{after_change}"', "protocol.epochs=1",
+                                               "sensors[0].faults[0].after_convergence_cycles=2"])
     exp = Experiment(sc, seed=1)
     events = []
     for cycle in (1, 2, 3):
