@@ -127,7 +127,6 @@ class Senses:
         self.detectors = detectors
         self.chemicals = tuple(d.chemical for d in detectors)
         self.scales = np.array([d.field.scale for d in detectors])
-
         self._first_converged: int | None = None
         self._left_since_change = False
         self._cycle = 0
