@@ -64,6 +64,7 @@ class CycleResult:
     output_weights: np.ndarray = field(repr=False, default=None)
     alpha: tuple = ()           # the instantiation's vector
     probabilities: np.ndarray = field(repr=False, default=None)   # p after the update
+    sensor_change: list | None = None   # convergence-relative faults that began/ended this cycle
 
 
 class Experiment:
@@ -170,6 +171,10 @@ class Experiment:
         """
         wall0 = time.perf_counter()
         sim0 = self.cosim.time
+        # memory studies: convergence-relative sensor faults; protocol.after_change
+        if self.senses.begin_cycle(cycle, self.learner.converged) and self.scenario.protocol.after_change == "restart":
+            self.learner.restart()          # forget: learning starts again from uniform p
+            self.mode = "learning"
         mode = self.mode
         k = int(np.argmax(self.learner.p)) if mode == "converged" else self.learner.select()
         start = self.draw_start()
@@ -188,12 +193,15 @@ class Experiment:
                 self.mode = "converged"
             else:
                 self.stopped = True
+        if self.senses.settled(self.learner.converged):    # every scheduled change re-learnt
+            self.stopped = True
         mm = self.behavior
         res = CycleResult(cycle, k, success, float(dist.min()), float(dist[-1]), start,
                           poses[::_TRACE_EVERY, :2].copy(), float(times[-1]),
                           self.cosim.time - sim0, time.perf_counter() - wall0, mode, int(accepted),
                           _copy(getattr(mm, "input_weights", None)), _copy(getattr(mm, "output_weights", None)),
-                          tuple(int(a) for a in self.rewards.instantiations[k]), self.learner.p.copy())
+                          tuple(int(a) for a in self.rewards.instantiations[k]), self.learner.p.copy(),
+                          self.senses.changes.get(cycle))
         self.results.append(res)
         return res
 
@@ -201,7 +209,8 @@ class Experiment:
     def components(self) -> dict:
         """Every component whose state may carry from one cycle to the next, by name."""
         out = {"learner": self.learner, "behavior": self.behavior, "critic": self.critic,
-               "cpg": self.cosim.cpg, "cosimulation": self.cosim, "backend": self.cosim.backend}
+               "cpg": self.cosim.cpg, "cosimulation": self.cosim, "backend": self.cosim.backend,
+               "senses": self.senses}
         for d in self.senses.detectors:
             out[f"detector:{d.chemical}"] = d
         return out

@@ -180,7 +180,8 @@ def table(params: Iterable[Param]):
     The parameters are the one declaration of a scenario table: the dataclass's fields,
     the validation (:func:`validate_table`), the TOML writing (:func:`table_values`) and
     the reference in docs/scenarios.md all come from them. Fields the class annotates
-    itself (e.g. a plugin's ``params``) follow the declared ones.
+    itself (e.g. a plugin's ``params``) follow the declared ones; without such fields the
+    trailing optional keys have their declared defaults.
     """
     params = tuple(params)
 
@@ -188,6 +189,11 @@ def table(params: Iterable[Param]):
         own = dict(cls.__dict__.get("__annotations__", {}))
         cls.__annotations__ = {**{p.name: _annotation(p) for p in params}, **own}
         cls.PARAMS = params
+        if not own:             # trailing optional keys keep their declared defaults
+            for p in reversed(params):
+                if p.required:
+                    break
+                setattr(cls, p.name, p.default)
         return dataclass(frozen=True)(cls)
 
     return make

@@ -141,7 +141,7 @@ def event_record(run_id: str, r) -> dict:
         "sim_time_s": round(r.sim_time, 6),
         "wall_time_s": round(r.wall_time, 4),
         "run_id": run_id,
-    }
+    } | ({"sensor_change": list(r.sensor_change)} if getattr(r, "sensor_change", None) else {})
 
 
 def cycle_arrays(r) -> dict[str, np.ndarray]:
@@ -174,6 +174,12 @@ def merge_arrays(per_cycle: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray
         out["input_weights"] = np.stack([r["input_weights"] for r in rs])
         out["output_weights"] = np.stack([r["output_weights"] for r in rs])
     return out
+
+
+def split_paths(arrays: dict[str, np.ndarray]) -> list[np.ndarray]:
+    """The evaluation path of each cycle, (n, 2) each, from the arrays.npz layout."""
+    ends = np.cumsum(arrays["path_lengths"])
+    return np.split(arrays["paths"], ends[:-1]) if len(ends) else []
 
 
 # --------------------------------------------------------------------------- the lock

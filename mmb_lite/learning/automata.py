@@ -44,6 +44,10 @@ class LearningAutomaton(ABC):
         self.stop_probability = float(stop_probability)
         self.p = np.full(self.M, 1.0 / self.M)
 
+    def restart(self) -> None:
+        """Forget every past trial: p uniform again (learning from scratch)."""
+        self.p = np.full(self.M, 1.0 / self.M)
+
     def select(self) -> int:
         """Draw an instantiation (0-based) according to p."""
         return int(self.rng.choice(self.M, p=self.p))
@@ -145,6 +149,11 @@ class Pursuit(LearningAutomaton):
         p = with_defaults(Pursuit.PARAMS, params, "Pursuit")
         super().__init__(M, rng, stop_probability)
         self.beta, self.optimism = float(p["beta"]), float(p["optimism"])
+        self.trials = np.zeros(self.M)
+        self.successes = np.zeros(self.M)
+
+    def restart(self) -> None:
+        super().restart()
         self.trials = np.zeros(self.M)
         self.successes = np.zeros(self.M)
 

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..runlog import split_paths
 from .canvas import new_figure, save_figure
 
 VIOLET = "#7b2fbe"
@@ -70,11 +71,6 @@ def probabilities(events: list[dict], summary: dict, path: Path, ncols: int = 10
     return save_figure(fig, Path(path))
 
 
-def _split_paths(arrays) -> list[np.ndarray]:
-    ends = np.cumsum(arrays["path_lengths"])
-    return np.split(arrays["paths"], ends[:-1]) if len(ends) else []
-
-
 def trajectories(scenario, arrays, path: Path) -> Path:
     """Evaluation paths over a heat map of the first input's field, by success."""
     from .. import assembly
@@ -82,7 +78,7 @@ def trajectories(scenario, arrays, path: Path) -> Path:
     fields = assembly.fields(scenario)
     name = scenario.behavior.inputs[0]
     tx, ty = scenario.world.target
-    paths = _split_paths(arrays)
+    paths = split_paths(arrays)
     pts = np.concatenate(paths + [np.array([[tx, ty]]), arrays["start"][:, :2]])
     lo, hi = pts.min(axis=0) - 0.6, pts.max(axis=0) + 0.6
     gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], 160), np.linspace(lo[1], hi[1], 160))
