@@ -8,14 +8,12 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .._atomic import save_figure
+from ..viz.canvas import new_figure, save_figure
 from .stats import wilson
 
 
 def _figure(w: float, h: float):
-    from matplotlib.figure import Figure
-
-    return Figure(figsize=(w, h), layout="constrained")
+    return new_figure(figsize=(w, h), layout="constrained")
 
 
 def _short(g) -> str:
