@@ -122,3 +122,27 @@ def test_a_fault_after_convergence_needs_the_run_to_go_on_after_it(tmp_path, cap
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1
     assert "memory_sink.toml" in err[0] and "protocol.continue_after_convergence" in err[0]
+
+
+def test_a_resumed_run_carries_the_change_schedule():
+    """Checkpoint the senses between two cycles, restore into fresh ones: the same readings
+    and changes from there on (what `run --resume` relies on)."""
+    from mmb_lite import checkpoint
+
+    def fault():
+        return Fault("bias", 1, 0.0, 1.0, after_convergence_cycles=2, end_after_reconvergence_cycles=1)
+
+    before = [False, False, False, True, True, True, False, False, False, True, True, True, True]
+    a = _senses(fault())
+    for c, conv in enumerate(before[:6], start=1):          # the fault began in cycle 6
+        a.begin_cycle(c, conv)
+        a.read(0.0, 0.0, cycle=c)
+    saved = {"senses": checkpoint.capture(a), "detector": checkpoint.capture(a.detectors[0])}
+    b = _senses(fault())
+    checkpoint.restore(b, checkpoint.loads(checkpoint.dumps(saved))["senses"])
+    checkpoint.restore(b.detectors[0], checkpoint.loads(checkpoint.dumps(saved))["detector"])
+    for c, conv in enumerate(before[6:], start=7):
+        assert a.begin_cycle(c, conv) == b.begin_cycle(c, conv)
+        assert a.read(0.0, 0.0, cycle=c)[0] == b.read(0.0, 0.0, cycle=c)[0]
+        assert a.settled(conv) == b.settled(conv)
+    assert a.changes == b.changes == {6: ["I1 begin"], 11: ["I1 end"]}
