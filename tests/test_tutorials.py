@@ -101,6 +101,7 @@ def test_lesson04_heading_error_to_each_bearing_ends_small_and_amplitude_stays_h
         assert np.median(err[:20]) > np.median(err[-50:]), bearing
     for bearing, b in res["bearings"].items():
         assert b["final_amplitude"] > 0.3, bearing             # "still far from a = 0.01"
+        assert 10 <= b["final_abs_error_deg"] <= 30, bearing   # "stays some 10-30 deg off"
         assert b["reached"] >= res["seeds"] // 2, bearing
 
 

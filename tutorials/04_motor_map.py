@@ -1,4 +1,4 @@
-"""Lesson 4 — a Motor Map learns a toy pursuit task (no physics).
+"""Lesson 4 — a Motor Map learns the kinematic pursuit task (no physics).
 
 The idea. A Motor Map is a Kohonen network whose neurons also carry an output. For an
 input x the nearest neuron wins; it acts with its output plus exploration noise; if the
@@ -37,8 +37,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from mmb_lite import training  # noqa: E402
 from mmb_lite.control.motor_map import MotorMap  # noqa: E402
-from mmb_lite.toy import PursuitTask, evaluate  # noqa: E402
+from mmb_lite.world.kinematic import KinematicPursuit, inverse_intensity_reward  # noqa: E402
 
 BEARINGS = (0, 90, 180, 270)
 
@@ -49,29 +50,23 @@ def wrap_deg(a):
 
 
 # %% [markdown]
-# The paper's training loop, written out so that we can log what the map does after
-# every decision: back at the start before each epoch, four decisions, learn from the
-# reward increase of each.
+# The paper's training loop is ``mmb_lite.training.train`` — the same function that trains
+# the Motor Map on the robot: back at the start before each epoch, four decisions, learn
+# from the reward increase of each. Its ``observe`` hook lets us log what the map does
+# after every decision without writing the loop again.
 
 # %%
 def train_logged(mm, task, start, epochs=100, decisions=4):
     """Train ``mm`` on ``task``; log (greedy heading at the start, its neuron's amplitude)."""
-    task.reset(start)
-    x0 = task.inputs()
-    mm.reset(first_input=x0)
+    task.place(start)
+    x0 = task.inputs(task.sense())
     log = []
-    for _ in range(epochs):
-        task.reset(start)
-        r = -1.0 / max(task.intensity(), 1e-3) ** 2
-        for _ in range(decisions):
-            x = task.inputs()
-            y, c = mm.act(x)
-            task.step(y)
-            r_new = -1.0 / max(task.intensity(), 1e-3) ** 2
-            mm.learn(x, c, y, r_new - r)
-            r = r_new
-            w = mm.winner(x0)
-            log.append((mm.output_weights[w], mm.amplitudes[w]))
+
+    def observe(x, c, y, delta_reward, accepted):
+        w = mm.winner(x0)
+        log.append((mm.output_weights[w], mm.amplitudes[w]))
+
+    training.train(mm, task, start, inverse_intensity_reward, epochs, decisions, observe=observe)
     return np.array(log)
 
 
@@ -82,7 +77,7 @@ def run_bearing(bearing, seeds, epochs):
     target = (2.5 * math.cos(b), 2.5 * math.sin(b))
     errors, amps, runs = [], [], []
     for seed in range(seeds):
-        task = PursuitTask(target=target, rng=np.random.default_rng(100 * bearing + seed))
+        task = KinematicPursuit(target=target, rng=np.random.default_rng(100 * bearing + seed))
         mm = MotorMap(n_inputs=1, rng=np.random.default_rng(seed))
         log = train_logged(mm, task, (0.0, 0.0), epochs=epochs)
         errors.append(wrap_deg(np.degrees(log[:, 0]) - bearing))
@@ -109,17 +104,13 @@ def main(argv=None) -> dict:
         result["errors"][bearing] = med
         line, = a1.plot(med, lw=1.0, label=f"target at {bearing} deg")
         a2.plot(np.median(amps, axis=0), color=line.get_color(), lw=1.0)
-        mm, task = runs[0]
-        task.reset((0.0, 0.0))
-        path = [task.position.copy()]
-        for _ in range(12):
-            y, _ = mm.act(task.inputs(), explore=False)
-            task.step(y)
-            path.append(task.position.copy())
-        path = np.array(path)
+        closest = []
+        for mm, task in runs:                   # the greedy run after training: 12 strides
+            training.evaluate(mm, task, (0.0, 0.0), max_decisions=12)
+            closest.append(task.distances().min())
+        path = np.array(runs[0][1].path)
         a3.plot(path[:, 0], path[:, 1], "-o", ms=2, color=line.get_color())
         a3.plot(*target, "*", ms=12, color=line.get_color())
-        closest = [evaluate(m, t, (0.0, 0.0)).min() for m, t in runs]
         final_err = float(np.median(np.abs(errors[:, -1])))
         final_amp = float(np.median(amps[:, -1]))
         result["bearings"][bearing] = {"final_abs_error_deg": final_err, "final_amplitude": final_amp,

@@ -319,13 +319,14 @@ def checks_ex4(m):
 
     def reaches():
         from mmb_lite.control.motor_map import MotorMap
+        from mmb_lite.world.kinematic import inverse_intensity_reward
 
         class StudentMap(MotorMap):
             def learn(self, x, c, y, delta_reward):
                 return bool(m.learn(self, np.asarray(x, dtype=float), c, y, delta_reward))
 
         _train_and_reach(lambda s: StudentMap(1, np.random.default_rng(s)),
-                         lambda task: -1.0 / max(task.intensity(), 1e-3) ** 2, lambda task: task.intensity())
+                         inverse_intensity_reward, lambda task: task.intensity())
 
     return [("winner's input weight w_c <- w_c + eta (x - w_c); others unchanged",
              part("input weight", "input_weights", True, 4)),
@@ -340,44 +341,47 @@ def checks_ex4(m):
             ("the trained map reaches the target from four bearings", reaches)]
 
 
-def _train_and_reach(mm_factory, reward, field, bearings=(0, 90, 180, 270), seeds=6, need=2, need_total=0.5):
-    """Train with the paper's protocol (100 epochs x 4 decisions) on the kinematic task
-    from every bearing; the robot must reach the target in at least ``need`` of ``seeds``
-    runs per bearing and in ``need_total`` of all runs (a right reward reaches 60-90%,
-    a wrong one 0%)."""
-    from mmb_lite.toy import PursuitTask
+def _reach_counts(mm_factory, reward, field, bearings=(0, 90, 180, 270), seeds=6) -> dict:
+    """Per bearing, in how many of ``seeds`` runs the trained map reaches the target.
 
-    failures, total = [], 0
+    Each run trains with the paper's protocol (:func:`mmb_lite.training.train`, 100 epochs
+    x 4 decisions) on the kinematic task sensing ``field(task)``, with ``reward(reading)``
+    of that reading; then :func:`mmb_lite.training.evaluate` takes 12 greedy strides and
+    the run reaches the target if it came within 1 m of it.
+    """
+    from mmb_lite import training
+    from mmb_lite.world.kinematic import KinematicPursuit
+
+    class FieldPursuit(KinematicPursuit):
+        """The kinematic task sensing the exercise's field; the map's input is the reading."""
+
+        def sense(self) -> float:
+            return field(self)
+
+        def inputs(self, reading: float) -> np.ndarray:
+            return np.array([reading])
+
+    counts = {}
     for bearing in bearings:
         b = math.radians(bearing)
         target = (2.5 * math.cos(b), 2.5 * math.sin(b))
-        reached = 0
+        counts[bearing] = 0
         for seed in range(seeds):
-            task = PursuitTask(target=target, rng=np.random.default_rng(100 + seed))
+            task = FieldPursuit(target=target, rng=np.random.default_rng(100 + seed))
             mm = mm_factory(seed)
-            sense = lambda: np.array([field(task)])  # noqa: E731
-            task.reset((0, 0))
-            mm.reset(first_input=sense())
-            for _ in range(100):
-                task.reset((0, 0))
-                r = reward(task)
-                for _ in range(4):
-                    x = sense()
-                    y, c = mm.act(x)
-                    task.step(y)
-                    r_new = reward(task)
-                    mm.learn(x, c, y, r_new - r)
-                    r = r_new
-            task.reset((0, 0))
-            best = task.distance()
-            for _ in range(12):
-                y, _ = mm.act(sense(), explore=False)
-                task.step(y)
-                best = min(best, task.distance())
-            reached += best <= 1.0
-        total += reached
-        if reached < need:
-            failures.append(f"{bearing} deg: {reached}/{seeds}")
+            training.train(mm, task, (0, 0), reward=reward)
+            training.evaluate(mm, task, (0, 0), max_decisions=12)
+            counts[bearing] += bool(task.distances().min() <= 1.0)
+    return counts
+
+
+def _train_and_reach(mm_factory, reward, field, bearings=(0, 90, 180, 270), seeds=6, need=2, need_total=0.5):
+    """The robot must reach the target (:func:`_reach_counts`) in at least ``need`` of
+    ``seeds`` runs per bearing and in ``need_total`` of all runs (a right reward reaches
+    60-90%, a wrong one 0%)."""
+    counts = _reach_counts(mm_factory, reward, field, bearings, seeds)
+    failures = [f"{bearing} deg: {n}/{seeds}" for bearing, n in counts.items() if n < need]
+    total = sum(counts.values())
     if total < need_total * seeds * len(bearings):
         failures.append(f"all bearings: {total}/{seeds * len(bearings)}")
     if failures:
@@ -410,7 +414,7 @@ def checks_ex5(m):
         rs = RewardSet(list(m.UNITS), intensity_floor=1e-3)
         k = rs.index(tuple(int(a) for a in m.CHOICE))
         _train_and_reach(lambda s: MotorMap(1, np.random.default_rng(s)),
-                         lambda task: rs.reward(k, {"L": light(task)}), light)
+                         lambda reading: rs.reward(k, {"L": reading}), light)
 
     return [("UNITS and CHOICE are a valid reward set", valid),
             ("your reward leads the robot to the shaded target", reaches)]
