@@ -91,6 +91,12 @@ def test_lesson03_the_robot_reaches_every_heading_set_point(tmp_path):
     t, p = res["trace"]
     assert np.hypot(*(p[-1, :2] - p[0, :2])) > 0.1           # it walked, not only turned
     assert 0.8 < res["speed_measured"] / res["speed_geometric"] < 1.0    # "below the geometric speed"
+    stance = res["stance"]                                    # the footfall panel's data
+    frac = stance.mean(axis=0)
+    assert np.all((0.5 <= frac) & (frac <= 0.7)), frac        # "each foot in stance 50-70 %"
+    for tripod in ((0, 2, 4), (1, 3, 5)):                     # L1 L3 R2, L2 R1 R3 move together...
+        assert (stance[:, tripod] == stance[:, tripod[:1]]).all()
+    assert (stance[:, 0] != stance[:, 1]).mean() > 0.6        # ...and take turns
 
 
 def test_lesson04_heading_error_to_each_bearing_ends_small_and_amplitude_stays_high(tmp_path):

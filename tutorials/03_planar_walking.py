@@ -10,8 +10,10 @@ The Motor Map does not steer directly: its output is a *heading set-point* that 
 robot actually reaches — turn in place until the measured heading is within 3 deg, then
 one leg cycle of stride. The turn takes simulated time.
 
-What to look at. ``walk-planar.png``: snapshots and the footfall pattern;
-``walk-planar.gif``: the animation; ``setpoints.png``: the path for a sequence of heading
+What to look at. ``walk-planar.png``: snapshots and the footfall pattern — the two
+tripods (L1 L3 R2 and L2 R1 R3) take turns, each foot in stance 50-70 % of the time (the
+lesson prints it; planar has no ground, so this is the commanded stance, carried out by
+the pins); ``walk-planar.gif``: the animation; ``setpoints.png``: the path for a sequence of heading
 set-points, a dot where each set-point was reached (labelled with it).
 
 The GIF is drawn by ``mmb_lite.viz.animate.walk_gif``, which only updates the legs'
@@ -40,6 +42,7 @@ import numpy as np  # noqa: E402
 
 from mmb_lite import assembly, load  # noqa: E402
 from mmb_lite.cosim import Trace  # noqa: E402
+from mmb_lite.robot import LEGS  # noqa: E402
 from mmb_lite.viz import animate, walk  # noqa: E402
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper_exp1.toml"
@@ -62,6 +65,8 @@ def main(argv=None) -> dict:
 
     rec = walk.record_walk(sc, "planar", seconds=1.5 if args.fast else 3.0, steer=0.15)
     walk.walk_figure(rec, out / "walk-planar.png")
+    stance_pct = 100 * walk.contact_fractions(rec["stance"])
+    print("in stance (% of the walk): " + ", ".join(f"{leg} {p:.0f}" for leg, p in zip(LEGS, stance_pct)))
     t_gif = time.process_time()
     animate.walk_gif(rec, out / "walk-planar.gif")
     t_gif = time.process_time() - t_gif
@@ -99,7 +104,8 @@ def main(argv=None) -> dict:
     print(f"GIF written in {t_gif:.2f} s CPU of the lesson's {t_lesson:.2f} s CPU")
     print(f"lesson 3: figures in {out}")
     return {"out": out, "gif_s": t_gif, "lesson_s": t_lesson, "reached": reached, "trace": (t, p),
-            "speed_measured": measured, "speed_geometric": speed}
+            "speed_measured": measured, "speed_geometric": speed,
+            "stance": rec["stance"]}
 
 
 # %%

@@ -7,7 +7,9 @@ SERVO joint motors. The CPG, the locomotion mapping, the Motor Map, the reward s
 automaton and the critic are the very same objects as on the planar backend.
 
 What to look at. ``walk-dart.png`` and ``walk-dart.gif``: the stick-figure robot and its
-footfall pattern. ``run/``: a shortened learning run on the 3-D robot (10 epochs, one
+footfall pattern — here the feet's *measured* contacts (a foot within 4 mm of the ground),
+which follow the commanded stance at more than 90 % of the steps of the 3 s walk but not
+all (the lesson prints both; compare the first steps from rest). ``run/``: a shortened learning run on the 3-D robot (10 epochs, one
 cycle — a full run is ``mmb-lite run scenarios/paper_exp1.toml --backend dart``).
 
 Question. The 3-D robot strides a little further per cycle than the planar one, but
@@ -26,6 +28,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 from mmb_lite import Experiment, load  # noqa: E402
+from mmb_lite.robot import LEGS  # noqa: E402
 from mmb_lite.viz import animate, figures, walk  # noqa: E402
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper_exp1.toml"
@@ -42,6 +45,12 @@ def main(argv=None) -> dict:
     sc = load(SCENARIO)
     rec = walk.record_walk(sc, "dart", seconds=2.0 if args.fast else 3.0, steer=0.1, every=2)
     print(f"wrote {walk.walk_figure(rec, out / 'walk-dart.png')}")
+    measured = 100 * walk.contact_fractions(rec["stance"])
+    commanded = 100 * walk.contact_fractions(rec["commanded"])
+    agree = 100 * (rec["stance"] == rec["commanded"]).mean()
+    print("on the ground (% of the walk), measured / commanded: "
+          + ", ".join(f"{leg} {m:.0f}/{c:.0f}" for leg, m, c in zip(LEGS, measured, commanded))
+          + f"; contact = command at {agree:.0f} % of the steps")
     print(f"wrote {animate.walk_gif(rec, out / 'walk-dart.gif')}")
     short = ["protocol.epochs=5", "protocol.max_cycles=1"] if args.fast else ["protocol.epochs=10", "protocol.max_cycles=1"]
     exp = Experiment(load(SCENARIO, overrides=short), backend="dart", seed=1)
@@ -50,7 +59,7 @@ def main(argv=None) -> dict:
         print(f"wrote {path}")
     print(f"{summary['cycles']} cycles on dart: successes {summary['successes']}, "
           f"sim {summary['sim_time_s']:.0f} s in {summary['wall_time_s']:.1f} s wall")
-    return {"out": out}
+    return {"out": out, "stance": rec["stance"], "commanded": rec["commanded"]}
 
 
 # %%

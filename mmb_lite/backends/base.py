@@ -53,6 +53,11 @@ class Backend(Protocol):
     :meth:`state` has ``pose``, ``stance`` and ``feet``; a 3-D one also ``hips``,
     ``knees``, ``height`` and ``torso_rotation``."""
 
+    CONTACTS: ClassVar[str]
+    """What :meth:`state`'s ``stance`` is: ``"measured"`` (each foot's contact with the
+    ground, found by the physics) or ``"commanded"`` (the commanded stance, carried out
+    as given); what footfall plots say they show."""
+
     dt: float   #: physics step (s)
 
     def set_dt(self, dt: float) -> None:

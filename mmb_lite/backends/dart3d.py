@@ -93,6 +93,7 @@ class DartBackend:
         Param("collision_detector", str, "dart", "contact detector", choices=("dart", "bullet", "ode", "fcl")),
     )
     DIMENSIONS = 3
+    CONTACTS = "measured"    # state()['stance']: the foot within 4 mm of touching the ground
     CONFORMANCE = {"speed_fraction": 0.8, "heading_error_deg": 12.0, "turn_rate_min_deg_s": 30.0, "max_tilt_deg": 25.0}
 
     def __init__(self, robot: RobotSpec, dt_s: float = 0.002, servo_gain: float = 40.0,

@@ -49,6 +49,7 @@ class PlanarBackend:
         Param("iterations", int, 10, "pymunk solver iterations", low=1, high=1000),
     )
     DIMENSIONS = 2
+    CONTACTS = "commanded"   # a foot in commanded stance is pinned: no ground to touch
     CONFORMANCE = {"speed_fraction": 0.9, "heading_error_deg": 8.0, "turn_rate_min_deg_s": 30.0}
 
     def __init__(self, robot: RobotSpec, **params):

@@ -8,7 +8,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .._atomic import save_figure
+from ..viz.canvas import save_figure
 from .stats import wilson
 
 

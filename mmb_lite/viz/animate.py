@@ -40,7 +40,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ScenarioError
-from .figures import FAIL, GREY, OK, VIOLET, _figure, _split_paths
+from .canvas import new_figure
+from .figures import FAIL, GREY, OK, VIOLET, _split_paths
 
 
 @dataclass
@@ -87,7 +88,7 @@ def frames(run: RunData, dpi: int = 80):
     sc, events, summary = run.scenario, run.events, run.summary
     M = len(summary["instantiations"])
     ks = np.arange(1, M + 1)
-    fig = _figure(figsize=(10, 4.4), dpi=dpi, layout="constrained")
+    fig = new_figure(figsize=(10, 4.4), dpi=dpi, layout="constrained")
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     canvas = FigureCanvasAgg(fig)
@@ -249,7 +250,7 @@ def walk_gif(rec: dict, path: str | Path, fps: int = 15, max_frames: int = 30) -
     xy = np.array([f["pose"][:2] for f in frames_])
     span = max(np.ptp(xy[:, 0]), np.ptp(xy[:, 1]), 0.4) / 2 + 0.25
     mid = xy.mean(axis=0)
-    fig = _figure(figsize=(4.8, 4.2), dpi=80)
+    fig = new_figure(figsize=(4.8, 4.2), dpi=80)
     canvas = FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 1, 1, projection="3d" if three_d else None)
     ax.set(xlim=(mid[0] - span, mid[0] + span), ylim=(mid[1] - span, mid[1] + span), xlabel="x (m)", ylabel="y (m)")

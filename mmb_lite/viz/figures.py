@@ -86,7 +86,8 @@ def trajectories(scenario, arrays, path: Path) -> Path:
     pts = np.concatenate(paths + [np.array([[tx, ty]]), arrays["start"][:, :2]])
     lo, hi = pts.min(axis=0) - 0.6, pts.max(axis=0) + 0.6
     gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], 160), np.linspace(lo[1], hi[1], 160))
-    fig = new_figure(figsize=(6.5, 5.5), layout="constrained")
+    aspect = (hi[1] - lo[1]) / (hi[0] - lo[0])       # the figure fits the (equal-aspect) map
+    fig = new_figure(figsize=(6.5, float(np.clip(5.0 * aspect + 1.3, 3.2, 7.5))), layout="constrained")
     ax = fig.subplots()
     im = ax.pcolormesh(gx, gy, fields[name](gx, gy), cmap="Blues", shading="auto")
     fig.colorbar(im, ax=ax, label=f"{name} intensity")
@@ -103,8 +104,21 @@ def trajectories(scenario, arrays, path: Path) -> Path:
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.legend(fontsize=7, loc="upper left")
-    ax.set_title(f"{scenario.name}: evaluation paths of every cycle")
+    n = len(paths)
+    ax.set_title(f"{scenario.name}: evaluation paths of every cycle (n = {n} cycle{'s' if n != 1 else ''}, "
+                 f"{int(np.sum(arrays['success'][:n]))} successful)", fontsize=10)
     return save_figure(fig, Path(path))
+
+
+def arrow_limits(x, y, yaw, length, pad: float = 0.25) -> tuple[np.ndarray, np.ndarray]:
+    """Square axis limits (lo, hi) holding every point (x, y) and the tip of its arrow
+    of ``length`` at ``yaw`` (rad), with ``pad`` x ``length`` of margin all round."""
+    px = np.concatenate([x, x + length * np.cos(yaw)])
+    py = np.concatenate([y, y + length * np.sin(yaw)])
+    lo = np.array([px.min(), py.min()]) - pad * length
+    hi = np.array([px.max(), py.max()]) + pad * length
+    mid, half = (lo + hi) / 2, (hi - lo).max() / 2
+    return mid - half, mid + half
 
 
 def motor_map(scenario, arrays, path: Path, cycle: int | None = None) -> Path:
@@ -133,6 +147,10 @@ def motor_map(scenario, arrays, path: Path, cycle: int | None = None) -> Path:
     L = 0.12 * max(span, 0.05)
     y = W[:, 1] if W.shape[1] > 1 else np.zeros(len(W))
     ax1.quiver(W[:, 0], y, np.cos(V), np.sin(V), angles="xy", scale_units="xy", scale=1 / L, width=0.004)
+    ax1.update_datalim(np.array(arrow_limits(W[:, 0], y, V, L)))   # every arrow inside the axes
+    ax1.margins(0)
+    ax1.autoscale_view()
+    ax1.set_aspect("equal", adjustable="datalim")    # an arrow's angle on the page is its yaw
     fig.colorbar(sc, ax=ax1, label="output yaw (deg, world frame)")
     names = scenario.behavior.inputs
     ax1.set_xlabel(f"{names[0]} / peak")

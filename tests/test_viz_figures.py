@@ -1,0 +1,56 @@
+"""The run figures show every part of what they draw and say how much they pool."""
+
+import numpy as np
+
+from conftest import ROOT
+from mmb_lite import load
+from mmb_lite.viz import figures
+
+EXP1 = ROOT / "scenarios" / "paper_exp1.toml"
+
+
+def drawn(monkeypatch):
+    """Capture the Figure a drawing function would save."""
+    figs = []
+    monkeypatch.setattr(figures, "save_figure", lambda fig, path, **kw: figs.append(fig) or path)
+    return figs
+
+
+def synthetic_arrays(rng, cycles=3, neurons=12):
+    W = rng.uniform(0.2, 0.4, (cycles, neurons, 2))
+    V = rng.uniform(-np.pi, np.pi, (cycles, neurons))
+    # the outermost neurons point outward: their arrows are the first to be cut off
+    for c in range(cycles):
+        V[c, np.argmax(W[c, :, 0])], V[c, np.argmin(W[c, :, 0])] = 0.0, np.pi
+        V[c, np.argmax(W[c, :, 1])], V[c, np.argmin(W[c, :, 1])] = np.pi / 2, -np.pi / 2
+    lengths = np.array([40, 25, 60])[:cycles]
+    paths = np.concatenate([np.cumsum(rng.normal(0.05, 0.02, (n, 2)), axis=0) for n in lengths])
+    return {"k": np.array([2, 5, 2])[:cycles], "success": np.array([False, True, True])[:cycles],
+            "start": np.zeros((cycles, 3)), "path_lengths": lengths, "paths": paths,
+            "input_weights": W, "output_weights": V}
+
+
+def test_motor_map_shows_every_neurons_whole_arrow_at_its_true_angle(monkeypatch, tmp_path):
+    figs = drawn(monkeypatch)
+    arrays = synthetic_arrays(np.random.default_rng(3))
+    figures.motor_map(load(EXP1), arrays, tmp_path / "m.png")
+    ax = figs[0].axes[0]
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(figs[0]).draw()                # apply the aspect: the limits drawn
+    W, V = arrays["input_weights"][-1], arrays["output_weights"][-1]
+    q = next(c for c in ax.collections if hasattr(c, "U"))
+    L = 1 / q.scale
+    tips = W + L * np.c_[np.cos(V), np.sin(V)]
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    for px, py in np.concatenate([W, tips]):
+        assert x0 < px < x1 and y0 < py < y1, ((px, py), (x0, x1), (y0, y1))
+    # equal aspect: one unit is as long across as up, so an arrow's angle is its yaw
+    bbox = ax.get_window_extent()
+    assert np.isclose(bbox.width / (x1 - x0), bbox.height / (y1 - y0), rtol=0.02)
+
+
+def test_trajectories_title_says_how_many_cycles_it_pools(monkeypatch, tmp_path):
+    figs = drawn(monkeypatch)
+    figures.trajectories(load(EXP1), synthetic_arrays(np.random.default_rng(4)), tmp_path / "t.png")
+    assert "n = 3 cycles, 2 successful" in figs[0].axes[0].get_title()
