@@ -63,7 +63,9 @@ def bare_pymunk_step_us(repeats: int = 3) -> float:
     spec = importlib.util.spec_from_file_location("engine_overhead", ROOT / "benchmarks" / "engine_overhead.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    return statistics.median(mod.bare("planar", 5.0) for _ in range(repeats))
+    loop = mod.ClosedLoop("planar")             # the robot's joint commands over 5 s, replayed open-loop
+    log, dt = loop.record(5.0), loop.cosim.backend.dt
+    return statistics.median(mod.bare("planar", log, dt) for _ in range(repeats))
 
 
 def cpu_children() -> float:
