@@ -41,7 +41,7 @@ def exp1_runs():
 
 @pytest.mark.slow
 def test_exp1_converges_to_an_instantiation_that_maximises_I1(exp1_runs):
-    # 20 seeds: all converged into {2, 5, 6} (docs/reproduction.md), the slowest in 65
+    # 20 seeds: all converged into {2, 5, 6} (docs/reproduction.md), the slowest in 53
     # cycles. Another CPU's floats can change a trajectory, so one of six may stay
     # unconverged (the issue asks for 90% of seeds); every converged one must be suitable.
     winners = [s["winner"] for s, _ in exp1_runs]
