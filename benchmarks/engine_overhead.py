@@ -83,7 +83,7 @@ class ClosedLoop:
         """The joint commands the backend gives its engine over ``sim_seconds`` from START,
         one entry per communication step (not timed)."""
         backend, log = self.cosim.backend, []
-        apply, step = backend.apply, backend.step
+        apply = backend.apply
         substeps = self.cosim.substeps
 
         def recording_apply(commands):

@@ -329,7 +329,9 @@ def cmd_walk(args) -> int:
     rec = walk.record_walk(sc, backend, args.seconds, args.steer)
     print(f"wrote {walk.walk_figure(rec, out / f'walk-{backend}.png')}")
     if args.gif:
-        print(f"wrote {walk.walk_gif(rec, out / f'walk-{backend}.gif')}")
+        from .viz import animate
+
+        print(f"wrote {animate.walk_gif(rec, out / f'walk-{backend}.gif')}")
     return 0
 
 

@@ -36,7 +36,6 @@ from pathlib import Path
 import numpy as np
 
 from . import assembly, checkpoint, runlog, training
-from .cosim import Trace
 from .errors import ScenarioError, SimulationError
 from .plugins import Registry, registry
 from .rng import Streams

@@ -10,8 +10,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pathlib import Path
-
 import tomli_w
 
 from . import scenario as sc

@@ -355,11 +355,11 @@ def _build(raw: dict, source: str, reg: Registry) -> Scenario:
     if not isinstance(chem_raw, list) or not chem_raw:
         raise ScenarioError(source, "world.chemicals", "expected at least one [[world.chemicals]] table")
     chemicals = []
-    for i, table in enumerate(chem_raw):
+    for i, chem_table in enumerate(chem_raw):
         key = f"world.chemicals[{i}]"
-        if not isinstance(table, dict):
+        if not isinstance(chem_table, dict):
             raise ScenarioError(source, key, "expected a table")
-        head, own = _plugin_table(table, CHEMICAL_COMMON, "fields", source, key, reg)
+        head, own = _plugin_table(chem_table, CHEMICAL_COMMON, "fields", source, key, reg)
         if head["name"] in {c.name for c in chemicals}:
             raise ScenarioError(source, f"{key}.name", f"duplicate chemical name {head['name']!r}")
         if "/" in head["name"] or not head["name"].strip():
@@ -377,15 +377,15 @@ def _build(raw: dict, source: str, reg: Registry) -> Scenario:
     if not isinstance(sensors_raw, list):
         raise ScenarioError(source, "sensors", "expected [[sensors]] tables")
     sensors = []
-    for i, table in enumerate(sensors_raw):
+    for i, sensor_table in enumerate(sensors_raw):
         key = f"sensors[{i}]"
-        if not isinstance(table, dict):
+        if not isinstance(sensor_table, dict):
             raise ScenarioError(source, key, "expected a table")
-        head = validate_table({k: v for k, v in table.items() if k != "faults"}, SENSOR_PARAMS, source, key)
+        head = validate_table({k: v for k, v in sensor_table.items() if k != "faults"}, SENSOR_PARAMS, source, key)
         need_chemical(head["chemical"], f"{key}.chemical")
         if head["chemical"] in {s.chemical for s in sensors}:
             raise ScenarioError(source, f"{key}.chemical", f"a second detector for {head['chemical']!r}")
-        faults_raw = table.get("faults", [])
+        faults_raw = sensor_table.get("faults", [])
         if not isinstance(faults_raw, list):
             raise ScenarioError(source, f"{key}.faults", "expected a list of fault tables")
         faults = tuple(Fault(**validate_table(f, FAULT_PARAMS, source, f"{key}.faults[{j}]"))
@@ -417,13 +417,13 @@ def _build(raw: dict, source: str, reg: Registry) -> Scenario:
 
     protocol = Protocol(**validate_table(_table(raw, "protocol", source), PROTOCOL_PARAMS, source, "protocol"))
     if not protocol.continue_after_convergence and any(f.after_convergence_cycles >= 0 for s in sensors for f in s.faults):
-        raise ScenarioError(source, "protocol.continue_after_convergence",     # issue 14
+        raise ScenarioError(source, "protocol.continue_after_convergence",
                             "must be true when a fault is placed after convergence (faults[].after_convergence_cycles)")
 
     backends = {}
-    for name, table in _table(raw, "backend", source).items():
+    for name, backend_table in _table(raw, "backend", source).items():
         params = reg.params("backends", name, source, f"backend.{name}")
-        backends[name] = MappingProxyType(validate_table(table, params, source, f"backend.{name}"))
+        backends[name] = MappingProxyType(validate_table(backend_table, params, source, f"backend.{name}"))
 
     return Scenario(meta, world, tuple(sensors), robot, cpg, locomotion, behavior, reward, learner,
                     critic, protocol, MappingProxyType(backends), source)

@@ -48,15 +48,11 @@ CONCEPTS = {
 
 
 def machine() -> dict:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(), "system": platform.system()}
+    """The machine's facts (those every timing in mmb-lite records)."""
+    from mmb_lite.study.sweep import machine as facts
+
+    m = facts()
+    return {"cpu": m["cpu"], "cores": m["cpus"], "python": m["python"], "system": platform.system()}
 
 
 def bare_pymunk_step_us(repeats: int = 3) -> float:

@@ -19,6 +19,7 @@ the run with that advice if it does not.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import socket
 import threading
@@ -57,10 +58,8 @@ def run_cell(task: dict) -> dict:
     except Exception as exc:            # noqa: BLE001 -- a failed run is recorded, the study goes on
         outcome["status"] = "failed"
         outcome["error"] = f"{type(exc).__name__}: {exc}".splitlines()[0]
-        try:
+        with contextlib.suppress(OSError):     # an unwritable --out: the table still records it
             write_error(out, traceback.format_exc())
-        except OSError:
-            pass
     outcome["cell_wall_s"] = time.perf_counter() - t0
     return outcome
 

@@ -317,7 +317,7 @@ def _provenance(meta: dict, results: list[dict], d: Path, out: Path) -> str:
            + (f" ({mach.get('cpus')} cores, {mach.get('cpu')}; load average {mach.get('load_average')} at the start)"
               if mach else "") + ".",
            "Seeds are consecutive from the first, never chosen by outcome. Each run directory under "
-           f"`runs/` equals the `mmb-lite run` listed for it in `study.json`.\n"]
+           "`runs/` equals the `mmb-lite run` listed for it in `study.json`.\n"]
     last = meta.get("last_sweep")
     if last:
         txt.insert(2, f"The last sweep took {last['wall_s']:.0f} s of wall time ({last['ran']} runs made, "

@@ -234,9 +234,9 @@ def _mp4(images: list[np.ndarray], fps: float) -> bytes:
 def walk_gif(rec: dict, path: str | Path, fps: int = 15, max_frames: int = 30) -> Path:
     """A GIF of a planar walk recorded by :func:`mmb_lite.viz.walk.record_walk`.
 
-    The same picture as ``walk.walk_gif`` (torso, legs red in stance, blue in swing; a 3-D
-    stick figure for the dart backend) but drawn by updating line data on a blitted
-    background, with a fixed view: a few milliseconds a frame instead of a full redraw.
+    The robot as :func:`mmb_lite.viz.walk.walk_figure` draws it (torso, legs red in stance,
+    blue in swing; a 3-D stick figure for the dart backend), drawn by updating line data on
+    a blitted background with a fixed view: a few milliseconds a frame, not a full redraw.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from PIL import Image

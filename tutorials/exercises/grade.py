@@ -132,16 +132,10 @@ def checks_ex1(m):
 
 # ------------------------------------------------------------------ ex2: L_R-P
 def _ref_lrp(p, k, success, beta, gamma):
-    M = len(p)
-    others = np.arange(M) != k
-    new = np.empty(M)
-    if success:
-        new[k] = p[k] + beta * (1 - p[k])
-        new[others] = (1 - beta) * p[others]
-    else:
-        new[k] = (1 - gamma) * p[k]
-        new[others] = gamma / (M - 1) + (1 - gamma) * p[others]
-    return new
+    """The reference: mmb-lite's own eqs. (2)-(3) (the grader may import what a student may not)."""
+    from mmb_lite.learning.automata import lrp_update
+
+    return lrp_update(p, k, success, beta, gamma)
 
 
 def checks_ex2(m):
