@@ -131,3 +131,20 @@ def test_ties_are_broken_at_random_so_every_neuron_can_win():
     mm.reset(first_input=np.array([0.2, 1.0]))
     mm.amplitudes[7] = 0.5
     assert {mm.winner(np.array([0.2, 1.0])) for _ in range(50)} == {7}
+
+
+@pytest.mark.parametrize("reset_each_cycle", [True, False])
+def test_reset_each_cycle_decides_whether_a_second_learning_example_starts_fresh(reset_each_cycle):
+    """The protocol calls reset at every learning cycle: by default the map starts over; with
+    ``reset_each_cycle = false`` the weights and amplitudes of the first cycle carry over."""
+    mm = MotorMap(n_inputs=2, rng=np.random.default_rng(3), reset_each_cycle=reset_each_cycle)
+    mm.reset(first_input=np.array([0.2, 1.0]))
+    for _ in range(50):
+        y, c = mm.act(np.array([0.2, 1.0]))
+        mm.learn(np.array([0.2, 1.0]), c, y, math.cos(y - 1.0))
+    learnt = (mm.output_weights.copy(), mm.amplitudes.copy())
+    assert learnt[1].min() < 1.0                       # something was learnt
+    mm.reset(first_input=np.array([0.7, 1.0]))
+    kept = np.array_equal(mm.output_weights, learnt[0]) and np.array_equal(mm.amplitudes, learnt[1])
+    assert kept is (not reset_each_cycle)
+    assert np.allclose(mm.input_weights[:, 0], 0.7) is reset_each_cycle

@@ -74,11 +74,13 @@ class MotorMap:
         Param("output_init", str, "random", "output weights at reset", choices=("random", "zero")),
         Param("tie_break", str, "most_trained", "winner among equally near neurons: the most trained (smallest amplitude), or random",
               choices=("random", "most_trained")),
+        Param("reset_each_cycle", bool, True, "fresh weights at every learning cycle (false: the map keeps what it learnt "
+              "under earlier instantiations, and the residual plasticity a is reached)"),
     )
 
-    #: what a checkpoint saves (mmb_lite.checkpoint); the protocol resets the map every
-    #: cycle, a behaviour that keeps learning across cycles would need all of it
-    STATE = ("input_weights", "output_weights", "amplitudes", "reward_averages", "accepted")
+    #: what a checkpoint saves (mmb_lite.checkpoint); with ``reset_each_cycle = false`` the
+    #: map carries all of it from one learning cycle to the next
+    STATE = ("input_weights", "output_weights", "amplitudes", "reward_averages", "accepted", "trained")
 
     def __init__(self, n_inputs: int, rng: np.random.Generator, **params):
         p = with_defaults(self.PARAMS, params, "MotorMap")
@@ -95,10 +97,18 @@ class MotorMap:
         self.input_init = p["input_init"]
         self.output_init = p["output_init"]
         self.tie_break = p["tie_break"]
+        self.reset_each_cycle = bool(p["reset_each_cycle"])
+        self.trained = False
         self.reset(np.zeros(self.n_inputs))
 
     def reset(self, first_input: np.ndarray) -> None:
-        """Fresh weights for a new learning example starting at ``first_input``."""
+        """Fresh weights for a new learning example starting at ``first_input``.
+
+        With ``reset_each_cycle = false`` only the first learning example gets fresh
+        weights: later calls keep the map as it is.
+        """
+        if self.trained and not self.reset_each_cycle:
+            return
         n, d = self.neurons, self.n_inputs
         if self.input_init == "first_input":
             self.input_weights = np.tile(np.asarray(first_input, dtype=float), (n, 1))
@@ -141,6 +151,7 @@ class MotorMap:
     def learn(self, x: np.ndarray, c: int, y: float, delta_reward: float) -> bool:
         """Apply the learning rule for winner ``c`` after action ``y``; True if accepted."""
         accepted = delta_reward > self.reward_averages[c]
+        self.trained = True
         if accepted and self.learning_rate > 0.0:
             h = self.neighbourhood_of(c)
             eta_h = self.learning_rate * h
