@@ -241,8 +241,8 @@ def test_the_reproduction_study_file(tmp_path):
     count = {}
     for c in cells:
         count[(c.part, c.backend)] = count.get((c.part, c.backend), 0) + 1
-    assert count == {("exp1", "planar"): 20, ("exp1", "dart"): 3, ("exp1_learning_off", "planar"): 20,
-                     ("exp2", "planar"): 20, ("exp2", "dart"): 3}
+    assert count == {("exp1", "planar"): 20, ("exp1", "dart"): 5, ("exp1_learning_off", "planar"): 20,
+                     ("exp2", "planar"): 20, ("exp2", "dart"): 5}
     planar = study.with_options(backends=["planar"], seeds=(1, 2))
     assert {(c.part, c.backend) for c in planar.cells()} == {("exp1", "planar"), ("exp1_learning_off", "planar"),
                                                              ("exp2", "planar")}
@@ -363,3 +363,35 @@ def test_the_run_directory_reader_knows_every_state(tmp_path):
     write_error(d, "Traceback ...\nSimulationError: non-finite torso pose\n")
     rec = read_run(d)
     assert rec.status == "failed" and rec.error == "SimulationError: non-finite torso pose"
+
+
+def test_the_longest_runs_start_first(tmp_path):
+    """The engine gets the cells ordered by their cost bound: more cycles and the 3-D backend
+    first, cell order among equals."""
+    seen = []
+
+    class Recording:
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            pass
+
+        def describe(self):
+            return "recording"
+
+        def run(self, tasks):
+            for t in tasks:
+                seen.append(t["id"])
+                yield {"id": t["id"], "host": "", "pid": 0, "status": "failed", "error": "not run",
+                       "run_wall_s": 0.0, "cell_wall_s": 0.0}
+
+    st = study_from_scenario(ROOT / "scenarios" / "paper_exp1.toml", seeds=(1, 2),
+                             grid=[parse_grid("protocol.max_cycles=2,5")], backends=["planar", "dart"])
+    cells = {c.id: c for c in st.cells()}
+    sweep(st, tmp_path / "s", quiet=True, engine=Recording())
+    assert sorted(seen) == sorted(cells)
+    costs = [cells[i].cost for i in seen]
+    assert costs == sorted(costs, reverse=True) and costs[0] > costs[-1]
+    assert [cells[i].backend for i in seen[:4]] == ["dart"] * 4
+    assert [i for i in seen if cells[i].cost == costs[0]] == [i for i in cells if cells[i].cost == costs[0]]

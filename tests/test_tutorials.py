@@ -139,7 +139,7 @@ def test_lesson07_fault_recovery_converges_before_and_after_in_4_of_5_seeds(tmp_
 
 def test_lesson07_fast_smoke_marks_the_fault(tmp_path):
     res = run_lesson("07_experiment2_and_faults", tmp_path, "--fast")
-    assert res["fault"] == 10 and len(res["events"]) == 6
+    assert res["fault"] == 8 and len(res["events"]) == 6
 
 
 EXERCISE_FILES = sorted(EXERCISES.glob("ex[0-9]_*.py"))

@@ -10,7 +10,7 @@ Part B goes beyond the paper: the automaton's probability vector is its *memory*
 ``scenarios/fault_recovery.toml`` offers two rewards, k = 1: -(1/I1)^2 and
 k = 2: -I1^2 - (1/I2)^2. While both detectors work only k = 1 leads to the target (k = 2
 is pushed down I1 and pulled up I2 at once), and the automaton converges to k = 1. With
-``continue_after_convergence`` the winner keeps being used; at cycle 10 the I1 detector
+``continue_after_convergence`` the winner keeps being used; at cycle 8 the I1 detector
 dies (reads 0). k = 1 then has no signal and fails, eq. (3) lowers its probability, and
 learning resumes from the current vector; with I1 = 0, k = 2 is just -(1/I2)^2, succeeds,
 and its probability passes 0.9. The lesson prints the cycle at which some p_k passed 0.9
@@ -75,14 +75,20 @@ def fault_cycle(scenario) -> int:
 
 def before_and_after(events, fault, stop=0.9):
     """(cycle where some p_k first passed ``stop`` before the fault, its k;
-    the same from the fault on) — None where it did not happen."""
-    def first(cycles):
+    the same from the fault on) — None where it did not happen. After the fault only a
+    new convergence counts: p must have dropped to ``stop`` or below first (a lucky
+    success of the old winner at the fault cycle is not a re-convergence)."""
+    def first(cycles, dropped):
         for e in events:
-            if e["cycle"] in cycles and max(e["probabilities"]) > stop:
+            if e["cycle"] not in cycles:
+                continue
+            if max(e["probabilities"]) <= stop:
+                dropped = True
+            elif dropped:
                 return e["cycle"], int(np.argmax(e["probabilities"])) + 1
         return None
     last = max(e["cycle"] for e in events)
-    return first(range(1, fault)), first(range(fault, last + 1))
+    return first(range(1, fault), True), first(range(fault, last + 1), False)
 
 
 def recovery_figure(events, fault, path, title):

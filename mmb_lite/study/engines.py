@@ -118,14 +118,18 @@ class LocalPool:
                     t = todo.pop()
                     inflight[pool.submit(run_cell, t)] = t
                 done, _ = wait(inflight, return_when=FIRST_COMPLETED)
-                broken = False
-                for fut in done:
-                    t = inflight.pop(fut)
-                    try:
-                        yield fut.result()
-                    except BrokenProcessPool:
-                        broken = True
+                finished = [(fut, inflight.pop(fut)) for fut in done]
+                broken = any(isinstance(fut.exception(), BrokenProcessPool) for fut, _ in finished)
+                # refill the freed workers before the driver reads and tabulates the results,
+                # so that no worker waits for the driver
+                while not broken and todo and len(inflight) < self.jobs:
+                    t = todo.pop()
+                    inflight[pool.submit(run_cell, t)] = t
+                for fut, t in finished:
+                    if isinstance(fut.exception(), BrokenProcessPool):
                         yield lost(t, "the worker process died (killed, or out of memory)")
+                    else:
+                        yield fut.result()
                 if broken:
                     for t in inflight.values():
                         yield lost(t, "the worker process died (killed, or out of memory)")

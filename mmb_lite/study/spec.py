@@ -156,10 +156,26 @@ class Cell:
         sets = "".join(f" --set {shlex.quote(o)}" for o in self.overrides)
         return f"mmb-lite run {shlex.quote(self.source)} --backend {self.backend} --seed {self.seed}{sets}"
 
+    @property
+    def cost(self) -> float:
+        """An upper bound of the run's simulated time (s), times a backend's relative cost:
+        the sweep starts the longest runs first, so that no long run is left for the end."""
+        p = self.resolved.get("protocol", {})
+        cycle_s = self.resolved.get("cpg", {}).get("cycle_s", 2.0 / 3.0)
+        turn_s = self.resolved.get("locomotion", {}).get("turn_timeout_s", 4.0)
+        per_cycle = (p.get("epochs", 100) * p.get("leg_cycles_per_epoch", 4) * (cycle_s + turn_s)
+                     + p.get("t_max_s", 25.0))
+        return p.get("max_cycles", 60) * per_cycle * BACKEND_COST.get(self.backend, 1.0)
+
     def task(self, out: str | Path) -> dict:
         """What a worker needs to run the cell (plain data; no scenario object crosses)."""
         return {"id": self.id, "source": self.source, "text": self.text, "overrides": list(self.overrides),
                 "backend": self.backend, "seed": self.seed, "out": str(out)}
+
+
+#: a rough weight of a backend's wall time per simulated second, relative to the planar
+#: backend (docs/performance.md has the measured run times); only the order it gives matters
+BACKEND_COST = {"planar": 1.0, "dart": 20.0}
 
 
 @dataclass(frozen=True)

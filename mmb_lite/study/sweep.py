@@ -93,6 +93,7 @@ def sweep(study: Study, out: str | Path, jobs: int | None = None, scheduler: str
             else:
                 todo.append(c)
         done.skipped = len(records)
+        todo.sort(key=lambda c: -c.cost)        # longest first (stable: cell order among equals)
         by_id = {c.id: c for c in todo}
         bar = tqdm(total=len(todo), disable=quiet or not todo, unit="run", desc=study.name, smoothing=0.1)
         try:
