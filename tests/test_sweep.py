@@ -104,6 +104,10 @@ def test_resume_skips_finished_runs_and_reruns_the_others(tmp_path):
     s2.write_text(s2.read_text().replace('"status": "finished"', '"status": "running"'))
     sc3 = out / "runs" / "paper_exp1-planar-3" / "scenario.toml"
     sc3.write_text(sc3.read_text().replace("t_max_s = 25.0", "t_max_s = 24.0"))
+    # a run recorded before a key existed (the key at its default) is the same run
+    sc1 = out / "runs" / "paper_exp1-planar-1" / "scenario.toml"
+    assert "reset_each_cycle = true\n" in sc1.read_text()
+    sc1.write_text(sc1.read_text().replace("reset_each_cycle = true\n", ""))
     third = sweep(study, out, jobs=2, quiet=True)
     assert (third.ran, third.skipped) == (2, 1)
     assert _without_wall(_csv(out / "results.csv")) == table
