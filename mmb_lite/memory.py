@@ -18,14 +18,22 @@ count). For each phase this module reports:
 Usage::
 
     python -m mmb_lite.memory RUN_DIR [RUN_DIR ...] [--suitable 2,5,6 1,7,8 2,5,6]
+    python -m mmb_lite.memory --study STUDY_DIR --suitable 2,5,6 1,7,8 2,5,6 [--figure PNG]
 
-prints one JSON object per run (its phases).
+The first prints one JSON object per run (its phases). The second summarises a study
+(``studies/memory.toml``) as a Markdown table, one row per part and
+``protocol.after_change``: for each change, the fraction of runs that re-converged into the
+phase's suitable set (Wilson 95 %), the median cycles to re-convergence with its bootstrap
+95 % interval, and how the old winner fared; then the median difference continue - restart
+with its interval. A run that did not re-converge before it ended counts at a lower bound
+(the cycles it had, plus one); a median that such a bound may have lowered is marked ``>=``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
 
@@ -74,13 +82,167 @@ def run_phases(run_dir: str | Path, suitable: Sequence[Sequence[int]] | None = N
             "phases": phases(events, sc.learner.stop_probability, suitable)}
 
 
+CHANGES = ("change", "undo")        #: the phases after the first: the change and its undoing
+
+
+@dataclass
+class Arm:
+    """The runs of one part and ``after_change`` value of a memory study."""
+
+    part: str
+    after_change: str
+    learner: str
+    runs: list = field(default_factory=list)        #: run_phases() of each run
+
+    def phase(self, j: int) -> list[dict]:
+        """Phase ``j`` of every run that reached it (0: the first learning, 1: after the
+        change, 2: after the undo)."""
+        return [r["phases"][j] for r in self.runs if len(r["phases"]) > j]
+
+    def cycles(self, j: int) -> tuple[list[float], list[bool]]:
+        """Cycles to re-convergence in phase ``j``, and which are lower bounds (censored)."""
+        vals, cens = [], []
+        for r in self.runs:
+            if len(r["phases"]) <= j:
+                continue
+            ph = r["phases"][j]
+            if ph["cycles"] is not None:
+                vals.append(float(ph["cycles"]))
+                cens.append(False)
+            else:
+                vals.append(float(r["seed_cycles"] - ph["start"] + 2))
+                cens.append(True)
+        return vals, cens
+
+
+def study_arms(studydir: str | Path, suitable: Sequence[Sequence[int]]) -> list[Arm]:
+    """Read every finished run of a memory study into its :class:`Arm`."""
+    from .study.tables import read_table
+
+    studydir = Path(studydir)
+    arms: dict[tuple[str, str], Arm] = {}
+    for row in read_table(studydir / "results.csv"):
+        if row["status"] != "finished":
+            continue
+        r = run_phases(studydir / row["run_dir"], suitable)
+        key = (row["part"], r["after_change"])
+        arms.setdefault(key, Arm(row["part"], r["after_change"], r["learner"])).runs.append(r)
+    return sorted(arms.values(), key=lambda a: (a.part, a.after_change != "continue"))
+
+
+def _median_text(vals: Sequence[float], cens: Sequence[bool]) -> str:
+    from .study.stats import bootstrap_median
+
+    if not vals:
+        return "—"
+    m, lo, hi = bootstrap_median(vals)
+    exact = all(v >= m for v, c in zip(vals, cens) if c) and sum(cens) < len(vals) / 2
+    return f"{'' if exact else '>= '}{m:g} [{lo:g}, {hi:g}]"
+
+
+def summary_markdown(arms: Sequence[Arm]) -> str:
+    """The study's table (see the module docstring) as Markdown."""
+    from .study.report import fmt_rate
+    from .study.stats import bootstrap_median_difference
+
+    lines = ["| automaton | after a change | runs | first phase converged | "
+             "first phase: cycles, median [95 %] | change: re-converged into the new suitable set | change: cycles, median [95 %] | "
+             "change: old winner's success after it | undo: re-converged | undo: cycles, median [95 %] | "
+             "undo: the first winner re-found |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for a in arms:
+        first = [r["phases"][0] for r in a.runs]
+        cells = [a.part, a.after_change, str(len(a.runs)), fmt_rate(sum(p.get("suitable") is True for p in first), len(first)),
+                 _median_text(*a.cycles(0))]
+        for j in (1, 2):
+            ph = a.phase(j)
+            cells.append(fmt_rate(sum(p.get("suitable") is True for p in ph), len(ph)))
+            cells.append(_median_text(*a.cycles(j)))
+            if j == 1:
+                s = sum(p.get("previous_winner_successes", 0) for p in ph)
+                n = sum(p.get("previous_winner_trials", 0) for p in ph)
+                cells.append(fmt_rate(s, n) + f" ({n} trials)" if n else "—")
+            else:
+                refound = [r for r in a.runs if len(r["phases"]) > 2 and r["phases"][2]["winner"] is not None]
+                same = sum(r["phases"][2]["winner"] == r["phases"][0]["winner"] for r in refound)
+                cells.append(fmt_rate(same, len(refound)))
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", "| automaton | median difference continue - restart, change [95 %] | the same, undo [95 %] |",
+              "|---|---|---|"]
+    for part in dict.fromkeys(a.part for a in arms):
+        by = {a.after_change: a for a in arms if a.part == part}
+        if set(by) != {"continue", "restart"}:
+            continue
+        out = [part]
+        for j in (1, 2):
+            d, lo, hi = bootstrap_median_difference(by["continue"].cycles(j)[0], by["restart"].cycles(j)[0])
+            out.append("—" if d != d else f"{d:+g} [{lo:+g}, {hi:+g}]")
+        lines.append("| " + " | ".join(out) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def figure(arms: Sequence[Arm], path: str | Path) -> Path:
+    """Cycles to re-convergence per run, after the change and after the undo, per arm;
+    open markers are runs that had not re-converged when they ended (lower bounds)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from matplotlib.lines import Line2D
+
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), layout="constrained", sharey=True)
+    colors = {"continue": "#2166ac", "restart": "#b2182b"}
+    titles = ("first learning (from uniform p)", "after the change (I1 inverted)", "after the undo (I1 repaired)")
+    for ax, j, title in zip(axes, (0, 1, 2), titles):
+        ticks = []
+        for i, a in enumerate(arms):
+            vals, cens = a.cycles(j)
+            x = i + np.linspace(-0.2, 0.2, len(vals)) if len(vals) > 1 else np.full(len(vals), float(i))
+            v, c = np.array(vals), np.array(cens, dtype=bool)
+            color = colors.get(a.after_change, "k")
+            ax.plot(x[~c], v[~c], "o", color=color, ms=4, alpha=0.8)
+            ax.plot(x[c], v[c], "o", mfc="none", color=color, ms=5)
+            if len(v):
+                ax.hlines(np.median(v), i - 0.3, i + 0.3, color="k", lw=1.5)
+            ticks.append(f"{a.part}\n{a.after_change}\nn = {len(v)}")
+        ax.set_xticks(range(len(arms)), ticks, fontsize=8)
+        ax.set_xlim(-0.6, len(arms) - 0.4)
+        ax.set_title(title, fontsize=10)
+        ax.set_ylim(bottom=0)
+        ax.grid(axis="y", lw=0.3)
+    axes[0].set_ylabel("learning cycles to (re-)convergence")
+    handles = [Line2D([], [], ls="", marker="o", color=c, label=f"after_change = {k}") for k, c in colors.items()]
+    handles += [Line2D([], [], ls="", marker="o", mfc="none", color="k", label="not re-converged by the run's end (lower bound)"),
+                Line2D([], [], color="k", lw=1.5, label="median")]
+    fig.legend(handles=handles, fontsize=8, loc="outside lower center", ncol=4)
+    fig.suptitle("memory study (scenarios/memory_sink.toml): learning cycles per run, counted from the change's own cycle",
+                 fontsize=10)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return Path(path)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m mmb_lite.memory", description=__doc__.splitlines()[0])
-    ap.add_argument("runs", nargs="+", help="run directories")
+    ap.add_argument("runs", nargs="*", help="run directories")
+    ap.add_argument("--study", default=None, help="a memory study's directory: print its Markdown summary")
+    ap.add_argument("--figure", default=None, help="with --study: also write this figure (PNG)")
     ap.add_argument("--suitable", nargs="*", default=None,
                     help="suitable set of each phase, e.g. 2,5,6 1,7,8 2,5,6")
     args = ap.parse_args(argv)
     suitable = None if args.suitable is None else [[int(k) for k in s.split(",")] for s in args.suitable]
+    if args.study:
+        if suitable is None:
+            ap.error("--study needs --suitable (one set per phase)")
+        arms = study_arms(args.study, suitable)
+        print(summary_markdown(arms), end="")
+        if args.figure:
+            print(f"\nwrote {figure(arms, args.figure)}")
+        return 0
+    if not args.runs:
+        ap.error("give run directories or --study")
     for r in args.runs:
         print(json.dumps(run_phases(r, suitable)))
     return 0

@@ -146,3 +146,32 @@ def test_a_resumed_run_carries_the_change_schedule():
         assert a.read(0.0, 0.0, cycle=c)[0] == b.read(0.0, 0.0, cycle=c)[0]
         assert a.settled(conv) == b.settled(conv)
     assert a.changes == b.changes == {6: ["I1 begin"], 11: ["I1 end"]}
+
+
+def _run(seed_cycles, *phases):
+    return {"seed_cycles": seed_cycles, "phases": [dict(p) for p in phases]}
+
+
+def test_the_study_summary_counts_censored_phases_as_lower_bounds():
+    """A phase that never re-converged counts at (cycles it had + 1) and its median is
+    marked as a bound when such runs could have lowered it; the difference table compares
+    the two after_change arms."""
+    from mmb_lite.memory import Arm, summary_markdown
+
+    first = {"start": 1, "cycles": 10, "winner": 2, "suitable": True}
+    fast = {"start": 11, "cycles": 4, "winner": 8, "suitable": True, "previous_winner": 2,
+            "previous_winner_trials": 2, "previous_winner_successes": 0}
+    undo = {"start": 15, "cycles": 6, "winner": 2, "suitable": True}
+    never = {"start": 11, "cycles": None, "winner": None, "suitable": None, "previous_winner": 2,
+             "previous_winner_trials": 3, "previous_winner_successes": 1}
+    cont = Arm("lrp", "continue", "lrp", [_run(20, first, fast, undo)] * 3)
+    rest = Arm("lrp", "restart", "lrp", [_run(30, first, never)] * 2 + [_run(30, first, fast, undo)])
+    assert cont.cycles(1) == ([4.0] * 3, [False] * 3)
+    assert rest.cycles(1) == ([21.0, 21.0, 4.0], [True, True, False])      # 30 - 11 + 2
+    md = summary_markdown([cont, rest])
+    row_c = next(line for line in md.splitlines() if line.startswith("| lrp | continue"))
+    row_r = next(line for line in md.splitlines() if line.startswith("| lrp | restart"))
+    assert "| 3/3 = 1.00" in row_c and "| 4 [4, 4] |" in row_c and "0/6 = 0.00" in row_c
+    assert "1/3 = 0.33" in row_r and ">= 21" in row_r and "2/8 = 0.25" in row_r
+    diff = next(line for line in md.splitlines() if line.startswith("| lrp | -17"))
+    assert diff.startswith("| lrp | -17 [")
