@@ -8,7 +8,8 @@ It also times the GIF writing of the lessons that write one, on the lesson's own
 output, as a share of the lesson's CPU time, and the bare pymunk step (the planar
 engine alone, ``benchmarks/engine_overhead.py``) so that a reader can scale the times
 to another machine. Prints JSON; ``--write`` rewrites the table of tutorials/README.md
-between its ``times:`` markers, naming the machine and its load average.
+between its ``times:`` markers, naming the machine and how much of its CPU other processes
+took while the lessons ran (Linux; 0 % is a quiet machine).
 
 Lessons 08 and 09 need the [dart] extra; without dartpy they are reported as skipped.
 """
@@ -70,13 +71,16 @@ def cpu_children() -> float:
 
 
 def run_lesson(path: Path, out: Path) -> dict:
-    c0, w0 = cpu_children(), time.perf_counter()
+    from mmb_lite.study.sweep import busy_cpu_seconds
+
+    c0, w0, b0 = cpu_children(), time.perf_counter(), busy_cpu_seconds()
     proc = subprocess.run([sys.executable, str(path), "--out", str(out)], capture_output=True, text=True,
                           cwd=out.parent, env=dict(os.environ, MPLBACKEND="Agg"))
-    wall, cpu = time.perf_counter() - w0, cpu_children() - c0
+    wall, cpu, b1 = time.perf_counter() - w0, cpu_children() - c0, busy_cpu_seconds()
     if proc.returncode != 0:
         raise SystemExit(f"error: {path.name} failed:\n{proc.stderr[-2000:]}")
-    return {"wall_s": round(wall, 2), "cpu_s": round(cpu, 2), "stdout": proc.stdout}
+    other = None if b0 is None or b1 is None else max(0.0, (b1 - b0) - cpu)
+    return {"wall_s": round(wall, 2), "cpu_s": round(cpu, 2), "other_cpu_s": other, "stdout": proc.stdout}
 
 
 def gif_cpu_s(name: str, out: Path, stdout: str) -> float | None:
@@ -114,8 +118,7 @@ def table(results: dict, info: dict) -> str:
     rows.append(f"| **all** | | **{sum(r['wall_s'] for r in done):.1f} s** | **{sum(r['cpu_s'] for r in done):.1f} s** | | |")
     m = info["machine"]
     note = (f"\nMeasured by `python tutorials/times.py --write` on {info['date']}: {m['cpu']}, {m['cores']} cores, "
-            f"Python {m['python']}; load average {info['load_before']:.1f} before, {info['load_after']:.1f} after "
-            f"(above the core count means the machine was shared and the times are inflated). "
+            f"Python {m['python']}; {info['quiet']}. "
             f"Bare pymunk step on this machine: {info['bare_pymunk_step_us']:.1f} µs — to estimate another "
             f"machine, scale by the ratio of its bare step (`python benchmarks/engine_overhead.py`).")
     return "\n".join(rows) + "\n" + note
@@ -131,7 +134,7 @@ def main(argv=None) -> int:
         have_dart = True
     except ImportError:
         have_dart = False
-    info = {"machine": machine(), "date": time.strftime("%Y-%m-%d"), "load_before": os.getloadavg()[0]}
+    info = {"machine": machine(), "date": time.strftime("%Y-%m-%d")}
     info["bare_pymunk_step_us"] = round(bare_pymunk_step_us(), 2)
     results = {}
     with tempfile.TemporaryDirectory(prefix="mmb-lite-times-") as tmp:
@@ -149,9 +152,16 @@ def main(argv=None) -> int:
                 r["gif_share"] = round(gif / r["cpu_s"], 3)
             results[name] = r
             print(f"{name}: {r}", file=sys.stderr, flush=True)
-    info["load_after"] = os.getloadavg()[0]
     done = [r for r in results.values() if not r.get("skipped")]
     info["total_wall_s"] = round(sum(r["wall_s"] for r in done), 2)
+    others = [r.pop("other_cpu_s") for r in done]
+    if done and None not in others:
+        share = sum(others) / (info["total_wall_s"] * info["machine"]["cores"])
+        info["other_processes_cpu_share"] = round(share, 3)
+        info["quiet"] = (f"other processes took {100 * share:.1f} % of the machine's CPU while the lessons ran"
+                         + (" (the machine was shared: the times are inflated)" if share > 0.05 else ""))
+    else:
+        info["quiet"] = "whether other processes ran is not known on this system"
     info["total_cpu_s"] = round(sum(r["cpu_s"] for r in done), 2)
     print(json.dumps({"info": info, "lessons": results}, indent=2))
     if args.write:
