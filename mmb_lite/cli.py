@@ -65,7 +65,7 @@ def _parser() -> argparse.ArgumentParser:
 
     an = sub.add_parser("animate", help="animate a run's learning: per cycle the evaluation path and the probability vector")
     an.add_argument("rundir", help="a run directory (planar or dart, finished or interrupted)")
-    an.add_argument("--out", help="output file, .gif (default RUNDIR/learning.gif) or .mp4 (needs ffmpeg)")
+    an.add_argument("--out", help="output file, .gif (default RUNDIR/learning.gif) or .mp4 (needs ffmpeg: on PATH or the [course] extra)")
     an.add_argument("--fps", type=float, default=2.0, help="frames (cycles) per second (default 2)")
 
     co = sub.add_parser("course", help="the course: write the lessons as Jupyter notebooks")

@@ -71,8 +71,22 @@ def test_a_run_without_recorded_paths_still_animates_the_automaton(rundir, tmp_p
     assert frames_of(animate.write(old)) == len(events) + 1
 
 
+def test_mp4_decodes_with_one_frame_per_cycle_plus_the_title(rundir, tmp_path):
+    """The [course] extra brings an ffmpeg (imageio-ffmpeg) when none is on PATH."""
+    import imageio_ffmpeg
+
+    out = animate.write(rundir, tmp_path / "a.mp4", fps=4)
+    frames, seconds = imageio_ffmpeg.count_frames_and_secs(str(out))
+    n = len(animate.read_run(rundir).events)
+    assert frames == frames_of(animate.write(rundir, tmp_path / "a.gif")) == n + 1
+    assert seconds == pytest.approx((n + 1) / 4, abs=0.3)
+
+
 def test_mp4_without_ffmpeg_is_one_error_line(rundir, tmp_path, capsys, monkeypatch):
+    import sys
+
     monkeypatch.setenv("PATH", str(tmp_path))
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)        # the extra not installed
     assert main(["animate", str(rundir), "--out", str(tmp_path / "a.mp4")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: --out") and "ffmpeg" in err and err.count("\n") == 1

@@ -12,7 +12,8 @@ Each frame puts side by side what the paper shows in two places:
 
 A last frame shows the final vector with the winner starred. ``write(rundir, out)``
 writes a GIF (Pillow, which matplotlib already needs) or, when ``out`` ends in ``.mp4``,
-an MP4 through ffmpeg if it is on PATH.
+an MP4 through ffmpeg: the one on PATH, else the one the ``[course]`` extra brings
+(``imageio-ffmpeg``).
 
 Usage::
 
@@ -198,8 +199,10 @@ def write(rundir: str | Path, out: str | Path | None = None, fps: float = 2.0) -
     suffix = out.suffix.lower()
     if suffix not in (".gif", ".mp4"):
         raise ScenarioError("--out", "", f"expected a file ending in .gif or .mp4, got {out.name}")
-    if suffix == ".mp4" and shutil.which("ffmpeg") is None:
-        raise ScenarioError("--out", "", "writing .mp4 needs ffmpeg on PATH (not found); write a .gif instead")
+    ffmpeg = ffmpeg_executable() if suffix == ".mp4" else None
+    if suffix == ".mp4" and ffmpeg is None:
+        raise ScenarioError("--out", "", 'writing .mp4 needs ffmpeg: on PATH, or pip install "mmb-lite[course]"; '
+                            "or write a .gif")
     run = read_run(rundir)
     if not run.events:
         raise ScenarioError(str(rundir), "events.jsonl", "the run has no complete cycle to animate")
@@ -214,17 +217,32 @@ def write(rundir: str | Path, out: str | Path | None = None, fps: float = 2.0) -
                        duration=[duration] * (len(images) - 1) + [4 * duration], optimize=False)
         atomic_write(out, buf.getvalue())
     else:
-        atomic_write(out, _mp4(list(frames(run)), fps))
+        atomic_write(out, _mp4(list(frames(run)), fps, ffmpeg))
     return out
 
 
-def _mp4(images: list[np.ndarray], fps: float) -> bytes:
+def ffmpeg_executable() -> str | None:
+    """The ffmpeg to write MP4 with: the one on PATH, else imageio-ffmpeg's, else None."""
+    found = shutil.which("ffmpeg")
+    if found is None:
+        try:
+            import imageio_ffmpeg
+        except ImportError:
+            return None
+        try:
+            found = imageio_ffmpeg.get_ffmpeg_exe()
+        except RuntimeError:
+            return None
+    return found
+
+
+def _mp4(images: list[np.ndarray], fps: float, ffmpeg: str = "ffmpeg") -> bytes:
     import tempfile
 
     h, w, _ = images[0].shape
     with tempfile.TemporaryDirectory() as tmp:
         target = Path(tmp) / "out.mp4"
-        cmd = ["ffmpeg", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{w}x{h}",
+        cmd = [ffmpeg, "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{w}x{h}",
                "-r", f"{fps}", "-i", "-", "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p",
                str(target)]
         subprocess.run(cmd, input=b"".join(f.tobytes() for f in images), check=True)
