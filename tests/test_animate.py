@@ -3,7 +3,6 @@ interrupted run and a run directory without recorded paths; .mp4 without ffmpeg 
 error line."""
 
 import json
-import os
 
 import pytest
 from PIL import Image

@@ -29,6 +29,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import statistics
 from collections import OrderedDict
 from pathlib import Path
 from typing import Any, Sequence
@@ -90,6 +91,12 @@ class Group:
 
     def cycles_to_convergence(self) -> list[int]:
         return [r["cycles"] for r in self.rows if r["status"] == "finished" and r["converged"]]
+
+    def per_cycle_sim_time(self) -> float:
+        """Median over the finished runs of simulated time per learning cycle (s)."""
+        v = [r["sim_time_s"] / r["cycles"] for r in self.rows
+             if r["status"] == "finished" and r.get("cycles") and r.get("sim_time_s") is not None]
+        return float(statistics.median(v)) if v else math.nan
 
     def median(self, column: str) -> float:
         v = sorted(r[column] for r in self.rows if r.get(column) is not None)
@@ -228,7 +235,7 @@ def write_report(studydir: str | Path, out: str | Path | None = None,
         if suit:
             head.append(f"into {_set(suit)}")
         head += ["winners", "cycles to convergence: median [95 %] (range)", "median sim time per run (s)",
-                 "median wall per run (s)"]
+                 "median sim time per cycle (s)", "median wall per run (s)"]
         lines.append("| " + " | ".join(head) + " |")
         lines.append("|" + "---|" * len(head))
         for g in pg:
@@ -243,7 +250,8 @@ def write_report(studydir: str | Path, out: str | Path | None = None,
                    fmt_rate(g.converged, g.n)]
             if suit:
                 row.append(fmt_rate(g.into(suit), g.n))
-            row += [wtxt, cyc_txt, _num(g.median("sim_time_s")), f"{g.median('wall_time_s'):.1f}"]
+            row += [wtxt, cyc_txt, _num(g.median("sim_time_s")), _num(g.per_cycle_sim_time()),
+                    f"{g.median('wall_time_s'):.1f}"]
             lines.append("| " + " | ".join(row) + " |")
         lines.append("")
         m = max(g.m for g in pg)
