@@ -9,7 +9,6 @@ crashing file is a FAIL that does not stop the others.
 import csv
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 

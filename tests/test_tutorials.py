@@ -2,7 +2,6 @@
 numbers a docstring states are checked here on the data behind the figures."""
 
 import importlib.util
-import math
 import subprocess
 import sys
 from pathlib import Path
