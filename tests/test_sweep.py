@@ -344,6 +344,16 @@ def test_a_reduced_reproduction_end_to_end(tmp_path, capsys):
     assert f"| {s}/3 = " in next(ln for ln in claims if "untrained map" in ln)
     assert (tmp_path / "reproduction-winners.png").is_file()
     assert "wrote" in capsys.readouterr().out
+    # the epoch length of the learning-off part: (cycle sim time - evaluation) / epochs, median
+    import statistics
+    import tomllib
+
+    epochs = tomllib.loads((out / off["run_dir"] / "scenario.toml").read_text())["protocol"]["epochs"]
+    per = [(float(c["sim_time_s"]) - float(c["eval_time_s"])) / epochs
+           for c in _csv(out / "cycles.csv") if c["part"] == "exp1_learning_off"]
+    part_text = text[text.index("## Part `exp1_learning_off`"):]
+    row = next(ln for ln in part_text.splitlines() if ln.startswith("| `planar`"))
+    assert f"| {statistics.median(per):.2f} |" in row
 
 
 def test_the_run_directory_reader_knows_every_state(tmp_path):

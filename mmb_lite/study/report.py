@@ -106,6 +106,28 @@ class Group:
         return float(v[mid]) if len(v) % 2 else (v[mid - 1] + v[mid]) / 2
 
 
+def _epoch_lengths(d: Path, results: list[dict]) -> dict[str, list[float]]:
+    """Per cell, the simulated time of one training epoch in each learning cycle:
+    (the cycle's simulated time - its evaluation time) / the run's ``protocol.epochs``
+    (from cycles.csv and each run directory's scenario.toml)."""
+    import tomllib
+
+    if not (d / "cycles.csv").is_file():
+        return {}
+    epochs = {}
+    for r in results:
+        try:
+            epochs[r["cell"]] = tomllib.loads((d / r["run_dir"] / "scenario.toml").read_text(encoding="utf-8"))["protocol"]["epochs"]
+        except (OSError, KeyError, TypeError, tomllib.TOMLDecodeError):
+            continue
+    out: dict[str, list[float]] = {}
+    for c in read_table(d / "cycles.csv"):
+        n = epochs.get(c["cell"])
+        if n and c.get("sim_time_s") is not None and c.get("eval_time_s") is not None:
+            out.setdefault(c["cell"], []).append((c["sim_time_s"] - c["eval_time_s"]) / n)
+    return out
+
+
 def groups(results: list[dict], parts: Sequence[str], grid_keys: Sequence[str]) -> list[Group]:
     """The runs grouped by part, backend and grid values, in the study's order."""
     order = {p: i for i, p in enumerate(parts)}
@@ -169,6 +191,7 @@ def write_report(studydir: str | Path, out: str | Path | None = None,
     grid_keys = meta.get("grid_keys") or [k for k in results[0] if k not in RUN_COLUMNS and k not in _RESULT_FIELDS
                                           and not re.match(r"(successes|trials)_k\d+$", k)]
     gs = groups(results, part_names, grid_keys)
+    epoch_s = _epoch_lengths(d, results)
 
     def suitable_of(part: str):
         if suitable is not None:
@@ -235,7 +258,7 @@ def write_report(studydir: str | Path, out: str | Path | None = None,
         if suit:
             head.append(f"into {_set(suit)}")
         head += ["winners", "cycles to convergence: median [95 %] (range)", "median sim time per run (s)",
-                 "median sim time per cycle (s)", "median wall per run (s)"]
+                 "median sim time per cycle (s)", "median sim time per epoch (s)", "median wall per run (s)"]
         lines.append("| " + " | ".join(head) + " |")
         lines.append("|" + "---|" * len(head))
         for g in pg:
@@ -250,8 +273,9 @@ def write_report(studydir: str | Path, out: str | Path | None = None,
                    fmt_rate(g.converged, g.n)]
             if suit:
                 row.append(fmt_rate(g.into(suit), g.n))
+            per_epoch = [v for r in g.rows for v in epoch_s.get(r["cell"], ())]
             row += [wtxt, cyc_txt, _num(g.median("sim_time_s")), _num(g.per_cycle_sim_time()),
-                    f"{g.median('wall_time_s'):.1f}"]
+                    f"{statistics.median(per_epoch):.2f}" if per_epoch else "–", f"{g.median('wall_time_s'):.1f}"]
             lines.append("| " + " | ".join(row) + " |")
         lines.append("")
         m = max(g.m for g in pg)
