@@ -1,7 +1,7 @@
 """The reproduction of the paper's experiments — a thin wrapper over the study commands.
 
 The reproduction is the study ``studies/reproduction.toml`` (both experiments, 20 planar
-seeds, 3 seeds on the 3-D robot, and the learning-switched-off control). This script runs::
+seeds, 5 seeds on the 3-D robot, and the learning-switched-off control). This script runs::
 
     mmb-lite sweep studies/reproduction.toml --out runs/reproduction [--backend B] [--jobs N]
     mmb-lite report runs/reproduction --out docs/reproduction.md

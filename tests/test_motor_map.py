@@ -52,7 +52,7 @@ def test_kinematic_pursuit_reaches_the_target_from_every_bearing(bearing_deg):
         reached += task.distances().min() <= 1.0
         y, _ = mm.act(np.array([math.exp(-2.5 ** 2 / 4.5)]), explore=False)
         errors.append(_angle_error(y, b))
-    assert reached >= 7                           # FINDINGS: 0.72-0.93 of evaluations
+    assert reached >= 7                           # of 10 seeds
     assert np.median(errors) < math.radians(40)   # the first heading points at the target
 
 

@@ -113,7 +113,7 @@ def test_lesson04_heading_error_to_each_bearing_ends_small_and_amplitude_stays_h
 def test_lesson05_lrp_picks_a_good_instantiation(tmp_path):
     res = run_lesson("05_learning_automaton", tmp_path, "--fast")
     won = res["L_R-P (0.5, 0.6)"]["winners"]
-    assert won[[1, 4, 5]].sum() > 0.9                          # k = 2, 5, 6: success .85 .93 .75
+    assert won[[1, 4, 5]].sum() > 0.9                          # k = 2, 5, 6: success .74 .75 .81
 
 
 def fault_run(seed, out):

@@ -7,9 +7,9 @@ trained with R = sum_j -alpha_j r_j^2 (eq. 1); a critic says success or failure;
 updated by the linear reward-penalty rule (eqs. 2-3, beta = 0.5, gamma = 0.6) until
 some p_k > 0.9.
 
-Here the critic is synthetic: instantiation k succeeds with the probability the planar
-robot showed in the prototype study (FINDINGS.md): 0, .85, .10, .15, .93, .75, 0, 0.
-That isolates the automaton: L_R-P (the paper's), L_R-I (ignore failures) and a
+Here the critic is synthetic: instantiation k succeeds with the rate the planar robot
+showed in experiment 1 (docs/reproduction.md, every evaluation of 20 seeds pooled):
+0, .74, .04, 0, .75, .81, 0, 0. That isolates the automaton: L_R-P (the paper's), L_R-I (ignore failures) and a
 pursuit automaton, each run 300 times.
 
 What to look at. ``fig2_lrp.png``: one L_R-P run in the style of the paper's Fig. 2
@@ -37,7 +37,8 @@ from mmb_lite.learning.automata import LinearRewardInaction, LinearRewardPenalty
 from mmb_lite.learning.reward import RewardSet  # noqa: E402
 from mmb_lite.viz import figures  # noqa: E402
 
-SUCCESS = np.array([0.0, 0.85, 0.10, 0.15, 0.93, 0.75, 0.0, 0.0])
+# experiment 1's pooled success rates (docs/reproduction.md): 43/58, 1/28, 48/64, 58/72
+SUCCESS = np.array([0.0, 43 / 58, 1 / 28, 0.0, 48 / 64, 58 / 72, 0.0, 0.0])
 PAPER_ORDER = [(1, 0, 0, 0), (0, 0, 1, 0), (0, 1, 0, 0), (0, 0, 0, 1),
                (0, 0, 1, 1), (0, 1, 1, 0), (1, 0, 0, 1), (1, 1, 0, 0)]
 

@@ -27,9 +27,9 @@ bounded rate (``slew_per_cycle``) so a reversal does not make the feet jump.
 The Motor Map's yaw is a heading *set-point* in the world frame that the robot actually
 reaches (:class:`HeadingSetpoint`): turn in place until the measured heading is within a
 tolerance (or a timeout passes), then take one leg cycle of stride with a proportional
-heading correction. The turn takes real simulated time. (A per-cycle heading change, or
-a set-point cut off by a turn limit at the decision boundary, made the paper's learning
-fail in a prototype study: FINDINGS.md.)
+heading correction. The turn takes real simulated time. (With ``turn_timeout_s = 0`` a
+decision is one stride that steers toward the set-point, the paper's words; what that
+changes is measured by studies/readings.toml, part ``decision_one_stride``.)
 """
 
 from __future__ import annotations

@@ -8,7 +8,8 @@ A Motor Map is a Kohonen network whose neurons also carry an output. Neuron i ha
 * a running average ``b_i`` of the reward increase it obtained.
 
 One decision and its learning step (the paper does not print the equations; this is
-the reading that reproduced its results in FINDINGS.md)::
+the classical Motor Map rule in the reading with which its claims hold over 20 seeds,
+docs/reproduction.md)::
 
     c   = argmin_i ||x - w_i||                      winner (ties: see below)
     y   = wrap(v_c + pi sigma_c xi),  xi ~ U(-1, 1)  action: output plus exploration
@@ -23,8 +24,7 @@ the reading that reproduced its results in FINDINGS.md)::
 winner-take-all ("unitary neighbourhood"), or ``exp(-(i - c)^2 / (2 width^2))`` on a
 1-D lattice. ``eta`` is the learning rate (paper: 0.5; 0 switches learning off),
 ``a`` the learning threshold (paper: 0.01) — the floor of the exploration amplitude, so
-a residual plasticity remains — and ``lambda`` the shrink rate (0.02: a fast shrink
-froze wrong headings in the prototype study).
+a residual plasticity remains — and ``lambda`` the shrink rate (0.02; other rates: studies/readings.toml).
 
 Initialisation at :meth:`reset`: all input weights at the first input of the learning
 example (so every neuron can win; random ones let untrained neurons take over), output

@@ -1,9 +1,8 @@
 """The kinematic pursuit task: a Motor Map's world without physics.
 
 A point robot takes one stride of ``stride_m`` per decision in the heading the behaviour
-commands (with stride and heading noise), in a gaussian chemical field. It is the
-prototype study of FINDINGS.md in a few lines, and lets a lesson, an exercise or a test
-check that a Motor Map learns before it is put on a robot. It is a
+commands (with stride and heading noise), in a gaussian chemical field. It lets a
+lesson, an exercise or a test check that a Motor Map learns before it is put on a robot. It is a
 :class:`~mmb_lite.training.MotorMapWorld`, so :func:`mmb_lite.training.train` and
 :func:`~mmb_lite.training.evaluate` run in it exactly as they run on the robot.
 
