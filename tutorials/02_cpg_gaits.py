@@ -5,8 +5,8 @@ The idea. One CNN cell per leg (L1 L2 L3 R1 R2 R3). Each cell is pulled toward a
 gait wants between the two legs. The network then locks into the gait: tripod ({L1, R2,
 L3} against {R1, L2, R3}), ripple, or wave (a metachronal wave: the legs of a side lift
 one after the other, back to front, the two sides half a cycle apart). Changing the
-phase template at run time switches the gait; the network re-locks within a few
-cycles. The cell's time unit is scaled so one oscillation lasts the scenario's ``cycle_s``.
+phase template at run time switches the gait; the network re-locks within ten
+cycles (tests/test_cpg.py checks it). The cell's time unit is scaled so one oscillation lasts the scenario's ``cycle_s``.
 
 How many legs swing at once follows from the swing fraction: in the coupled network
 each leg swings for a larger part of its cycle than the lone cell of lesson 1 does, so

@@ -12,8 +12,9 @@ which follow the commanded stance at more than 90 % of the steps of the 3 s walk
 all (the lesson prints both; compare the first steps from rest). ``run/``: a shortened learning run on the 3-D robot (10 epochs, one
 cycle — a full run is ``mmb-lite run scenarios/paper_exp1.toml --backend dart``).
 
-Question. The 3-D robot strides a little further per cycle than the planar one, but
-turns faster. Which modelling choices of the planar backend explain each difference?
+Question. The 3-D robot and the planar one do not stride or turn at the same rate
+(lesson 09 walks both side by side). Which modelling choices of the planar backend could
+explain the differences?
 
 Run: python tutorials/08_dart_backend.py --out DIR   (needs pip install "mmb-lite[dart]")
 """

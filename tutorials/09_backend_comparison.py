@@ -8,8 +8,8 @@ turning rate, body sway.
 What to look at. ``compare.png``: both paths (dots = decisions) and their divergence and
 heading difference over time; ``compare.json``: the numbers.
 
-Question. The divergence grows, but the *shape* of the paths stays alike. For the
-learning problem of the paper — is the planar robot a good enough model of the 3-D one?
+Question. How fast does the divergence grow, and do the paths keep the same *shape*? For
+the learning problem of the paper — is the planar robot a good enough model of the 3-D one?
 Which number in compare.json would you check before trusting a planar result?
 
 Run: python tutorials/09_backend_comparison.py --out DIR   (needs pip install "mmb-lite[dart]")
