@@ -25,7 +25,7 @@ The first prints one JSON object per run (its phases). The second summarises a s
 ``protocol.after_change``: for each change, the fraction of runs that re-converged into the
 phase's suitable set (Wilson 95 %), the median cycles to re-convergence with its bootstrap
 95 % interval, and how the old winner fared; then the median difference continue - restart
-with its interval. A run that did not re-converge before it ended counts at a lower bound
+with its interval, unpaired and paired by seed. A run that did not re-converge before it ended counts at a lower bound
 (the cycles it had, plus one); a median that such a bound may have lowered is marked ``>=``.
 """
 
@@ -125,9 +125,18 @@ def study_arms(studydir: str | Path, suitable: Sequence[Sequence[int]]) -> list[
         if row["status"] != "finished":
             continue
         r = run_phases(studydir / row["run_dir"], suitable)
+        r["seed"] = row["seed"]
         key = (row["part"], r["after_change"])
         arms.setdefault(key, Arm(row["part"], r["after_change"], r["learner"])).runs.append(r)
     return sorted(arms.values(), key=lambda a: (a.part, a.after_change != "continue"))
+
+
+def paired_differences(a: Arm, b: Arm, j: int) -> list[float]:
+    """Per seed in both arms that reached phase ``j``: cycles in ``a`` minus cycles in ``b``
+    (the two arms share a seed's first phase, so the seed pairs them)."""
+    ca = {r["seed"]: v for r, v in zip([r for r in a.runs if len(r["phases"]) > j], a.cycles(j)[0])}
+    cb = {r["seed"]: v for r, v in zip([r for r in b.runs if len(r["phases"]) > j], b.cycles(j)[0])}
+    return [ca[s] - cb[s] for s in sorted(set(ca) & set(cb), key=str)]
 
 
 def _median_text(vals: Sequence[float], cens: Sequence[bool]) -> str:
@@ -143,7 +152,7 @@ def _median_text(vals: Sequence[float], cens: Sequence[bool]) -> str:
 def summary_markdown(arms: Sequence[Arm]) -> str:
     """The study's table (see the module docstring) as Markdown."""
     from .study.report import fmt_rate
-    from .study.stats import bootstrap_median_difference
+    from .study.stats import bootstrap_median, bootstrap_median_difference
 
     lines = ["| automaton | after a change | runs | first phase converged | "
              "first phase: cycles, median [95 %] | change: re-converged into the new suitable set | change: cycles, median [95 %] | "
@@ -167,8 +176,9 @@ def summary_markdown(arms: Sequence[Arm]) -> str:
                 same = sum(r["phases"][2]["winner"] == r["phases"][0]["winner"] for r in refound)
                 cells.append(fmt_rate(same, len(refound)))
         lines.append("| " + " | ".join(cells) + " |")
-    lines += ["", "| automaton | median difference continue - restart, change [95 %] | the same, undo [95 %] |",
-              "|---|---|---|"]
+    lines += ["", "| automaton | median difference continue - restart, change [95 %] | the same, undo [95 %] | "
+              "paired by seed: median of the differences, change [95 %] | the same, undo [95 %] |",
+              "|---|---|---|---|---|"]
     for part in dict.fromkeys(a.part for a in arms):
         by = {a.after_change: a for a in arms if a.part == part}
         if set(by) != {"continue", "restart"}:
@@ -176,6 +186,9 @@ def summary_markdown(arms: Sequence[Arm]) -> str:
         out = [part]
         for j in (1, 2):
             d, lo, hi = bootstrap_median_difference(by["continue"].cycles(j)[0], by["restart"].cycles(j)[0])
+            out.append("—" if d != d else f"{d:+g} [{lo:+g}, {hi:+g}]")
+        for j in (1, 2):
+            d, lo, hi = bootstrap_median(paired_differences(by["continue"], by["restart"], j))
             out.append("—" if d != d else f"{d:+g} [{lo:+g}, {hi:+g}]")
         lines.append("| " + " | ".join(out) + " |")
     return "\n".join(lines) + "\n"

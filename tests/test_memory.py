@@ -148,8 +148,8 @@ def test_a_resumed_run_carries_the_change_schedule():
     assert a.changes == b.changes == {6: ["I1 begin"], 11: ["I1 end"]}
 
 
-def _run(seed_cycles, *phases):
-    return {"seed_cycles": seed_cycles, "phases": [dict(p) for p in phases]}
+def _run(seed, seed_cycles, *phases):
+    return {"seed": seed, "seed_cycles": seed_cycles, "phases": [dict(p) for p in phases]}
 
 
 def test_the_study_summary_counts_censored_phases_as_lower_bounds():
@@ -164,8 +164,8 @@ def test_the_study_summary_counts_censored_phases_as_lower_bounds():
     undo = {"start": 15, "cycles": 6, "winner": 2, "suitable": True}
     never = {"start": 11, "cycles": None, "winner": None, "suitable": None, "previous_winner": 2,
              "previous_winner_trials": 3, "previous_winner_successes": 1}
-    cont = Arm("lrp", "continue", "lrp", [_run(20, first, fast, undo)] * 3)
-    rest = Arm("lrp", "restart", "lrp", [_run(30, first, never)] * 2 + [_run(30, first, fast, undo)])
+    cont = Arm("lrp", "continue", "lrp", [_run(s, 20, first, fast, undo) for s in (1, 2, 3)])
+    rest = Arm("lrp", "restart", "lrp", [_run(1, 30, first, never), _run(2, 30, first, never), _run(3, 30, first, fast, undo)])
     assert cont.cycles(1) == ([4.0] * 3, [False] * 3)
     assert rest.cycles(1) == ([21.0, 21.0, 4.0], [True, True, False])      # 30 - 11 + 2
     md = summary_markdown([cont, rest])
@@ -175,3 +175,7 @@ def test_the_study_summary_counts_censored_phases_as_lower_bounds():
     assert "1/3 = 0.33" in row_r and ">= 21" in row_r and "2/8 = 0.25" in row_r
     diff = next(line for line in md.splitlines() if line.startswith("| lrp | -17"))
     assert diff.startswith("| lrp | -17 [")
+    from mmb_lite.memory import paired_differences
+
+    assert paired_differences(cont, rest, 1) == [4 - 21, 4 - 21, 0]             # seeds 1, 2, 3
+    assert diff.split(" | ")[3].startswith("-17 [")                           # their median
