@@ -377,6 +377,8 @@ def _add_study_parsers(sub) -> None:
                         "or 'local' (needs the [cluster] extra)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.add_argument("--dry-run", action="store_true", help="validate every cell and list them; run nothing")
+    s.add_argument("--tables-only", action="store_true",
+                   help="rewrite study.json and the tables from the run directories already there; run nothing")
 
     r = sub.add_parser("report", help="write a study's report.md and figures from its tables",
                        description="Summarise STUDYDIR/results.csv and STUDYDIR/cycles.csv: converged fractions, "
@@ -419,7 +421,11 @@ def cmd_sweep(args) -> int:
         print(f"{len(cells)} runs of the study {study.name}; nothing run")
         return 0
     done = sweep(study, args.out, jobs=args.jobs, scheduler=args.scheduler, quiet=args.quiet,
-                 argv=_sweep_command(args))
+                 argv=_sweep_command(args), run=not args.tables_only)
+    if args.tables_only:
+        print(f"{done.skipped} of {done.cells} runs finished in {done.out}; nothing run")
+        print(f"tables: {done.results} {done.cycles}")
+        return 0
     finished = done.cells - len(done.failed)
     print(f"{done.cells} runs on {done.engine}: {finished} finished ({done.skipped} already were), "
           f"{len(done.failed)} failed; {done.wall_s:.1f} s")

@@ -334,7 +334,7 @@ def test_a_reduced_reproduction_end_to_end(tmp_path, capsys):
     text = report.read_text()
     assert text.startswith("# Reproduction of the paper's experiments\n")
     sections = [ln for ln in text.splitlines() if ln.startswith("## ")]
-    assert sections == ["## Claims", "## Part `exp1` — scenario `paper_exp1`",
+    assert sections == ["## Claims", "## Overview", "## Part `exp1` — scenario `paper_exp1`",
                         "## Part `exp1_learning_off` — scenario `paper_exp1`",
                         "## Part `exp2` — scenario `paper_exp2`", "## Figures"]
     claims = [ln for ln in text.splitlines() if ln.startswith("| ") and ("**holds**" in ln or "**does not hold**" in ln)]
@@ -408,3 +408,15 @@ def test_the_longest_runs_start_first(tmp_path):
     assert costs == sorted(costs, reverse=True) and costs[0] > costs[-1]
     assert [cells[i].backend for i in seen[:4]] == ["dart"] * 4
     assert [i for i in seen if cells[i].cost == costs[0]] == [i for i in cells if cells[i].cost == costs[0]]
+
+
+def test_tables_only_tabulates_the_finished_runs_and_runs_nothing(tmp_path, capsys):
+    out = tmp_path / "s"
+    assert sweep(study_from_scenario(ROOT / "scenarios/paper_exp1.toml", (1,), sets=TINY), out, jobs=1, quiet=True).ran == 1
+    (out / "results.csv").unlink()
+    bigger = ["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "1-2", "--out", str(out), "--quiet",
+              *_sets(), "--tables-only"]
+    assert cli.main(bigger) == 0
+    assert [r["seed"] for r in _csv(out / "results.csv")] == ["1"]
+    assert not (out / "runs" / "paper_exp1-planar-2").exists()
+    assert "1 of 2 runs finished" in capsys.readouterr().out

@@ -106,6 +106,31 @@ class Group:
         return float(v[mid]) if len(v) % 2 else (v[mid - 1] + v[mid]) / 2
 
 
+def _ROW_HEAD(suit) -> list[str]:
+    head = ["seeds", "failed", "converged"]
+    if suit:
+        head.append("into the suitable set" if suit is True else f"into {_set(suit)}")
+    return head + ["winners", "cycles to convergence: median [95 %] (range)", "median sim time per run (s)",
+                   "median sim time per cycle (s)", "median sim time per epoch (s)", "median wall per run (s)"]
+
+
+def _group_cells(g: Group, suit, epoch_s: dict[str, list[float]]) -> list[str]:
+    """The cells of a group's row, after its backend and grid columns (see _ROW_HEAD)."""
+    cyc = g.cycles_to_convergence()
+    med, lo, hi = bootstrap_median(cyc)
+    cyc_txt = f"{_num(med)} [{_num(lo)}, {_num(hi)}] ({min(cyc)}–{max(cyc)})" if cyc else "–"
+    w = g.winners()
+    wtxt = ", ".join(f"k{k}: {n}" for k, n in sorted(((k, n) for k, n in w.items() if k is not None)))
+    if None in w:
+        wtxt += (", " if wtxt else "") + f"none: {w[None]}"
+    row = [str(g.n), str(g.n - g.finished), fmt_rate(g.converged, g.n)]
+    if suit:
+        row.append(fmt_rate(g.into(suit), g.n))
+    per_epoch = [v for r in g.rows for v in epoch_s.get(r["cell"], ())]
+    return row + [wtxt, cyc_txt, _num(g.median("sim_time_s")), _num(g.per_cycle_sim_time()),
+                  f"{statistics.median(per_epoch):.2f}" if per_epoch else "–", f"{g.median('wall_time_s'):.1f}"]
+
+
 def _epoch_lengths(d: Path, results: list[dict]) -> dict[str, list[float]]:
     """Per cell, the simulated time of one training epoch in each learning cycle:
     (the cycle's simulated time - its evaluation time) / the run's ``protocol.epochs``
@@ -240,6 +265,23 @@ def write_report(studydir: str | Path, out: str | Path | None = None,
             s, n = g.into(suitable), g.n
             claim_lines.append(f"{g.label}: converged into {_set(suitable)} in {fmt_rate(s, n)} of seeds")
 
+    # overview: one row per group, when there is more than one part -----------
+    if len(part_names) > 1:
+        lines.append("## Overview\n")
+        lines.append("One row per part, backend and grid point; the sections below give each part's description, "
+                     "overrides and the success rate of every instantiation.\n")
+        head = ["part", "backend", "grid", "suitable", *_ROW_HEAD(True)]
+        lines.append("| " + " | ".join(head) + " |")
+        lines.append("|" + "---|" * len(head))
+        for g in gs:
+            suit = suitable_of(g.part)
+            cells = _group_cells(g, suit, epoch_s)
+            if not suit:
+                cells.insert(4, "–")
+            grid = ", ".join(f"`{k}` = {v}" for k, v in g.grid) or "–"
+            lines.append("| " + " | ".join([f"`{g.part}`", f"`{g.backend}`", grid, _set(suit) if suit else "–", *cells]) + " |")
+        lines.append("")
+
     # per part ----------------------------------------------------------------
     for part in part_names:
         pg = [g for g in gs if g.part == part]
@@ -254,28 +296,11 @@ def write_report(studydir: str | Path, out: str | Path | None = None,
             lines.append("Overrides in every run: " + ", ".join(f"`{s}`" for s in pm["sets"]) + ".\n")
         suit = suitable_of(part)
         gk = [k for k, _ in pg[0].grid]
-        head = ["backend", *[f"`{k}`" for k in gk], "seeds", "failed", "converged"]
-        if suit:
-            head.append(f"into {_set(suit)}")
-        head += ["winners", "cycles to convergence: median [95 %] (range)", "median sim time per run (s)",
-                 "median sim time per cycle (s)", "median sim time per epoch (s)", "median wall per run (s)"]
+        head = ["backend", *[f"`{k}`" for k in gk], *_ROW_HEAD(suit)]
         lines.append("| " + " | ".join(head) + " |")
         lines.append("|" + "---|" * len(head))
         for g in pg:
-            cyc = g.cycles_to_convergence()
-            med, lo, hi = bootstrap_median(cyc)
-            cyc_txt = f"{_num(med)} [{_num(lo)}, {_num(hi)}] ({min(cyc)}–{max(cyc)})" if cyc else "–"
-            w = g.winners()
-            wtxt = ", ".join(f"k{k}: {n}" for k, n in sorted(((k, n) for k, n in w.items() if k is not None)))
-            if None in w:
-                wtxt += (", " if wtxt else "") + f"none: {w[None]}"
-            row = [f"`{g.backend}`", *[str(v) for _, v in g.grid], str(g.n), str(g.n - g.finished),
-                   fmt_rate(g.converged, g.n)]
-            if suit:
-                row.append(fmt_rate(g.into(suit), g.n))
-            per_epoch = [v for r in g.rows for v in epoch_s.get(r["cell"], ())]
-            row += [wtxt, cyc_txt, _num(g.median("sim_time_s")), _num(g.per_cycle_sim_time()),
-                    f"{statistics.median(per_epoch):.2f}" if per_epoch else "–", f"{g.median('wall_time_s'):.1f}"]
+            row = [f"`{g.backend}`", *[str(v) for _, v in g.grid], *_group_cells(g, suit, epoch_s)]
             lines.append("| " + " | ".join(row) + " |")
         lines.append("")
         m = max(g.m for g in pg)

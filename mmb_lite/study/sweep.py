@@ -58,8 +58,10 @@ class SweepOutcome:
 
 
 def sweep(study: Study, out: str | Path, jobs: int | None = None, scheduler: str | None = None,
-          quiet: bool = False, argv: Sequence[str] | None = None, engine=None) -> SweepOutcome:
+          quiet: bool = False, argv: Sequence[str] | None = None, engine=None, run: bool = True) -> SweepOutcome:
     """Run every cell of ``study`` into ``out`` (see the module docstring); returns what it did.
+    With ``run=False`` (``--tables-only``) nothing runs: study.json and the tables are
+    rewritten from the runs that have finished.
 
     Raises :class:`ScenarioError` (bad input: a cell, ``--out``, ``--scheduler``) before
     anything runs or is written.
@@ -94,6 +96,8 @@ def sweep(study: Study, out: str | Path, jobs: int | None = None, scheduler: str
                 todo.append(c)
         done.skipped = len(records)
         todo.sort(key=lambda c: -c.cost)        # longest first (stable: cell order among equals)
+        if not run:                             # --tables-only: the finished runs' tables, nothing run
+            todo = []
         by_id = {c.id: c for c in todo}
         bar = tqdm(total=len(todo), disable=quiet or not todo, unit="run", desc=study.name, smoothing=0.1)
         try:
