@@ -270,14 +270,19 @@ def write_report(studydir: str | Path, out: str | Path | None = None,
         lines.append("## Overview\n")
         lines.append("One row per part, backend and grid point; the sections below give each part's description, "
                      "overrides and the success rate of every instantiation.\n")
-        head = ["part", "backend", "grid", "suitable", *_ROW_HEAD(True)]
+        head = ["part", "backend", "grid", "suitable", *_ROW_HEAD(True),
+                "success of the suitable k (pooled)", "success of the other k (pooled)"]
         lines.append("| " + " | ".join(head) + " |")
         lines.append("|" + "---|" * len(head))
         for g in gs:
             suit = suitable_of(g.part)
             cells = _group_cells(g, suit, epoch_s)
             if not suit:
-                cells.insert(4, "–")
+                cells.insert(3, "–")
+                cells += ["–", "–"]
+            else:
+                others = [k for k in range(1, g.m + 1) if k not in suit]
+                cells += [fmt_rate(*g.pooled(suit)), fmt_rate(*g.pooled(others))]
             grid = ", ".join(f"`{k}` = {v}" for k, v in g.grid) or "–"
             lines.append("| " + " | ".join([f"`{g.part}`", f"`{g.backend}`", grid, _set(suit) if suit else "–", *cells]) + " |")
         lines.append("")
