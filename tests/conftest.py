@@ -7,6 +7,16 @@ import pytest
 matplotlib.use("Agg")
 
 ROOT = Path(__file__).resolve().parent.parent
+
+
+def run_cli(scenario, out, overrides, *extra) -> int:
+    """``mmb-lite run SCENARIO --out OUT --quiet --set O ...`` plus ``extra``; the exit code."""
+    from mmb_lite import cli
+
+    args = ["run", str(scenario), "--out", str(out), "--quiet"]
+    for ov in overrides:
+        args += ["--set", ov]
+    return cli.main(args + list(extra))
 SCENARIOS = ROOT / "scenarios"
 
 

@@ -16,15 +16,14 @@ from mmb_lite.scenario import Sensor, Fault, load
 from mmb_lite.world.fields import Constant, Gaussian, InverseDistance, Plume
 from mmb_lite.world.sensors import Detector
 
+from conftest import run_cli
+
 SMALL = ["protocol.epochs=3", "protocol.leg_cycles_per_epoch=2", "protocol.t_max_s=6",
          "protocol.max_cycles=3"]
 
 
 def _run(exp1_path, out, *extra):
-    args = ["run", str(exp1_path), "--out", str(out), "--quiet"]
-    for ov in SMALL:
-        args += ["--set", ov]
-    return cli.main(args + list(extra))
+    return run_cli(exp1_path, out, SMALL, *extra)
 
 
 def test_run_directory_contract(exp1_path, tmp_path, capsys):

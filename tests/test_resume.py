@@ -22,6 +22,14 @@ TINY = ["protocol.epochs=1", "protocol.leg_cycles_per_epoch=2", "protocol.t_max_
         "protocol.max_cycles=6", "protocol.start_jitter=[0.5, 30.0]"]
 
 
+def _cycles_done(out) -> int:
+    """The cycles a live run's summary says are committed (0 before it is written)."""
+    try:
+        return json.loads((out / "summary.json").read_text())["cycles"]
+    except (OSError, ValueError, KeyError):
+        return 0
+
+
 def _same_run(a, b):
     ra, rb = read_run(a), read_run(b)
     assert ra.status == rb.status == "finished"
@@ -81,11 +89,7 @@ def test_sigkill_at_a_random_instant_then_resume(exp1_path, tmp_path):
     target = rng.randint(1, 4)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None:
-        try:
-            done = json.loads((out / "summary.json").read_text())["cycles"]
-        except (OSError, ValueError, KeyError):
-            done = 0
-        if done >= target:
+        if _cycles_done(out) >= target:
             time.sleep(rng.uniform(0.0, 0.3))        # somewhere inside the next cycle
             break
         time.sleep(0.01)
@@ -110,12 +114,7 @@ def test_sigterm_is_recorded_as_interrupted(exp1_path, tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "mmb_lite", *args], env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and proc.poll() is None:
-        try:
-            if json.loads((out / "summary.json").read_text())["cycles"] >= 1:
-                break
-        except (OSError, ValueError, KeyError):
-            pass
+    while time.monotonic() < deadline and proc.poll() is None and _cycles_done(out) < 1:
         time.sleep(0.01)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)

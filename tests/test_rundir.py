@@ -13,15 +13,14 @@ import pytest
 from mmb_lite import cli, plugins
 from mmb_lite.runlog import RunWriter, read_run, strip_wall_times
 
+from conftest import run_cli
+
 TINY = ["protocol.epochs=1", "protocol.leg_cycles_per_epoch=2", "protocol.t_max_s=3",
         "protocol.max_cycles=3"]
 
 
 def _run(scenario, out, *extra):
-    args = ["run", str(scenario), "--out", str(out), "--quiet"]
-    for ov in TINY:
-        args += ["--set", ov]
-    return cli.main(args + list(extra))
+    return run_cli(scenario, out, TINY, *extra)
 
 
 def _err_lines(capsys):
