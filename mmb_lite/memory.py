@@ -82,9 +82,6 @@ def run_phases(run_dir: str | Path, suitable: Sequence[Sequence[int]] | None = N
             "phases": phases(events, sc.learner.stop_probability, suitable)}
 
 
-CHANGES = ("change", "undo")        #: the phases after the first: the change and its undoing
-
-
 @dataclass
 class Arm:
     """The runs of one part and ``after_change`` value of a memory study."""
@@ -94,17 +91,20 @@ class Arm:
     learner: str
     runs: list = field(default_factory=list)        #: run_phases() of each run
 
+    def reached(self, j: int) -> list[dict]:
+        """The runs that reached phase ``j`` (0: the first learning, 1: after the change,
+        2: after the undo)."""
+        return [r for r in self.runs if len(r["phases"]) > j]
+
     def phase(self, j: int) -> list[dict]:
-        """Phase ``j`` of every run that reached it (0: the first learning, 1: after the
-        change, 2: after the undo)."""
-        return [r["phases"][j] for r in self.runs if len(r["phases"]) > j]
+        """Phase ``j`` of every run that reached it."""
+        return [r["phases"][j] for r in self.reached(j)]
 
     def cycles(self, j: int) -> tuple[list[float], list[bool]]:
-        """Cycles to re-convergence in phase ``j``, and which are lower bounds (censored)."""
+        """Cycles to re-convergence in phase ``j`` per run that reached it, and which are
+        lower bounds (censored)."""
         vals, cens = [], []
-        for r in self.runs:
-            if len(r["phases"]) <= j:
-                continue
+        for r in self.reached(j):
             ph = r["phases"][j]
             if ph["cycles"] is not None:
                 vals.append(float(ph["cycles"]))
@@ -134,8 +134,8 @@ def study_arms(studydir: str | Path, suitable: Sequence[Sequence[int]]) -> list[
 def paired_differences(a: Arm, b: Arm, j: int) -> list[float]:
     """Per seed in both arms that reached phase ``j``: cycles in ``a`` minus cycles in ``b``
     (the two arms share a seed's first phase, so the seed pairs them)."""
-    ca = {r["seed"]: v for r, v in zip([r for r in a.runs if len(r["phases"]) > j], a.cycles(j)[0])}
-    cb = {r["seed"]: v for r, v in zip([r for r in b.runs if len(r["phases"]) > j], b.cycles(j)[0])}
+    ca = {r["seed"]: v for r, v in zip(a.reached(j), a.cycles(j)[0])}
+    cb = {r["seed"]: v for r, v in zip(b.reached(j), b.cycles(j)[0])}
     return [ca[s] - cb[s] for s in sorted(set(ca) & set(cb), key=str)]
 
 
@@ -172,7 +172,7 @@ def summary_markdown(arms: Sequence[Arm]) -> str:
                 n = sum(p.get("previous_winner_trials", 0) for p in ph)
                 cells.append(fmt_rate(s, n) + f" ({n} trials)" if n else "—")
             else:
-                refound = [r for r in a.runs if len(r["phases"]) > 2 and r["phases"][2]["winner"] is not None]
+                refound = [r for r in a.reached(2) if r["phases"][2]["winner"] is not None]
                 same = sum(r["phases"][2]["winner"] == r["phases"][0]["winner"] for r in refound)
                 cells.append(fmt_rate(same, len(refound)))
         lines.append("| " + " | ".join(cells) + " |")

@@ -106,7 +106,7 @@ class Group:
         return float(v[mid]) if len(v) % 2 else (v[mid - 1] + v[mid]) / 2
 
 
-def _ROW_HEAD(suit) -> list[str]:
+def _row_head(suit) -> list[str]:
     head = ["seeds", "failed", "converged"]
     if suit:
         head.append("into the suitable set" if suit is True else f"into {_set(suit)}")
@@ -115,7 +115,7 @@ def _ROW_HEAD(suit) -> list[str]:
 
 
 def _group_cells(g: Group, suit, epoch_s: dict[str, list[float]]) -> list[str]:
-    """The cells of a group's row, after its backend and grid columns (see _ROW_HEAD)."""
+    """The cells of a group's row, after its backend and grid columns (see _row_head)."""
     cyc = g.cycles_to_convergence()
     med, lo, hi = bootstrap_median(cyc)
     cyc_txt = f"{_num(med)} [{_num(lo)}, {_num(hi)}] ({min(cyc)}–{max(cyc)})" if cyc else "–"
@@ -270,7 +270,7 @@ def write_report(studydir: str | Path, out: str | Path | None = None,
         lines.append("## Overview\n")
         lines.append("One row per part, backend and grid point; the sections below give each part's description, "
                      "overrides and the success rate of every instantiation.\n")
-        head = ["part", "backend", "grid", "suitable", *_ROW_HEAD(True),
+        head = ["part", "backend", "grid", "suitable", *_row_head(True),
                 "success of the suitable k (pooled)", "success of the other k (pooled)"]
         lines.append("| " + " | ".join(head) + " |")
         lines.append("|" + "---|" * len(head))
@@ -301,7 +301,7 @@ def write_report(studydir: str | Path, out: str | Path | None = None,
             lines.append("Overrides in every run: " + ", ".join(f"`{s}`" for s in pm["sets"]) + ".\n")
         suit = suitable_of(part)
         gk = [k for k, _ in pg[0].grid]
-        head = ["backend", *[f"`{k}`" for k in gk], *_ROW_HEAD(suit)]
+        head = ["backend", *[f"`{k}`" for k in gk], *_row_head(suit)]
         lines.append("| " + " | ".join(head) + " |")
         lines.append("|" + "---|" * len(head))
         for g in pg:

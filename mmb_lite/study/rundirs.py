@@ -14,8 +14,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import tomli_w
-
 from ..runlog import atomic_write
 
 ERROR_FILE = "error.txt"
@@ -67,25 +65,27 @@ def read_run(path: str | Path, events: bool = True) -> RunRecord:
     except tomllib.TOMLDecodeError:
         scen = None
     if scen is not None:
-        scen = _resolved_today(scen, path / "scenario.toml")
-    if scen is not None and isinstance(scen.get("scenario"), dict):
-        # the run's own seed and backend (a legacy scenario.toml kept the file's defaults)
-        scen["scenario"] = {**scen["scenario"], "seed": summary.get("seed"), "backend": summary.get("backend")}
+        # with the run's own seed and backend (a legacy scenario.toml kept the file's defaults)
+        scen = _resolved_today(scen, path / "scenario.toml", summary.get("seed"), summary.get("backend"))
     rec.scenario = scen
     return rec
 
 
-def _resolved_today(scen: dict[str, Any], source: Path) -> dict[str, Any]:
-    """A run's scenario as today's code resolves it: a key added to mmb-lite since the run
-    (absent from its scenario.toml) takes its default, which by the rule for new keys is
-    the behaviour the run had. A scenario that no longer loads is returned as it was, so
-    it matches no cell and its run is done again."""
+def _resolved_today(scen: dict[str, Any], source: Path, seed, backend) -> dict[str, Any] | None:
+    """A run's scenario as today's code resolves it — what a sweep compares with its cell's
+    :func:`~mmb_lite.study.spec.resolved_scenario`. A key added to mmb-lite since the run
+    (absent from its scenario.toml) takes its default, which by the rule for new keys is the
+    behaviour the run had. A scenario that no longer loads is returned as it was, so it
+    matches no cell and its run is done again."""
     from ..errors import ScenarioError
     from ..scenario import from_dict
+    from .spec import resolved_scenario
 
     try:
-        return tomllib.loads(tomli_w.dumps(from_dict(scen, source=str(source)).to_dict()))
+        return resolved_scenario(from_dict(scen, source=str(source)).to_dict(), seed, backend)
     except (ScenarioError, ValueError, TypeError, KeyError):
+        if isinstance(scen.get("scenario"), dict):
+            scen["scenario"] = {**scen["scenario"], "seed": seed, "backend": backend}
         return scen
 
 
