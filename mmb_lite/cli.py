@@ -379,6 +379,9 @@ def _add_study_parsers(sub) -> None:
     s.add_argument("--dry-run", action="store_true", help="validate every cell and list them; run nothing")
     s.add_argument("--tables-only", action="store_true",
                    help="rewrite study.json and the tables from the run directories already there; run nothing")
+    s.add_argument("--merge", action="append", default=[], metavar="SRC",
+                   help="first copy in the finished runs of this study from the study directory SRC "
+                        "(another --part, machine or backend; repeatable; SRC is only read)")
 
     r = sub.add_parser("report", help="write a study's report.md and figures from its tables",
                        description="Summarise STUDYDIR/results.csv and STUDYDIR/cycles.csv: converged fractions, "
@@ -421,7 +424,9 @@ def cmd_sweep(args) -> int:
         print(f"{len(cells)} runs of the study {study.name}; nothing run")
         return 0
     done = sweep(study, args.out, jobs=args.jobs, scheduler=args.scheduler, quiet=args.quiet,
-                 argv=_sweep_command(args), run=not args.tables_only)
+                 argv=_sweep_command(args), run=not args.tables_only, merge=args.merge)
+    for src, n in done.merged.items():
+        print(f"merged {n} finished run{'s' if n != 1 else ''} from {src}")
     if args.tables_only:
         print(f"{done.skipped} of {done.cells} runs finished in {done.out}; nothing run")
         print(f"tables: {done.results} {done.cycles}")
@@ -450,6 +455,9 @@ def _sweep_command(args) -> list[str]:
         cmd += ["--jobs", str(args.jobs)]
     if args.scheduler is not None:
         cmd += ["--scheduler", args.scheduler]
+    cmd += [a for src in args.merge for a in ("--merge", src)]
+    if args.tables_only:
+        cmd.append("--tables-only")
     return [shlex.quote(c) for c in cmd]
 
 

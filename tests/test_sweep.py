@@ -420,3 +420,46 @@ def test_tables_only_tabulates_the_finished_runs_and_runs_nothing(tmp_path, caps
     assert [r["seed"] for r in _csv(out / "results.csv")] == ["1"]
     assert not (out / "runs" / "paper_exp1-planar-2").exists()
     assert "1 of 2 runs finished" in capsys.readouterr().out
+
+
+def test_merge_brings_in_runs_made_elsewhere_and_never_replaces_a_finished_one(tmp_path, capsys):
+    scen = str(ROOT / "scenarios/paper_exp1.toml")
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert cli.main(["sweep", scen, "--seeds", "1-2", "--out", str(a), "--quiet", "--jobs", "1", *_sets()]) == 0
+    assert cli.main(["sweep", scen, "--seeds", "2", "--out", str(b), "--quiet", "--jobs", "1", *_sets()]) == 0
+    before_a = {p.relative_to(a): p.read_bytes() for p in a.rglob("*") if p.is_file()}
+    mine = b / "runs" / "paper_exp1-planar-2" / "summary.json"
+    inode = mine.stat().st_ino
+    half = b / "runs" / "paper_exp1-planar-1"               # a killed run of seed 1 here: replaced
+    half.mkdir()
+    (half / "events.jsonl").write_text('{"cycle": 1}\n')
+    capsys.readouterr()
+    assert cli.main(["sweep", scen, "--seeds", "1-2", "--out", str(b), "--quiet", *_sets(),
+                     "--merge", str(a), "--tables-only"]) == 0
+    out = capsys.readouterr().out
+    assert f"merged 1 finished run from {a}" in out and "2 of 2 runs finished" in out
+    assert sorted(r["seed"] for r in _csv(b / "results.csv")) == ["1", "2"]
+    assert read_events(half) == read_events(a / "runs" / "paper_exp1-planar-1")
+    assert mine.stat().st_ino == inode                      # the finished run here was left alone
+    assert not (half / ".lock").exists() and not list((b / "runs").glob(".*"))
+    assert {p.relative_to(a): p.read_bytes() for p in a.rglob("*") if p.is_file()} == before_a    # SRC only read
+    commands = json.loads((b / "study.json").read_text())["commands"]
+    assert [("--merge" in c, "--seeds 1-2" in c) for c in commands] == [(False, False), (False, True), (True, True)]
+    # resuming after the merge runs nothing
+    assert sweep(study_from_scenario(scen, (1, 2), sets=TINY), b, jobs=1, quiet=True).ran == 0
+
+
+def test_merge_refuses_another_study_before_writing_anything(tmp_path, capsys):
+    scen = str(ROOT / "scenarios/paper_exp1.toml")
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert cli.main(["sweep", scen, "--seeds", "1", "--out", str(a), "--quiet", "--name", "other", *_sets()]) == 0
+    assert cli.main(["sweep", scen, "--seeds", "1", "--out", str(b), "--quiet", *_sets()]) == 0
+    before = {p: p.read_bytes() for p in b.rglob("*") if p.is_file()}
+    capsys.readouterr()
+    for src, expected in ((a, "holds the study 'other', not 'paper_exp1'"), (tmp_path / "nothing", "study directory"),
+                          (b, "is --out itself")):
+        assert cli.main(["sweep", scen, "--seeds", "1", "--out", str(b), "--quiet", *_sets(),
+                         "--merge", str(src)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and f"--merge {src}" in err[0] and expected in err[0]
+    assert {p: p.read_bytes() for p in b.rglob("*") if p.is_file()} == before

@@ -93,14 +93,23 @@ def cycles(gs: Sequence, path: Path) -> Path:
     fig = _figure(max(5.5, 0.9 * len(gs) + 3), 3.6)
     ax = fig.add_subplot()
     rng = np.random.Generator(np.random.PCG64(0))       # horizontal jitter only, for visibility
+    counts = []
     for i, g in enumerate(gs):
         c = np.array(g.cycles_to_convergence(), dtype=float)
+        counts.append(c.size)
         if c.size:
             ax.plot(i + rng.uniform(-0.15, 0.15, c.size), c, "o", ms=4, alpha=0.7, color="C0")
             ax.plot([i - 0.3, i + 0.3], [np.median(c)] * 2, color="C3", lw=2)
+    ax.set_ylim(bottom=0)
+    top = ax.get_ylim()[1] * 1.12                     # head-room for the counts
+    ax.set_ylim(0, top)
+    for i, (g, n_conv) in enumerate(zip(gs, counts)):
+        # A group with no converged run has no dots: say so, rather than leave an empty column.
+        label = f"{n_conv}/{g.n} converged" if n_conv else f"no run converged\n(0/{g.n})"
+        ax.text(i, top * (0.97 if n_conv else 0.5), label, ha="center", va="top" if n_conv else "center",
+                fontsize=7, color="0.3")
     ax.set_xticks(range(len(gs)), [_short(g) for g in gs], fontsize=7)
     ax.set_ylabel("learning cycles to convergence")
-    ax.set_ylim(bottom=0)
     ax.set_title("Cycles to convergence (dots: runs; red: median)")
     save_figure(fig, path)
     return path

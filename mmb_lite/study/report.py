@@ -371,9 +371,10 @@ def _provenance(meta: dict, results: list[dict], d: Path, out: Path) -> str:
     failed = sum(r["status"] != "finished" for r in results)
     walls = [r["wall_time_s"] for r in results if r.get("wall_time_s") is not None]
     mach = meta.get("machine") or {}
-    cmd = meta.get("command") or f"mmb-lite sweep ... --out {d}"
+    cmds = meta.get("commands") or [meta.get("command") or f"mmb-lite sweep ... --out {d}"]
     default = out.resolve() == (d / "report.md").resolve()
-    txt = [f"Made by `{cmd}` then `mmb-lite report {d}" + ("" if default else f" --out {out}") + "`.",
+    txt = ["Made by " + ", ".join(f"`{c}`" for c in cmds)
+           + f" then `mmb-lite report {d}" + ("" if default else f" --out {out}") + "`.",
            f"{n} runs ({failed} failed); the runs' wall times sum to {sum(walls):.0f} s"
            + (f", on {meta.get('engine')}" if meta.get("engine") else "")
            + (f" ({mach.get('cpus')} cores, {mach.get('cpu')}; load average {mach.get('load_average')} at the start)"

@@ -12,6 +12,13 @@ the same resolved scenario (the scenario with the cell's overrides, seed and bac
 skipped; every other cell — never started, killed half-way, failed, or run with another
 scenario — is run afresh. A failed run (an exception, non-finite physics, a dead worker)
 is recorded with status ``failed`` and its error, and the others go on.
+
+Merging (``--merge SRC``) brings in the runs of the same study made elsewhere — other
+parts run into another directory, another machine, another backend: before anything runs,
+every cell not yet finished here whose ``SRC/runs/<cell>/`` is finished with the cell's
+resolved scenario is copied in (whole, to a temporary name, then renamed into place, so a
+reader never sees half a run). A run that is finished here is never replaced, and a run
+directory a live process holds is left alone. SRC itself is only read.
 """
 
 from __future__ import annotations
@@ -21,6 +28,7 @@ import datetime as _dt
 import json
 import os
 import platform
+import shutil
 import socket
 import time
 from dataclasses import dataclass, field
@@ -41,8 +49,9 @@ class SweepOutcome:
 
     out: Path
     cells: int
-    skipped: int                    # already finished with the same resolved scenario
+    skipped: int                    # already finished with the same resolved scenario (merged runs included)
     ran: int
+    merged: dict[str, int] = field(default_factory=dict)     # SRC -> runs copied in from it
     failed: list[str] = field(default_factory=list)
     wall_s: float = 0.0             # the whole sweep, validation to tables
     run_wall_s: float = 0.0         # the sum of Experiment.run's wall times of the runs made now
@@ -58,13 +67,15 @@ class SweepOutcome:
 
 
 def sweep(study: Study, out: str | Path, jobs: int | None = None, scheduler: str | None = None,
-          quiet: bool = False, argv: Sequence[str] | None = None, engine=None, run: bool = True) -> SweepOutcome:
+          quiet: bool = False, argv: Sequence[str] | None = None, engine=None, run: bool = True,
+          merge: Sequence[str | Path] = ()) -> SweepOutcome:
     """Run every cell of ``study`` into ``out`` (see the module docstring); returns what it did.
     With ``run=False`` (``--tables-only``) nothing runs: study.json and the tables are
-    rewritten from the runs that have finished.
+    rewritten from the runs that have finished. ``merge`` lists study directories whose
+    finished runs of these cells are copied in first (``--merge``).
 
-    Raises :class:`ScenarioError` (bad input: a cell, ``--out``, ``--scheduler``) before
-    anything runs or is written.
+    Raises :class:`ScenarioError` (bad input: a cell, ``--out``, ``--scheduler``,
+    ``--merge``) before anything runs or is written.
     """
     from tqdm import tqdm
 
@@ -79,6 +90,7 @@ def sweep(study: Study, out: str | Path, jobs: int | None = None, scheduler: str
                             "choose another --out")
     if jobs is not None and jobs < 1:
         raise ScenarioError("--jobs", "", f"expected a positive number of processes, got {jobs}")
+    sources = [_merge_source(src, study.name, out) for src in merge]
     engine = engine or (DaskCluster(scheduler, jobs) if scheduler else LocalPool(jobs))
     runs = out / "runs"
     records: dict[str, RunRecord] = {}
@@ -87,7 +99,9 @@ def sweep(study: Study, out: str | Path, jobs: int | None = None, scheduler: str
     with engine:
         done.engine = engine.describe()
         runs.mkdir(parents=True, exist_ok=True)
-        _write_study(out / "study.json", study, cells, argv, done.engine)
+        _write_study(out / "study.json", study, cells, argv, done.engine, merged_from=sources)
+        for src in sources:
+            done.merged[str(src)] = _merge(src, runs, cells)
         for c in cells:
             rec = read_run(runs / c.id)
             if rec.status == "finished" and rec.scenario == c.resolved:
@@ -122,6 +136,48 @@ def sweep(study: Study, out: str | Path, jobs: int | None = None, scheduler: str
                  last_sweep={"wall_s": round(done.wall_s, 3), "ran": done.ran, "skipped": done.skipped,
                              "failed": len(done.failed), "run_wall_s": round(done.run_wall_s, 3)})
     return done
+
+
+def _merge_source(src: str | Path, name: str, out: Path) -> Path:
+    """``src`` checked as a ``--merge`` source: a study directory of the study ``name``."""
+    path = Path(src).resolve()
+    meta = _json(path / "study.json")
+    if meta is None or not (path / "runs").is_dir():
+        raise ScenarioError(f"--merge {src}", "", "expected a study directory written by mmb-lite sweep "
+                            "(with study.json and runs/)")
+    if meta.get("study") != name:
+        raise ScenarioError(f"--merge {src}", "study", f"holds the study {meta.get('study')!r}, not {name!r}")
+    if path == out:
+        raise ScenarioError(f"--merge {src}", "", "is --out itself")
+    return path
+
+
+def _merge(src: Path, runs: Path, cells: list[Cell]) -> int:
+    """Copy into ``runs`` each cell's run finished in ``src`` and not finished here; how many."""
+    from ..runlog import lock_is_live
+
+    copied = 0
+    for c in cells:
+        here = runs / c.id
+        theirs = src / "runs" / c.id
+        if not theirs.is_dir():
+            continue
+        mine = read_run(here, events=False)
+        if mine.status == "finished" and mine.scenario == c.resolved:
+            continue
+        rec = read_run(theirs, events=False)
+        if rec.status != "finished" or rec.scenario != c.resolved or lock_is_live(here):
+            continue
+        tmp = runs / f".{c.id}.merging-{os.getpid()}"
+        old = runs / f".{c.id}.replaced-{os.getpid()}"
+        shutil.rmtree(tmp, ignore_errors=True)
+        shutil.copytree(theirs, tmp, ignore=shutil.ignore_patterns(".lock"))
+        if here.exists():
+            os.rename(here, old)                # the unfinished run it replaces, removed below
+        os.rename(tmp, here)
+        shutil.rmtree(old, ignore_errors=True)
+        copied += 1
+    return copied
 
 
 def _record(path: Path, outcome: dict) -> RunRecord:
@@ -193,14 +249,23 @@ def machine() -> dict:
             "python": platform.python_version(), "load_average": load}
 
 
-def _write_study(path: Path, study: Study, cells: list[Cell], argv, engine: str, **extra) -> None:
+def _write_study(path: Path, study: Study, cells: list[Cell], argv, engine: str,
+                 merged_from: Sequence[Path] = (), **extra) -> None:
     old = _json(path) or {}
+    history = list(old.get("commands") or ([old["command"]] if old.get("command") else []))
+    for src in merged_from:                 # the commands that made the runs merged in
+        history += (_json(src / "study.json") or {}).get("commands") or []
+    command = " ".join(argv) if argv else None
+    if command:
+        history.append(command)
+    history = list(dict.fromkeys(history))  # each command once, in the order first run
     data = {
         "study": study.name,
         "title": study.title,
         "description": study.description,
         "source": study.source,
-        "command": " ".join(argv) if argv else None,
+        "command": command,
+        "commands": history,            # every sweep command that wrote this directory, first first
         "engine": engine,
         "machine": machine(),
         "started_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
