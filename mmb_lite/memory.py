@@ -26,7 +26,9 @@ The first prints one JSON object per run (its phases). The second summarises a s
 phase's suitable set (Wilson 95 %), the median cycles to re-convergence with its bootstrap
 95 % interval, and how the old winner fared; then the median difference continue - restart
 with its interval, unpaired and paired by seed. A run that did not re-converge before it ended counts at a lower bound
-(the cycles it had, plus one); a median that such a bound may have lowered is marked ``>=``.
+(the cycles it had, plus one); a median that such a bound may have lowered is marked ``>=``,
+and a difference it may have moved is marked as the bound it is (``>=`` when the censored
+runs are in the continue arm, ``<=`` when in the restart arm, "no bound" when in both).
 """
 
 from __future__ import annotations
@@ -139,14 +141,44 @@ def paired_differences(a: Arm, b: Arm, j: int) -> list[float]:
     return [ca[s] - cb[s] for s in sorted(set(ca) & set(cb), key=str)]
 
 
+def paired_censoring(a: Arm, b: Arm, j: int) -> list[tuple[bool, bool]]:
+    """Per seed of :func:`paired_differences`: whether its cycles in ``a`` and in ``b`` are
+    lower bounds."""
+    ca = {r["seed"]: c for r, c in zip(a.reached(j), a.cycles(j)[1])}
+    cb = {r["seed"]: c for r, c in zip(b.reached(j), b.cycles(j)[1])}
+    return [(ca[s], cb[s]) for s in sorted(set(ca) & set(cb), key=str)]
+
+
+def _exact(vals: Sequence[float], cens: Sequence[bool]) -> bool:
+    """True if no lower bound among ``vals`` can have lowered their median."""
+    import statistics
+
+    return not any(cens) or (all(v >= statistics.median(vals) for v, c in zip(vals, cens) if c)
+                             and sum(cens) < len(vals) / 2)
+
+
 def _median_text(vals: Sequence[float], cens: Sequence[bool]) -> str:
     from .study.stats import bootstrap_median
 
     if not vals:
         return "—"
     m, lo, hi = bootstrap_median(vals)
-    exact = all(v >= m for v, c in zip(vals, cens) if c) and sum(cens) < len(vals) / 2
-    return f"{'' if exact else '>= '}{m:g} [{lo:g}, {hi:g}]"
+    return f"{'' if _exact(vals, cens) else '>= '}{m:g} [{lo:g}, {hi:g}]"
+
+
+def _bound(raises: bool, lowers: bool) -> str:
+    """The mark of a difference continue - restart computed with lower bounds in it: a
+    censored continue run can only raise it (``>=``), a censored restart run only lower it
+    (``<=``); both at once leave no bound."""
+    return {(False, False): "", (True, False): ">= ", (False, True): "<= "}.get((raises, lowers), "")
+
+
+def _difference_text(d: float, lo: float, hi: float, raises: bool, lowers: bool) -> str:
+    if d != d:
+        return "—"
+    if raises and lowers:
+        return f"{d:+g} [{lo:+g}, {hi:+g}] (censored both ways: no bound)"
+    return f"{_bound(raises, lowers)}{d:+g} [{lo:+g}, {hi:+g}]"
 
 
 def summary_markdown(arms: Sequence[Arm]) -> str:
@@ -184,12 +216,15 @@ def summary_markdown(arms: Sequence[Arm]) -> str:
         if set(by) != {"continue", "restart"}:
             continue
         out = [part]
+        c, r = by["continue"], by["restart"]
         for j in (1, 2):
-            d, lo, hi = bootstrap_median_difference(by["continue"].cycles(j)[0], by["restart"].cycles(j)[0])
-            out.append("—" if d != d else f"{d:+g} [{lo:+g}, {hi:+g}]")
+            d, lo, hi = bootstrap_median_difference(c.cycles(j)[0], r.cycles(j)[0])
+            out.append(_difference_text(d, lo, hi, not _exact(*c.cycles(j)), not _exact(*r.cycles(j))))
         for j in (1, 2):
-            d, lo, hi = bootstrap_median(paired_differences(by["continue"], by["restart"], j))
-            out.append("—" if d != d else f"{d:+g} [{lo:+g}, {hi:+g}]")
+            d, lo, hi = bootstrap_median(paired_differences(c, r, j))
+            kinds = paired_censoring(c, r, j)
+            out.append(_difference_text(d, lo, hi, any(a and not b for a, b in kinds),
+                                        any(b for a, b in kinds)))
         lines.append("| " + " | ".join(out) + " |")
     return "\n".join(lines) + "\n"
 

@@ -173,9 +173,13 @@ def test_the_study_summary_counts_censored_phases_as_lower_bounds():
     row_r = next(line for line in md.splitlines() if line.startswith("| lrp | restart"))
     assert "| 3/3 = 1.00" in row_c and "| 4 [4, 4] |" in row_c and "0/6 = 0.00" in row_c
     assert "1/3 = 0.33" in row_r and ">= 21" in row_r and "2/8 = 0.25" in row_r
-    diff = next(line for line in md.splitlines() if line.startswith("| lrp | -17"))
-    assert diff.startswith("| lrp | -17 [")
+    # restart's runs that never re-converged can only have lowered continue - restart: upper bounds
+    diff = next(line for line in md.splitlines() if line.startswith("| lrp | <= -17"))
+    assert diff.startswith("| lrp | <= -17 [")
     from mmb_lite.memory import paired_differences
 
     assert paired_differences(cont, rest, 1) == [4 - 21, 4 - 21, 0]             # seeds 1, 2, 3
-    assert diff.split(" | ")[3].startswith("-17 [")                           # their median
+    assert diff.split(" | ")[3].startswith("<= -17 [")                        # their median
+    # the same runs with the arms' roles swapped: lower bounds
+    swapped = summary_markdown([Arm("lrp", "continue", "lrp", rest.runs), Arm("lrp", "restart", "lrp", cont.runs)])
+    assert next(line for line in swapped.splitlines() if line.startswith("| lrp | >= +17 ["))
