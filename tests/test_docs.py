@@ -32,3 +32,27 @@ def test_every_scenario_file_validates():
 
     for path in (ROOT / "scenarios").glob("*.toml"):
         load(path)
+
+
+_REPO_PATH = re.compile(r"`((?:benchmarks|docs|studies|scenarios|tutorials|mmb_lite|tests)/[^`\s]*)`")
+
+
+def test_every_file_and_test_the_docs_name_exists():
+    """A path in backticks in README.md, tutorials/README.md or docs/ names a file of the
+    repository, and ``tests/FILE.py::test_name`` (or ``test_prefix_*``) a test in it."""
+    docs = [ROOT / "README.md", ROOT / "tutorials" / "README.md", *sorted((ROOT / "docs").glob("**/*.md"))]
+    missing = []
+    for doc in docs:
+        for tok in _REPO_PATH.findall(doc.read_text(encoding="utf-8")):
+            path, _, test = tok.partition("::")
+            path = path.rstrip(".,;:)")
+            if any(ch in path for ch in "*<>{}$") or re.search(r"/[A-Z]+(\.|/|$)", path):   # patterns, NAME.toml
+                continue
+            if not (ROOT / path).exists():
+                missing.append(f"{doc.relative_to(ROOT)}: {tok}")
+            elif test:
+                names = re.findall(r"^def (test_\w+)", (ROOT / path).read_text(encoding="utf-8"), flags=re.M)
+                want = test.split("[")[0]
+                if not any(n.startswith(want[:-1]) if want.endswith("*") else n == want for n in names):
+                    missing.append(f"{doc.relative_to(ROOT)}: {tok}")
+    assert not missing, "the docs name what is not there:\n" + "\n".join(missing)
