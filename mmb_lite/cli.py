@@ -418,21 +418,33 @@ def cmd_sweep(args) -> int:
             raise ScenarioError("--part", "", "parts belong to study files; this is a scenario file")
         study = study_from_scenario(args.target, seeds, grid, backends, args.overrides, args.name)
     if args.dry_run:
+        from pathlib import Path
+
+        from .study.sweep import merge_preview, merge_sources
+
         cells = study.cells()
+        out = Path(args.out).resolve()
+        merged = {}
+        for src in merge_sources(args.merge, study.name, out):
+            for c in merge_preview(src, out / "runs", cells):
+                merged.setdefault(c.id, src)
         for c in cells:
-            print(f"{c.id}: {c.command()}")
-        print(f"{len(cells)} runs of the study {study.name}; nothing run")
+            print(f"{c.id}: {c.command()}" + (f"  (would be merged from {merged[c.id]})" if c.id in merged else ""))
+        print(f"{len(cells)} runs of the study {study.name}"
+              + (f", {len(merged)} of them to be merged" if args.merge else "") + "; nothing run")
         return 0
     done = sweep(study, args.out, jobs=args.jobs, scheduler=args.scheduler, quiet=args.quiet,
                  argv=_sweep_command(args), run=not args.tables_only, merge=args.merge)
     for src, n in done.merged.items():
         print(f"merged {n} finished run{'s' if n != 1 else ''} from {src}")
+    merged = sum(done.merged.values())
     if args.tables_only:
-        print(f"{done.skipped} of {done.cells} runs finished in {done.out}; nothing run")
+        print(f"{done.skipped + merged} of {done.cells} runs finished in {done.out}; nothing run")
         print(f"tables: {done.results} {done.cycles}")
         return 0
     finished = done.cells - len(done.failed)
-    print(f"{done.cells} runs on {done.engine}: {finished} finished ({done.skipped} already were), "
+    print(f"{done.cells} runs on {done.engine}: {finished} finished ({done.skipped} already were"
+          + (f", {merged} merged" if merged else "") + "), "
           f"{len(done.failed)} failed; {done.wall_s:.1f} s")
     for cid in done.failed[:10]:
         print(f"  failed: {cid} (see {done.out / 'runs' / cid})", file=sys.stderr)

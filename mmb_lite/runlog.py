@@ -366,8 +366,85 @@ class RunWriter:
             self._lock.release()
 
 
-def _clear_previous_run(path: Path) -> None:
-    """Remove an earlier run from ``path`` (we hold its lock): summary first, then the rest."""
+def copy_run(src: str | Path, dst: str | Path, flag: str = "--merge") -> bool:
+    """Copy the finished run in ``src`` into the run directory ``dst`` as a writer would.
+
+    ``src`` is read whole first (:func:`read_run` with its arrays: a damaged run is
+    :class:`RunDirError`) and only read. ``dst`` is taken under its lock, like
+    :class:`RunWriter` takes it, so a live run there (on any host the lock reaches) is
+    :class:`RunDirError`, and no writer can start there during the copy. A run that has
+    finished in ``dst`` is kept: returns False. Otherwise the run there is replaced by the
+    ownership rule (files that are not a run's are refused), the copy's files are written
+    one by one atomically, and its ``summary.json`` last, so until the copy is complete the
+    directory holds no run. Returns True when copied."""
+    src, dst = Path(src), Path(dst)
+    rec, files = _copyable(src, dst)
+    prepare_directory(dst, flag)
+    lock = _Lock(dst, rec.run_id or "copy")
+    try:
+        with contextlib.suppress(RunDirError):
+            if read_run(dst, load_arrays=False).status == "finished":
+                return False
+        _clear_previous_run(dst)
+        try:
+            for name in files:
+                f = src / name
+                if not f.is_file():             # not a regular file (a dangling link, a FIFO)
+                    if name in _RUN_FILES:
+                        raise RunDirError(src, f"{name} is not a regular file")
+                    continue
+                atomic_write(dst / name, f.read_bytes())
+            atomic_write(dst / "summary.json", (src / "summary.json").read_bytes())
+        except OSError as exc:
+            raise RunDirError(src, f"cannot copy the run ({exc.strerror or exc})") from None
+        return True
+    finally:
+        lock.release()
+
+
+def check_copy(src: str | Path, dst: str | Path) -> bool:
+    """What :func:`copy_run` would do, writing nothing: True if it would copy, False if a
+    finished run in ``dst`` would be kept; :class:`RunDirError` if it would refuse."""
+    src, dst = Path(src), Path(dst)
+    _copyable(src, dst)
+    if dst.is_dir():
+        if _held(dst):
+            info = _read_lock(dst)
+            raise RunDirError(dst, f"run directory in use by process {info.get('pid')} on host {info.get('host')}")
+        with contextlib.suppress(RunDirError):
+            if read_run(dst, load_arrays=False).status == "finished":
+                return False
+        _check_owned(dst)
+    return True
+
+
+def _copyable(src: Path, dst: Path) -> tuple[RunRecord, list[str]]:
+    """The finished run in ``src``, read whole, and the files a copy takes from it."""
+    rec = read_run(src, load_arrays=True)
+    if rec.status != "finished":
+        raise RunDirError(src, f"the run there is {rec.status}, not finished")
+    return rec, ["scenario.toml", "events.jsonl", "arrays.npz"] + sorted(n for n in os.listdir(src) if _FIGURE.match(n))
+
+
+def _held(path: Path) -> bool:
+    """True if some process holds the flock of ``path/.lock`` (tried, not taken)."""
+    import fcntl
+
+    try:
+        fd = os.open(path / ".lock", os.O_RDONLY)
+    except OSError:
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        return False
+    except OSError:
+        return True
+    finally:
+        os.close(fd)                    # closing drops a lock taken here
+
+
+def _check_owned(path: Path) -> list[str]:
+    """The names in ``path`` (but ``.lock``); :class:`RunDirError` if some are not a run's."""
     names = [n for n in os.listdir(path) if n != ".lock"]
     foreign = [n for n in names if not (n in _RUN_FILES or _FIGURE.match(n) or n.endswith(".tmp")
                                         or n.startswith(".probe."))]
@@ -375,6 +452,12 @@ def _clear_previous_run(path: Path) -> None:
         shown = ", ".join(sorted(foreign)[:5]) + (" ..." if len(foreign) > 5 else "")
         raise RunDirError(path, f"holds files that are not a run's ({shown}); mmb-lite only "
                                 "replaces an earlier run — choose another --out")
+    return names
+
+
+def _clear_previous_run(path: Path) -> None:
+    """Remove an earlier run from ``path`` (we hold its lock): summary first, then the rest."""
+    names = _check_owned(path)
     if "summary.json" in names:     # finished, interrupted, failed, or killed: no run from here on
         (path / "summary.json").unlink()
     for n in names:

@@ -441,7 +441,7 @@ def test_merge_brings_in_runs_made_elsewhere_and_never_replaces_a_finished_one(t
     assert sorted(r["seed"] for r in _csv(b / "results.csv")) == ["1", "2"]
     assert read_events(half) == read_events(a / "runs" / "paper_exp1-planar-1")
     assert mine.stat().st_ino == inode                      # the finished run here was left alone
-    assert not (half / ".lock").exists() and not list((b / "runs").glob(".*"))
+    assert (half / ".lock").read_text() == "" and not list((b / "runs").glob(".*"))     # released, no leftovers
     assert {p.relative_to(a): p.read_bytes() for p in a.rglob("*") if p.is_file()} == before_a    # SRC only read
     commands = json.loads((b / "study.json").read_text())["commands"]
     assert [("--merge" in c, "--seeds 1-2" in c) for c in commands] == [(False, False), (False, True), (True, True)]
@@ -456,10 +456,60 @@ def test_merge_refuses_another_study_before_writing_anything(tmp_path, capsys):
     assert cli.main(["sweep", scen, "--seeds", "1", "--out", str(b), "--quiet", *_sets()]) == 0
     before = {p: p.read_bytes() for p in b.rglob("*") if p.is_file()}
     capsys.readouterr()
+    (tmp_path / "list" / "runs").mkdir(parents=True)
+    (tmp_path / "list" / "study.json").write_text("[]")
+    (tmp_path / "garbled" / "runs").mkdir(parents=True)
+    (tmp_path / "garbled" / "study.json").write_text("{")
     for src, expected in ((a, "holds the study 'other', not 'paper_exp1'"), (tmp_path / "nothing", "study directory"),
-                          (b, "is --out itself")):
-        assert cli.main(["sweep", scen, "--seeds", "1", "--out", str(b), "--quiet", *_sets(),
-                         "--merge", str(src)]) == 2
-        err = capsys.readouterr().err.strip().splitlines()
-        assert len(err) == 1 and f"--merge {src}" in err[0] and expected in err[0]
+                          (b, "is --out itself"), (str(b) + "/", "is --out itself"),
+                          (tmp_path / "list", "study.json: expected a JSON object"),
+                          (tmp_path / "garbled", "study.json: cannot be read (not JSON)")):
+        for extra in ([], ["--dry-run"], ["--tables-only"]):
+            assert cli.main(["sweep", scen, "--seeds", "1", "--out", str(b), "--quiet", *_sets(),
+                             "--merge", str(src), *extra]) == 2
+            err = capsys.readouterr().err.strip().splitlines()
+            assert len(err) == 1 and f"--merge {src}" in err[0] and expected in err[0]
     assert {p: p.read_bytes() for p in b.rglob("*") if p.is_file()} == before
+
+
+def test_merge_leaves_alone_what_it_must_not_replace_and_says_why(tmp_path, capsys):
+    """Held by a live writer, holding other files, a finished run with another scenario, a
+    damaged source run: each cell is left as it was, with one warning line."""
+    from mmb_lite.runlog import _Lock
+
+    scen = str(ROOT / "scenarios/paper_exp1.toml")
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert cli.main(["sweep", scen, "--seeds", "1-4", "--out", str(a), "--quiet", "--jobs", "1", *_sets()]) == 0
+    assert cli.main(["sweep", scen, "--seeds", "3", "--out", str(b), "--quiet", *_sets("learner.beta=0.4")]) == 0
+    runs = b / "runs"
+    (runs / "paper_exp1-planar-1").mkdir()
+    held = _Lock(runs / "paper_exp1-planar-1", "a-live-writer")          # another writer's flock
+    (runs / "paper_exp1-planar-2").mkdir()
+    (runs / "paper_exp1-planar-2" / "notes.txt").write_text("mine")
+    other = (runs / "paper_exp1-planar-3" / "events.jsonl").read_bytes()  # finished with beta = 0.4
+    (a / "runs" / "paper_exp1-planar-4" / "arrays.npz").write_bytes(b"PK\x03\x04 truncated")
+    capsys.readouterr()
+    try:
+        assert cli.main(["sweep", scen, "--seeds", "1-4", "--out", str(b), "--quiet", *_sets(),
+                         "--merge", str(a), "--merge", str(a) + "/", "--tables-only"]) == 0
+    finally:
+        held.release()
+    cap = capsys.readouterr()
+    warnings = sorted(line for line in cap.err.splitlines() if line.startswith("warning:"))
+    assert len(warnings) == 3, cap.err
+    assert "paper_exp1-planar-1 not merged: run directory in use" in warnings[0]
+    assert "paper_exp1-planar-2 not merged" in warnings[1] and "notes.txt" in warnings[1]
+    assert "paper_exp1-planar-4 not merged" in warnings[2] and "arrays.npz" in warnings[2]
+    assert f"merged 0 finished runs from {a}" in cap.out and cap.out.count("merged ") == 1   # a given twice: once
+    assert (runs / "paper_exp1-planar-2" / "notes.txt").read_text() == "mine"
+    assert (runs / "paper_exp1-planar-3" / "events.jsonl").read_bytes() == other
+    assert not (runs / "paper_exp1-planar-1" / "summary.json").exists()
+    assert not (runs / "paper_exp1-planar-4").exists()
+    commands = json.loads((b / "study.json").read_text())["commands"]
+    assert len(commands) == 1 and "--merge" not in commands[0]      # a merge of nothing made no run here
+    # --dry-run says what a merge would copy (here: the cell held a moment ago), and copies nothing
+    assert cli.main(["sweep", scen, "--seeds", "1-4", "--out", str(b), *_sets(), "--merge", str(a), "--dry-run"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("would be merged from") == 1 and f"paper_exp1-planar-1: " in out.split("would be merged")[0]
+    assert "4 runs of the study paper_exp1, 1 of them to be merged; nothing run" in out
+    assert not (runs / "paper_exp1-planar-1" / "summary.json").exists()

@@ -383,6 +383,7 @@ def _provenance(meta: dict, results: list[dict], d: Path, out: Path) -> str:
            "`runs/` equals the `mmb-lite run` listed for it in `study.json`.\n"]
     last = meta.get("last_sweep")
     if last:
+        merged = f"{last['merged']} merged from other study directories, " if last.get("merged") else ""
         txt.insert(2, f"The last sweep took {last['wall_s']:.0f} s of wall time ({last['ran']} runs made, "
-                      f"{last['skipped']} already finished).")
+                      f"{merged}{last['skipped']} already finished).")
     return "\n".join(txt)

@@ -44,12 +44,12 @@ def read_run(path: str | Path, events: bool = True) -> RunRecord:
 
     path = Path(path)
     error = ""
-    if (path / ERROR_FILE).is_file():
-        text = (path / ERROR_FILE).read_text(encoding="utf-8", errors="replace").strip().splitlines()
-        error = text[-1] if text else "failed"
     try:
+        if (path / ERROR_FILE).is_file():
+            text = (path / ERROR_FILE).read_text(encoding="utf-8", errors="replace").strip().splitlines()
+            error = text[-1] if text else "failed"
         run = read_rundir(path, load_arrays=False)
-    except RunDirError:
+    except (RunDirError, OSError):              # OSError: a directory this process may not read
         return RunRecord(path, "failed" if error else "incomplete", error=error)
     summary = run.summary
     if run.status == "finished":

@@ -16,9 +16,9 @@ is recorded with status ``failed`` and its error, and the others go on.
 Merging (``--merge SRC``) brings in the runs of the same study made elsewhere — other
 parts run into another directory, another machine, another backend: before anything runs,
 every cell not yet finished here whose ``SRC/runs/<cell>/`` is finished with the cell's
-resolved scenario is copied in (whole, to a temporary name, then renamed into place, so a
-reader never sees half a run). A run that is finished here is never replaced, and a run
-directory a live process holds is left alone. SRC itself is only read.
+resolved scenario is copied in by :func:`mmb_lite.runlog.copy_run` (under the run's lock,
+``summary.json`` last, so a reader never sees half a run). A run that is finished here is
+never replaced, and a run directory a live process holds is left alone. SRC is only read.
 """
 
 from __future__ import annotations
@@ -84,13 +84,13 @@ def sweep(study: Study, out: str | Path, jobs: int | None = None, scheduler: str
     out = Path(out).resolve()
     if out.exists() and not out.is_dir():
         raise ScenarioError("--out", "", f"{out} exists and is not a directory")
-    old = _json(out / "study.json")
+    old = _study_json(out, f"--out {out}")
     if old is not None and old.get("study") != study.name:
         raise ScenarioError("--out", "", f"{out} holds the study {old.get('study')!r}, not {study.name!r}: "
                             "choose another --out")
     if jobs is not None and jobs < 1:
         raise ScenarioError("--jobs", "", f"expected a positive number of processes, got {jobs}")
-    sources = [_merge_source(src, study.name, out) for src in merge]
+    sources = merge_sources(merge, study.name, out)
     engine = engine or (DaskCluster(scheduler, jobs) if scheduler else LocalPool(jobs))
     runs = out / "runs"
     records: dict[str, RunRecord] = {}
@@ -99,19 +99,28 @@ def sweep(study: Study, out: str | Path, jobs: int | None = None, scheduler: str
     with engine:
         done.engine = engine.describe()
         runs.mkdir(parents=True, exist_ok=True)
-        _write_study(out / "study.json", study, cells, argv, done.engine, merged_from=sources)
         for src in sources:
-            done.merged[str(src)] = _merge(src, runs, cells)
+            done.merged[str(src)] = merge_runs(src, runs, cells)
         for c in cells:
             rec = read_run(runs / c.id)
             if rec.status == "finished" and rec.scenario == c.resolved:
                 records[c.id] = rec
             else:
                 todo.append(c)
-        done.skipped = len(records)
+        done.skipped = len(records) - sum(done.merged.values())
         todo.sort(key=lambda c: -c.cost)        # longest first (stable: cell order among equals)
         if not run:                             # --tables-only: the finished runs' tables, nothing run
             todo = []
+        # the commands that made the directory's runs: the earlier ones, those of the
+        # directories runs were merged from, and this one if it merges or runs anything
+        commands = _commands(old)
+        for src in sources:
+            if done.merged[str(src)]:
+                commands += _commands(_study_json(src, f"--merge {src}"))
+        if argv and (todo or any(done.merged.values())):
+            commands.append(" ".join(argv))
+        commands = list(dict.fromkeys(commands))        # each once, in the order first made
+        _write_study(out / "study.json", study, cells, argv, done.engine, commands)
         by_id = {c.id: c for c in todo}
         bar = tqdm(total=len(todo), disable=quiet or not todo, unit="run", desc=study.name, smoothing=0.1)
         try:
@@ -132,51 +141,76 @@ def sweep(study: Study, out: str | Path, jobs: int | None = None, scheduler: str
             write_results(out, study, cells, records)
             write_cycles(out, study, cells, records)
     done.wall_s = time.perf_counter() - t0
-    _write_study(out / "study.json", study, cells, argv, done.engine,
+    _write_study(out / "study.json", study, cells, argv, done.engine, commands,
                  last_sweep={"wall_s": round(done.wall_s, 3), "ran": done.ran, "skipped": done.skipped,
+                             "merged": sum(done.merged.values()),
                              "failed": len(done.failed), "run_wall_s": round(done.run_wall_s, 3)})
     return done
 
 
-def _merge_source(src: str | Path, name: str, out: Path) -> Path:
-    """``src`` checked as a ``--merge`` source: a study directory of the study ``name``."""
-    path = Path(src).resolve()
-    meta = _json(path / "study.json")
-    if meta is None or not (path / "runs").is_dir():
-        raise ScenarioError(f"--merge {src}", "", "expected a study directory written by mmb-lite sweep "
-                            "(with study.json and runs/)")
-    if meta.get("study") != name:
-        raise ScenarioError(f"--merge {src}", "study", f"holds the study {meta.get('study')!r}, not {name!r}")
-    if path == out:
-        raise ScenarioError(f"--merge {src}", "", "is --out itself")
-    return path
+def merge_sources(merge: Sequence[str | Path], name: str, out: Path) -> list[Path]:
+    """The ``--merge`` directories, checked (study directories of the study ``name``, not
+    ``out``) and each once; :class:`ScenarioError` for the first that is not."""
+    sources: list[Path] = []
+    for src in merge:
+        path = Path(src).resolve()
+        flag = f"--merge {src}"
+        if path == out:
+            raise ScenarioError(flag, "", "is --out itself: expected another study directory to copy runs from")
+        meta = _study_json(path, flag)
+        if meta is None or not (path / "runs").is_dir():
+            raise ScenarioError(flag, "", "expected a study directory written by mmb-lite sweep "
+                                "(with study.json and runs/)")
+        if meta.get("study") != name:
+            raise ScenarioError(flag, "study", f"holds the study {meta.get('study')!r}, not {name!r}")
+        if path not in sources:
+            sources.append(path)
+    return sources
 
 
-def _merge(src: Path, runs: Path, cells: list[Cell]) -> int:
-    """Copy into ``runs`` each cell's run finished in ``src`` and not finished here; how many."""
-    from ..runlog import lock_is_live
+def merge_plan(src: Path, runs: Path, cells: list[Cell]) -> list[Cell]:
+    """The cells whose run is finished in ``src`` with the cell's resolved scenario and not
+    finished in ``runs``: what :func:`merge_runs` tries to copy."""
+    plan = []
+    for c in cells:
+        if read_run(runs / c.id, events=False).status == "finished":
+            continue
+        theirs = read_run(src / "runs" / c.id, events=False)
+        if theirs.status == "finished" and theirs.scenario == c.resolved:
+            plan.append(c)
+    return plan
+
+
+def merge_preview(src: Path, runs: Path, cells: list[Cell]) -> list[Cell]:
+    """The cells of :func:`merge_plan` that :func:`merge_runs` would copy now (``--dry-run``:
+    the same checks, nothing written)."""
+    from ..runlog import RunDirError, check_copy
+
+    ok = []
+    for c in merge_plan(src, runs, cells):
+        with contextlib.suppress(RunDirError, OSError):
+            if check_copy(src / "runs" / c.id, runs / c.id):
+                ok.append(c)
+    return ok
+
+
+def merge_runs(src: Path, runs: Path, cells: list[Cell]) -> int:
+    """Copy each run of :func:`merge_plan` from ``src`` into ``runs`` (:func:`mmb_lite.runlog.copy_run`:
+    under the run's lock, ``summary.json`` last; a run finished here is kept); how many were
+    copied. A run that cannot be copied (damaged, unreadable, held by a live process, a
+    directory with other files) is left as it was, with a ``warning:`` line; the sweep runs
+    that cell itself unless ``--tables-only``."""
+    import sys
+
+    from ..runlog import RunDirError, copy_run
 
     copied = 0
-    for c in cells:
-        here = runs / c.id
-        theirs = src / "runs" / c.id
-        if not theirs.is_dir():
-            continue
-        mine = read_run(here, events=False)
-        if mine.status == "finished" and mine.scenario == c.resolved:
-            continue
-        rec = read_run(theirs, events=False)
-        if rec.status != "finished" or rec.scenario != c.resolved or lock_is_live(here):
-            continue
-        tmp = runs / f".{c.id}.merging-{os.getpid()}"
-        old = runs / f".{c.id}.replaced-{os.getpid()}"
-        shutil.rmtree(tmp, ignore_errors=True)
-        shutil.copytree(theirs, tmp, ignore=shutil.ignore_patterns(".lock"))
-        if here.exists():
-            os.rename(here, old)                # the unfinished run it replaces, removed below
-        os.rename(tmp, here)
-        shutil.rmtree(old, ignore_errors=True)
-        copied += 1
+    for c in merge_plan(src, runs, cells):
+        try:
+            copied += copy_run(src / "runs" / c.id, runs / c.id)
+        except (RunDirError, OSError) as exc:
+            why = exc.expected if isinstance(exc, RunDirError) else (exc.strerror or str(exc))
+            print(f"warning: --merge {src}: {c.id} not merged: {why}", file=sys.stderr)
     return copied
 
 
@@ -250,22 +284,15 @@ def machine() -> dict:
 
 
 def _write_study(path: Path, study: Study, cells: list[Cell], argv, engine: str,
-                 merged_from: Sequence[Path] = (), **extra) -> None:
+                 commands: Sequence[str] = (), **extra) -> None:
     old = _json(path) or {}
-    history = list(old.get("commands") or ([old["command"]] if old.get("command") else []))
-    for src in merged_from:                 # the commands that made the runs merged in
-        history += (_json(src / "study.json") or {}).get("commands") or []
-    command = " ".join(argv) if argv else None
-    if command:
-        history.append(command)
-    history = list(dict.fromkeys(history))  # each command once, in the order first run
     data = {
         "study": study.name,
         "title": study.title,
         "description": study.description,
         "source": study.source,
-        "command": command,
-        "commands": history,            # every sweep command that wrote this directory, first first
+        "command": " ".join(argv) if argv else None,
+        "commands": list(commands),     # the sweep commands that made or merged its runs, first first
         "engine": engine,
         "machine": machine(),
         "started_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
@@ -282,6 +309,34 @@ def _write_study(path: Path, study: Study, cells: list[Cell], argv, engine: str,
     if extra:                           # the end of a sweep: keep the machine facts of its start
         data["machine"], data["started_utc"] = old.get("machine", data["machine"]), old.get("started_utc")
     atomic_write(path, (json.dumps(data, indent=1) + "\n").encode("utf-8"))
+
+
+def _study_json(d: Path, flag: str) -> dict | None:
+    """``d/study.json`` as a dict, None if there is none; :class:`ScenarioError` if it is
+    there but not a study's (unreadable, not JSON, not an object)."""
+    path = d / "study.json"
+    if not path.exists():
+        return None
+    try:
+        meta = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else "not JSON"
+        raise ScenarioError(flag, "study.json", f"cannot be read ({why}): expected the study.json "
+                            "mmb-lite sweep writes") from None
+    if not isinstance(meta, dict) or not isinstance(meta.get("study"), str):
+        raise ScenarioError(flag, "study.json", "expected a JSON object with the study's name (\"study\")")
+    return meta
+
+
+def _commands(meta: dict | None) -> list[str]:
+    """The sweep commands a study.json records (``commands``, or the one ``command`` of a
+    directory written before ``commands`` existed); entries that are not strings are dropped."""
+    if not meta:
+        return []
+    cmds = meta.get("commands")
+    if isinstance(cmds, list):
+        return [c for c in cmds if isinstance(c, str)]
+    return [meta["command"]] if isinstance(meta.get("command"), str) else []
 
 
 def _json(path: Path) -> dict | None:
