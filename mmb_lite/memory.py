@@ -23,8 +23,9 @@ Usage::
 The first prints one JSON object per run (its phases). The second summarises a study
 (``studies/memory.toml``) as a Markdown table, one row per part and
 ``protocol.after_change``: for each change, the fraction of runs that re-converged into the
-phase's suitable set (Wilson 95 %), the median cycles to re-convergence with its bootstrap
-95 % interval, and how the old winner fared; then the median difference continue - restart
+phase's suitable set (Wilson 95 %), the median cycles to re-convergence into it with its
+bootstrap 95 % interval (a convergence on another instantiation, after which the scenario
+moves on, counts as not re-converged), and how the old winner fared; then the median difference continue - restart
 with its interval, unpaired and paired by seed. A run that did not re-converge before it ended counts at a lower bound
 (the cycles it had, plus one); a median that such a bound may have lowered is marked ``>=``,
 and a difference it may have moved is marked as the bound it is (``>=`` when the censored
@@ -103,16 +104,19 @@ class Arm:
         return [r["phases"][j] for r in self.reached(j)]
 
     def cycles(self, j: int) -> tuple[list[float], list[bool]]:
-        """Cycles to re-convergence in phase ``j`` per run that reached it, and which are
-        lower bounds (censored)."""
+        """Cycles to re-convergence *into the phase's suitable set* in phase ``j`` per run
+        that reached it, and which are lower bounds (censored): a phase that ended without
+        converging, or converged on an instantiation outside its suitable set, counts at the
+        cycles it had plus one."""
         vals, cens = [], []
         for r in self.reached(j):
             ph = r["phases"][j]
-            if ph["cycles"] is not None:
+            if ph["cycles"] is not None and ph.get("suitable") is not False:
                 vals.append(float(ph["cycles"]))
                 cens.append(False)
             else:
-                vals.append(float(r["seed_cycles"] - ph["start"] + 2))
+                nxt = r["phases"][j + 1]["start"] if len(r["phases"]) > j + 1 else r["seed_cycles"] + 1
+                vals.append(float(nxt - ph["start"] + 1))
                 cens.append(True)
         return vals, cens
 
@@ -187,8 +191,8 @@ def summary_markdown(arms: Sequence[Arm]) -> str:
     from .study.stats import bootstrap_median, bootstrap_median_difference
 
     lines = ["| automaton | after a change | runs | first phase converged | "
-             "first phase: cycles, median [95 %] | change: re-converged into the new suitable set | change: cycles, median [95 %] | "
-             "change: old winner's success after it | undo: re-converged | undo: cycles, median [95 %] | "
+             "first phase: cycles, median [95 %] | change: re-converged into the new suitable set | change: cycles to it, median [95 %] | "
+             "change: old winner's success after it | undo: re-converged | undo: cycles to it, median [95 %] | "
              "undo: the first winner re-found |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for a in arms:
@@ -258,11 +262,12 @@ def figure(arms: Sequence[Arm], path: str | Path) -> Path:
         ax.set_xticks(range(len(arms)), ticks, fontsize=8)
         ax.set_xlim(-0.6, len(arms) - 0.4)
         ax.set_title(title, fontsize=10)
-        ax.set_ylim(bottom=0)
         ax.grid(axis="y", lw=0.3)
+    top = max([v for a in arms for j in (0, 1, 2) for v in a.cycles(j)[0]] or [1.0])
+    axes[0].set_ylim(0, 1.05 * top)     # after every panel is drawn: set_ylim stops the shared autoscale
     axes[0].set_ylabel("learning cycles to (re-)convergence")
     handles = [Line2D([], [], ls="", marker="o", color=c, label=f"after_change = {k}") for k, c in colors.items()]
-    handles += [Line2D([], [], ls="", marker="o", mfc="none", color="k", label="not re-converged by the run's end (lower bound)"),
+    handles += [Line2D([], [], ls="", marker="o", mfc="none", color="k", label="not re-converged into the suitable set (lower bound)"),
                 Line2D([], [], color="k", lw=1.5, label="median")]
     fig.legend(handles=handles, fontsize=8, loc="outside lower center", ncol=4)
     fig.suptitle("memory study (scenarios/memory_sink.toml): learning cycles per run, counted from the change's own cycle",

@@ -183,3 +183,18 @@ def test_the_study_summary_counts_censored_phases_as_lower_bounds():
     # the same runs with the arms' roles swapped: lower bounds
     swapped = summary_markdown([Arm("lrp", "continue", "lrp", rest.runs), Arm("lrp", "restart", "lrp", cont.runs)])
     assert next(line for line in swapped.splitlines() if line.startswith("| lrp | >= +17 ["))
+
+
+def test_a_convergence_outside_the_suitable_set_is_not_a_reconvergence():
+    """A phase that converged on an instantiation outside its suitable set (the scenario then
+    moves on) counts as censored at the cycles it had plus one, like one that never converged."""
+    from mmb_lite.memory import Arm
+
+    first = {"start": 1, "cycles": 10, "winner": 2, "suitable": True}
+    wrong = {"start": 11, "cycles": 5, "winner": 2, "suitable": False, "previous_winner": 2,
+             "previous_winner_trials": 5, "previous_winner_successes": 0}
+    right = {"start": 11, "cycles": 7, "winner": 8, "suitable": True}
+    undo = {"start": 16, "cycles": 3, "winner": 2, "suitable": True}
+    arm = Arm("pursuit", "continue", "pursuit", [_run(1, 30, first, wrong, undo), _run(2, 30, first, right, undo)])
+    assert arm.cycles(1) == ([6.0, 7.0], [True, False])      # the wrong phase ran cycles 11-15: 5, plus one
+    assert arm.cycles(2) == ([3.0, 3.0], [False, False])
