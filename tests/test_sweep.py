@@ -443,8 +443,14 @@ def test_merge_brings_in_runs_made_elsewhere_and_never_replaces_a_finished_one(t
     assert mine.stat().st_ino == inode                      # the finished run here was left alone
     assert (half / ".lock").read_text() == "" and not list((b / "runs").glob(".*"))     # released, no leftovers
     assert {p.relative_to(a): p.read_bytes() for p in a.rglob("*") if p.is_file()} == before_a    # SRC only read
-    commands = json.loads((b / "study.json").read_text())["commands"]
-    assert [("--merge" in c, "--seeds 1-2" in c) for c in commands] == [(False, False), (False, True), (True, True)]
+    meta = json.loads((b / "study.json").read_text())
+    assert [("--merge" in c, "--seeds 1-2" in c) for c in meta["commands"]] == [(False, False), (False, True), (True, True)]
+    import socket
+
+    assert [m["host"] for m in meta["machines"]] == [socket.gethostname()]      # one machine made them all
+    assert cli.main(["report", str(b)]) == 0
+    report = (b / "report.md").read_text()
+    assert report.count("`mmb-lite sweep ") == 3 and f"The runs were made on {socket.gethostname()} (" in report
     # resuming after the merge runs nothing
     assert sweep(study_from_scenario(scen, (1, 2), sets=TINY), b, jobs=1, quiet=True).ran == 0
 

@@ -366,6 +366,12 @@ def _num(v: float) -> str:
     return f"{v:.0f}" if abs(v - round(v)) < 1e-9 or abs(v) >= 100 else f"{v:.1f}"
 
 
+def _machine_list(machines: list) -> str:
+    """``vm (2 cores, Intel Xeon)``, joined with "and"."""
+    names = [f"{m.get('host')} ({m.get('cpus')} cores, {m.get('cpu')})" for m in machines if isinstance(m, dict)]
+    return " and ".join(names) if names else "an unrecorded machine"
+
+
 def _provenance(meta: dict, results: list[dict], d: Path, out: Path) -> str:
     n = len(results)
     failed = sum(r["status"] != "finished" for r in results)
@@ -373,15 +379,18 @@ def _provenance(meta: dict, results: list[dict], d: Path, out: Path) -> str:
     mach = meta.get("machine") or {}
     cmds = meta.get("commands") or [meta.get("command") or f"mmb-lite sweep ... --out {d}"]
     default = out.resolve() == (d / "report.md").resolve()
+    last = meta.get("last_sweep")
+    # the engine and machine are those of the last sweep: say them only if it made runs
+    ran_here = not last or last.get("ran", 0) > 0
     txt = ["Made by " + ", ".join(f"`{c}`" for c in cmds)
            + f" then `mmb-lite report {d}" + ("" if default else f" --out {out}") + "`.",
            f"{n} runs ({failed} failed); the runs' wall times sum to {sum(walls):.0f} s"
-           + (f", on {meta.get('engine')}" if meta.get("engine") else "")
+           + (f", on {meta.get('engine')}" if meta.get("engine") and ran_here else "")
            + (f" ({mach.get('cpus')} cores, {mach.get('cpu')}; load average {mach.get('load_average')} at the start)"
-              if mach else "") + ".",
+              if mach and ran_here else "") + ".",
+           *([f"The runs were made on {_machine_list(meta['machines'])}."] if meta.get("machines") else []),
            "Seeds are consecutive from the first, never chosen by outcome. Each run directory under "
            "`runs/` equals the `mmb-lite run` listed for it in `study.json`.\n"]
-    last = meta.get("last_sweep")
     if last:
         merged = f"{last['merged']} merged from other study directories, " if last.get("merged") else ""
         txt.insert(2, f"The last sweep took {last['wall_s']:.0f} s of wall time ({last['ran']} runs made, "

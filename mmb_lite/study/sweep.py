@@ -120,7 +120,12 @@ def sweep(study: Study, out: str | Path, jobs: int | None = None, scheduler: str
         if argv and (todo or any(done.merged.values())):
             commands.append(" ".join(argv))
         commands = list(dict.fromkeys(commands))        # each once, in the order first made
-        _write_study(out / "study.json", study, cells, argv, done.engine, commands)
+        machines = _machines(old) + [m for src in sources if done.merged[str(src)]
+                                     for m in _machines(_study_json(src, f"--merge {src}"))]
+        if todo:
+            machines.append(_machine_key(machine()))
+        machines = [dict(t) for t in dict.fromkeys(tuple(sorted(m.items())) for m in machines)]
+        _write_study(out / "study.json", study, cells, argv, done.engine, commands, machines)
         by_id = {c.id: c for c in todo}
         bar = tqdm(total=len(todo), disable=quiet or not todo, unit="run", desc=study.name, smoothing=0.1)
         try:
@@ -141,7 +146,7 @@ def sweep(study: Study, out: str | Path, jobs: int | None = None, scheduler: str
             write_results(out, study, cells, records)
             write_cycles(out, study, cells, records)
     done.wall_s = time.perf_counter() - t0
-    _write_study(out / "study.json", study, cells, argv, done.engine, commands,
+    _write_study(out / "study.json", study, cells, argv, done.engine, commands, machines,
                  last_sweep={"wall_s": round(done.wall_s, 3), "ran": done.ran, "skipped": done.skipped,
                              "merged": sum(done.merged.values()),
                              "failed": len(done.failed), "run_wall_s": round(done.run_wall_s, 3)})
@@ -284,7 +289,7 @@ def machine() -> dict:
 
 
 def _write_study(path: Path, study: Study, cells: list[Cell], argv, engine: str,
-                 commands: Sequence[str] = (), **extra) -> None:
+                 commands: Sequence[str] = (), machines: Sequence[dict] = (), **extra) -> None:
     old = _json(path) or {}
     data = {
         "study": study.name,
@@ -293,6 +298,7 @@ def _write_study(path: Path, study: Study, cells: list[Cell], argv, engine: str,
         "source": study.source,
         "command": " ".join(argv) if argv else None,
         "commands": list(commands),     # the sweep commands that made or merged its runs, first first
+        "machines": list(machines),     # the machines those runs were made on (host, cores, cpu)
         "engine": engine,
         "machine": machine(),
         "started_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
@@ -326,6 +332,21 @@ def _study_json(d: Path, flag: str) -> dict | None:
     if not isinstance(meta, dict) or not isinstance(meta.get("study"), str):
         raise ScenarioError(flag, "study.json", "expected a JSON object with the study's name (\"study\")")
     return meta
+
+
+def _machine_key(m: dict) -> dict:
+    return {k: m.get(k) for k in ("host", "cpus", "cpu")}
+
+
+def _machines(meta: dict | None) -> list[dict]:
+    """The machines a study.json says its runs were made on (``machines``, or the one
+    ``machine`` of a directory written before ``machines`` existed)."""
+    if not meta:
+        return []
+    ms = meta.get("machines")
+    if isinstance(ms, list):
+        return [_machine_key(m) for m in ms if isinstance(m, dict)]
+    return [_machine_key(meta["machine"])] if isinstance(meta.get("machine"), dict) else []
 
 
 def _commands(meta: dict | None) -> list[str]:
