@@ -367,6 +367,10 @@ def test_the_run_directory_reader_knows_every_state(tmp_path):
     rec = read_run(d)
     assert rec.status == "finished" and [e["cycle"] for e in rec.events] == [1, 2]
     assert rec.scenario["scenario"]["seed"] == 3                # the run's own seed
+    arrays = (d / "arrays.npz").read_bytes()
+    (d / "arrays.npz").write_bytes(arrays[: len(arrays) // 2])   # a finished run whose arrays were cut
+    assert read_run(d).status == "incomplete"
+    (d / "arrays.npz").write_bytes(arrays)
     summary = (d / "summary.json").read_text()
     for status in ("interrupted", "running"):                  # running with nobody holding the lock: killed
         (d / "summary.json").write_text(summary.replace('"status": "finished"', f'"status": "{status}"'))

@@ -24,7 +24,7 @@ class RunRecord:
     """What a run directory says about its run."""
 
     path: Path
-    status: str                         # finished | failed | incomplete (killed, running, or never started)
+    status: str                         # finished | failed | incomplete (killed, running, never started, damaged)
     summary: dict[str, Any] = field(default_factory=dict)
     events: list[dict] = field(default_factory=list)
     scenario: dict[str, Any] | None = None   # the resolved scenario, with the run's seed and backend
@@ -52,7 +52,9 @@ def read_run(path: str | Path, events: bool = True) -> RunRecord:
     except (RunDirError, OSError):              # OSError: a directory this process may not read
         return RunRecord(path, "failed" if error else "incomplete", error=error)
     summary = run.summary
-    if run.status == "finished":
+    if run.status == "finished" and not _arrays_whole(path):
+        status, error = "incomplete", "arrays.npz is damaged or missing"     # run again, not tabulated
+    elif run.status == "finished":
         status = "finished"
     elif error or run.status == "failed":
         status = "failed"
@@ -69,6 +71,18 @@ def read_run(path: str | Path, events: bool = True) -> RunRecord:
         scen = _resolved_today(scen, path / "scenario.toml", summary.get("seed"), summary.get("backend"))
     rec.scenario = scen
     return rec
+
+
+def _arrays_whole(path: Path) -> bool:
+    """True if ``path/arrays.npz`` is a whole zip archive with arrays in it (its central
+    directory read, not its data: cheap enough for every run of a study)."""
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path / "arrays.npz") as z:
+            return bool(z.namelist())
+    except (OSError, zipfile.BadZipFile):
+        return False
 
 
 def _resolved_today(scen: dict[str, Any], source: Path, seed, backend) -> dict[str, Any] | None:
