@@ -483,8 +483,8 @@ def test_merge_refuses_another_study_before_writing_anything(tmp_path, capsys):
 
 
 def test_merge_leaves_alone_what_it_must_not_replace_and_says_why(tmp_path, capsys):
-    """Held by a live writer, holding other files, a finished run with another scenario, a
-    damaged source run: each cell is left as it was, with one warning line."""
+    """Held by a live writer, holding other files: each cell is left as it was, with one
+    warning line; a finished run with another scenario is kept, a damaged source run not copied."""
     from mmb_lite.runlog import _Lock
 
     scen = str(ROOT / "scenarios/paper_exp1.toml")
@@ -506,10 +506,9 @@ def test_merge_leaves_alone_what_it_must_not_replace_and_says_why(tmp_path, caps
         held.release()
     cap = capsys.readouterr()
     warnings = sorted(line for line in cap.err.splitlines() if line.startswith("warning:"))
-    assert len(warnings) == 3, cap.err
+    assert len(warnings) == 2, cap.err           # a damaged source run is not a finished one: not tried
     assert "paper_exp1-planar-1 not merged: run directory in use" in warnings[0]
     assert "paper_exp1-planar-2 not merged" in warnings[1] and "notes.txt" in warnings[1]
-    assert "paper_exp1-planar-4 not merged" in warnings[2] and "arrays.npz" in warnings[2]
     assert f"merged 0 finished runs from {a}" in cap.out and cap.out.count("merged ") == 1   # a given twice: once
     assert (runs / "paper_exp1-planar-2" / "notes.txt").read_text() == "mine"
     assert (runs / "paper_exp1-planar-3" / "events.jsonl").read_bytes() == other
