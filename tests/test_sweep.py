@@ -519,6 +519,6 @@ def test_merge_leaves_alone_what_it_must_not_replace_and_says_why(tmp_path, caps
     # --dry-run says what a merge would copy (here: the cell held a moment ago), and copies nothing
     assert cli.main(["sweep", scen, "--seeds", "1-4", "--out", str(b), *_sets(), "--merge", str(a), "--dry-run"]) == 0
     out = capsys.readouterr().out
-    assert out.count("would be merged from") == 1 and f"paper_exp1-planar-1: " in out.split("would be merged")[0]
+    assert out.count("would be merged from") == 1 and "paper_exp1-planar-1: " in out.split("would be merged")[0]
     assert "4 runs of the study paper_exp1, 1 of them to be merged; nothing run" in out
     assert not (runs / "paper_exp1-planar-1" / "summary.json").exists()

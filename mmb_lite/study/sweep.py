@@ -28,7 +28,6 @@ import datetime as _dt
 import json
 import os
 import platform
-import shutil
 import socket
 import time
 from dataclasses import dataclass, field
@@ -49,7 +48,7 @@ class SweepOutcome:
 
     out: Path
     cells: int
-    skipped: int                    # already finished with the same resolved scenario (merged runs included)
+    skipped: int                    # already finished with the same resolved scenario (merged ones not counted)
     ran: int
     merged: dict[str, int] = field(default_factory=dict)     # SRC -> runs copied in from it
     failed: list[str] = field(default_factory=list)
