@@ -378,7 +378,7 @@ def copy_run(src: str | Path, dst: str | Path, flag: str = "--merge") -> bool:
     one by one atomically, and its ``summary.json`` last, so until the copy is complete the
     directory holds no run. Returns True when copied."""
     src, dst = Path(src), Path(dst)
-    rec, files = _copyable(src, dst)
+    rec, files = _copyable(src)
     prepare_directory(dst, flag)
     lock = _Lock(dst, rec.run_id or "copy")
     try:
@@ -406,7 +406,7 @@ def check_copy(src: str | Path, dst: str | Path) -> bool:
     """What :func:`copy_run` would do, writing nothing: True if it would copy, False if a
     finished run in ``dst`` would be kept; :class:`RunDirError` if it would refuse."""
     src, dst = Path(src), Path(dst)
-    _copyable(src, dst)
+    _copyable(src)
     if dst.is_dir():
         if _held(dst):
             info = _read_lock(dst)
@@ -418,7 +418,7 @@ def check_copy(src: str | Path, dst: str | Path) -> bool:
     return True
 
 
-def _copyable(src: Path, dst: Path) -> tuple[RunRecord, list[str]]:
+def _copyable(src: Path) -> tuple[RunRecord, list[str]]:
     """The finished run in ``src``, read whole, and the files a copy takes from it."""
     rec = read_run(src, load_arrays=True)
     if rec.status != "finished":
