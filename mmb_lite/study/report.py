@@ -382,12 +382,13 @@ def _provenance(meta: dict, results: list[dict], d: Path, out: Path) -> str:
     last = meta.get("last_sweep")
     # the engine and machine are those of the last sweep: say them only if it made runs
     ran_here = not last or last.get("ran", 0) > 0
+    # the cores and cpu, unless the "made on" line below names them
+    where = "" if meta.get("machines") else f"{mach.get('cpus')} cores, {mach.get('cpu')}; "
     txt = ["Made by " + ", ".join(f"`{c}`" for c in cmds)
            + f" then `mmb-lite report {d}" + ("" if default else f" --out {out}") + "`.",
            f"{n} runs ({failed} failed); the runs' wall times sum to {sum(walls):.0f} s"
            + (f", on {meta.get('engine')}" if meta.get("engine") and ran_here else "")
-           + (f" ({mach.get('cpus')} cores, {mach.get('cpu')}; load average {mach.get('load_average')} at the start)"
-              if mach and ran_here else "") + ".",
+           + (f" ({where}load average {mach.get('load_average')} at the start)" if mach and ran_here else "") + ".",
            *([f"The runs were made on {_machine_list(meta['machines'])}."] if meta.get("machines") else []),
            "Seeds are consecutive from the first, never chosen by outcome. Each run directory under "
            "`runs/` equals the `mmb-lite run` listed for it in `study.json`.\n"]

@@ -112,15 +112,12 @@ def sweep(study: Study, out: str | Path, jobs: int | None = None, scheduler: str
             todo = []
         # the commands that made the directory's runs: the earlier ones, those of the
         # directories runs were merged from, and this one if it merges or runs anything
-        commands = _commands(old)
-        for src in sources:
-            if done.merged[str(src)]:
-                commands += _commands(_study_json(src, f"--merge {src}"))
-        if argv and (todo or any(done.merged.values())):
+        merged_from = [_study_json(src, f"--merge {src}") for src in sources if done.merged[str(src)]]
+        commands = _commands(old) + [c for meta in merged_from for c in _commands(meta)]
+        if argv and (todo or merged_from):
             commands.append(" ".join(argv))
         commands = list(dict.fromkeys(commands))        # each once, in the order first made
-        machines = _machines(old) + [m for src in sources if done.merged[str(src)]
-                                     for m in _machines(_study_json(src, f"--merge {src}"))]
+        machines = _machines(old) + [m for meta in merged_from for m in _machines(meta)]
         if todo:
             machines.append(_machine_key(machine()))
         machines = [dict(t) for t in dict.fromkeys(tuple(sorted(m.items())) for m in machines)]
