@@ -138,7 +138,11 @@ def test_lesson07_fault_recovery_converges_before_and_after_in_4_of_5_seeds(tmp_
 
 def test_lesson07_fast_smoke_marks_the_fault(tmp_path):
     res = run_lesson("07_experiment2_and_faults", tmp_path, "--fast")
-    assert res["fault"] == 8 and len(res["events"]) == 6
+    assert res["fault"] == 8 and len(res["events"]) == 10      # the short run reaches past the fault
+    # the fault is what the run saw: the old winner, used in converged mode, fails from cycle 8 on
+    old = res["before"][1]
+    assert all(e["success"] for e in res["events"][5:7] if e["k"] == old and e["mode"] == "converged")
+    assert not res["events"][7]["success"] and res["events"][7]["k"] == old
 
 
 EXERCISE_FILES = sorted(EXERCISES.glob("ex[0-9]_*.py"))

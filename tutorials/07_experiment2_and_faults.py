@@ -98,14 +98,17 @@ def recovery_figure(events, fault, path, title):
     cycles = np.array([e["cycle"] for e in events])
     p = np.array([e["probabilities"] for e in events])
     fig, ax = plt.subplots(figsize=(10, 3.8), layout="constrained")
-    ax.axvspan(fault - 0.5, cycles.max() + 0.5, color="#fee0d2", label=f"I1 detector dead (from cycle {fault})")
+    if fault <= cycles.max():
+        ax.axvspan(fault - 0.5, cycles.max() + 0.5, color="#fee0d2", label=f"I1 detector dead (from cycle {fault})")
+        ax.axvline(fault - 0.5, color="#d73027", lw=1.2)
+    else:
+        title += f" (the run ended before the fault at cycle {fault})"
     for j, (color, name) in enumerate([("#2166ac", "k = 1: -(1/I1)^2"), ("#b2182b", "k = 2: -I1^2 - (1/I2)^2")]):
         ax.plot(cycles, p[:, j], "-", color=color, lw=1.5, label=f"p after the cycle, {name}")
         mine = [e for e in events if e["k"] == j + 1]
         for e in mine:
             ax.plot(e["cycle"], 1.06 + 0.05 * j, "o" if e["success"] else "x", color=color, ms=5, mew=1.5)
     ax.axhline(0.9, color="k", lw=0.6, ls=":", label="stop probability 0.9")
-    ax.axvline(fault - 0.5, color="#d73027", lw=1.2)
     ax.set(xlabel="learning cycle", ylabel="probability", ylim=(0, 1.15), xlim=(0.5, cycles.max() + 0.5),
            xticks=range(1, cycles.max() + 1, 2 if cycles.max() > 12 else 1))
     ax.set_yticks([0, 0.2, 0.4, 0.6, 0.8, 1.0])
@@ -121,7 +124,7 @@ def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description="Lesson 7: noise and faults")
     ap.add_argument("--out", default="mmb-lite-lessons/07_experiment2_and_faults")
     ap.add_argument("--seed", type=int, default=None, help="seed of part B (default: the scenario's)")
-    ap.add_argument("--fast", action="store_true", help="1 trial per k, 10 epochs, a 6-cycle part B (a smoke run)")
+    ap.add_argument("--fast", action="store_true", help="1 trial per k, 10 epochs, a 10-cycle part B (a smoke run)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -129,14 +132,15 @@ def main(argv=None) -> dict:
     trials, epochs = (1, 10) if args.fast else (3, 40)
     wins = success_rates(trials, epochs)
     fig, ax = plt.subplots(figsize=(5, 3.6), layout="constrained")
-    ax.bar([str(k) for k in wins], [w / trials for w in wins.values()], color=["#7b2fbe", "#b8b8b8", "#b8b8b8"])
+    bars = ax.bar([str(k) for k in wins], [w / trials for w in wins.values()], color=["#7b2fbe", "#b8b8b8", "#b8b8b8"])
+    ax.bar_label(bars, labels=[f"{w}/{trials}" for w in wins.values()], fontsize=8)     # a 0 bar is still read
     ax.set(ylim=(0, 1), xlabel="instantiation k", ylabel="success rate")
     ax.set_title(f"experiment 2, detector 2 noisy (std 0.1 x peak)\nn = {trials} trained maps per k, "
                  f"{epochs} epochs each, amplitude decay 0.05", fontsize=9)
     fig.savefig(out / "noise.png", dpi=100)
     plt.close(fig)
 
-    overrides = ["protocol.max_cycles=6", "protocol.epochs=10"] if args.fast else []
+    overrides = ["protocol.max_cycles=10", "protocol.epochs=10"] if args.fast else []
     sc = load(FAULT_SCENARIO, overrides=overrides)
     exp = Experiment(sc, seed=args.seed)
     rundir = out / "fault"
@@ -151,8 +155,11 @@ def main(argv=None) -> dict:
                          for e in events))
     print(f"before the fault (cycles 1-{fault - 1}): "
           + (f"p_{before[1]} passed 0.9 at cycle {before[0]}" if before else "no convergence"))
-    print(f"from the fault on (cycles {fault}-{len(events)}): "
-          + (f"p_{after[1]} passed 0.9 at cycle {after[0]}" if after else "no re-convergence"))
+    if fault > len(events):
+        print(f"the run ended at cycle {len(events)}, before the fault at cycle {fault}")
+    else:
+        print(f"from the fault on (cycles {fault}-{len(events)}): "
+              + (f"p_{after[1]} passed 0.9 at cycle {after[0]}" if after else "no re-convergence"))
     print(f"wrote {recovery_figure(events, fault, rundir / 'recovery.png', f'fault recovery, seed {exp.seed}')}")
     print(f"wrote {animate.write(rundir, rundir / 'learning.gif', fps=2)}")
     return {"out": out, "wins": wins, "trials": trials, "events": events, "fault": fault,
