@@ -62,7 +62,17 @@ def dumps(state: dict) -> str:
 
 
 def loads(text: str) -> dict:
-    return json.loads(text)
+    """The state saved by :func:`dumps`, its nesting depth checked before it is parsed
+    (a hostile file cannot exhaust the parser); ValueError if it is not a JSON object."""
+    from .files import FileError, loads_json
+
+    try:
+        state = loads_json(text, "saved state", max_depth=256)
+    except FileError as exc:
+        raise ValueError(exc.expected) from None
+    if not isinstance(state, dict):
+        raise ValueError("the saved state is not a JSON object")
+    return state
 
 
 def _encode(v: Any) -> Any:

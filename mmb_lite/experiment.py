@@ -349,10 +349,14 @@ def resume(path, quiet: bool = True, reg: Registry | None = None) -> dict:
         exp = Experiment(sc, reg=reg)
         if rec.cycles:
             full = runlog.read_run(path)
-            exp.restore(full.last_state, cycle_results(full))
+            try:
+                exp.restore(full.last_state, cycle_results(full))
+            except (KeyError, IndexError, TypeError, ValueError, AttributeError, OverflowError) as exc:
+                raise runlog.RunDirError(path, f"the state saved in cycles/{rec.cycles:06d}.npz is not a state of "
+                                               f"this run ({type(exc).__name__}); it cannot be resumed") from None
         exp.wall_before = float(rec.summary.get("wall_time_s", 0.0))
     except BaseException:
-        writer._lock.release()
+        writer.release()
         raise
     return exp.run(writer=writer, quiet=quiet)
 

@@ -236,15 +236,13 @@ def summary_markdown(arms: Sequence[Arm]) -> str:
 def figure(arms: Sequence[Arm], path: str | Path) -> Path:
     """Cycles to re-convergence per run, after the change and after the undo, per arm;
     open markers are runs that had not re-converged when they ended (lower bounds)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import numpy as np
-
     from matplotlib.lines import Line2D
 
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), layout="constrained", sharey=True)
+    from .viz.canvas import new_figure, save_figure
+
+    fig = new_figure(figsize=(13, 4.2), layout="constrained")
+    axes = fig.subplots(1, 3, sharey=True)
     colors = {"continue": "#2166ac", "restart": "#b2182b"}
     titles = ("first learning (from uniform p)", "after the change (I1 inverted)", "after the undo (I1 repaired)")
     for ax, j, title in zip(axes, (0, 1, 2), titles):
@@ -272,8 +270,7 @@ def figure(arms: Sequence[Arm], path: str | Path) -> Path:
     fig.legend(handles=handles, fontsize=8, loc="outside lower center", ncol=4)
     fig.suptitle("memory study (scenarios/memory_sink.toml): learning cycles per run, counted from the change's own cycle",
                  fontsize=10)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    save_figure(fig, Path(path), dpi=100)
     return Path(path)
 
 

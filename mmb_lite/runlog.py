@@ -2,18 +2,21 @@
 
 A run directory holds one run, identified by its *run id*, which every file carries::
 
+    summary.json      the outcome so far, written first and rewritten atomically after every
+                      cycle: ``status`` (running, finished, interrupted, failed), ``cycles``
+                      (the last complete cycle), ``scenario_sha256`` (the digest of the
+                      resolved scenario the run was started with), ``error`` for a failed run
     scenario.toml     the fully resolved scenario actually run (seed, backend, every
                       override); first line ``# mmb-lite run <run id>``; runs again as it is
     events.jsonl      one JSON object per learning cycle, appended and flushed per cycle
-    summary.json      the outcome so far, rewritten atomically after every cycle: ``status``
-                      (running, finished, interrupted, failed), ``cycles`` (the last complete
-                      cycle), ``error`` for a failed run
     cycles/NNNNNN.npz the arrays of cycle NNNNNN (evaluation path, start, trained Motor Map)
                       and the state at its end (:mod:`mmb_lite.checkpoint`); while the run
                       lives, and after a kill
     arrays.npz        all cycles' arrays merged, written when the run ends (then cycles/
                       goes once the run has finished)
+    error.txt         why a study's worker saw the run fail (a sweep's cells only)
     .lock             pid, host and run id of the process writing the directory
+    .mmb-lite-written the figures drawn into it and their digests (:mod:`mmb_lite.files`)
 
 **The commit rule.** A cycle is complete when ``summary.json`` says so. A cycle is written
 in the order cycle file, event line, summary, so after a kill at any instant the files
@@ -21,29 +24,26 @@ parse and the summary names the last cycle whose event and arrays are all on dis
 event line or cycle file beyond it belongs to the cycle in flight and is ignored by
 :func:`read_run` (and removed by ``--resume``).
 
-**Ownership.** :class:`RunWriter` writes only into a directory that is new, empty, or
-holds an earlier run that is not live; such a run is replaced as a whole: its summary goes
-first (from then on the directory holds no run), then its other files, then the new run's
-files are written. Files that are not a run's are never deleted: such a directory is
-refused. While a run lives, ``.lock`` is held with ``flock``; a second writer gets
+**Ownership.** Every file operation goes through :mod:`mmb_lite.files` (no link is
+followed, reads are bounded). :class:`RunWriter` writes only into a directory that is new,
+empty, or holds an earlier run that is not live; such a run is replaced as a whole — its
+summary goes first (from then on the directory holds no run), then its layout files and
+the figures whose digests the manifest holds — and only when everything in the directory
+is one of those: a directory with any other file is refused, naming it, before anything is
+deleted. While a run lives, ``.lock`` is held with ``flock``; a second writer gets
 :class:`RunDirError` naming the process that holds it; a lock left by a killed process is
-not held by anyone and is taken over.
+not held by anyone and is taken over. ``--resume`` continues only the run that was started
+there: the scenario's digest must match the summary's.
 
 Everything that reads a run directory (``plot``, ``animate``, studies, lessons) goes
-through :func:`read_run`.
+through :func:`read_run`, which checks every field it returns.
 """
 
 from __future__ import annotations
 
-import contextlib
-import io
-import json
-import os
+import math
 import re
 import secrets
-import shutil
-import socket
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -51,60 +51,33 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from .errors import ScenarioError
+from . import files
+from .files import LOCK, MANIFEST, FileError, Folder, MissingFile, npz_bytes, sha256
 
 STATUSES = ("running", "finished", "interrupted", "failed")
 SCENARIO_HEADER = "# mmb-lite run "
-_RUN_FILES = ("summary.json", "scenario.toml", "events.jsonl", "arrays.npz", "cycles")
-_FIGURE = re.compile(r"^[\w.-]+\.(png|gif|svg|pdf|mp4)$")
+RUN_FILES = ("summary.json", "scenario.toml", "events.jsonl", "arrays.npz")
+ERROR_FILE = "error.txt"
+CYCLE_FILE = re.compile(r"\d{6}\.npz")
+_RUN_ID = re.compile(r"\d{8}T\d{6}Z-[0-9a-f]{6}")
 _ARRAY_KEYS = ("k", "success", "start", "sim_time", "path", "input_weights", "output_weights")
+MAX_CYCLES = 1_000_000
 
 
-class RunDirError(ScenarioError):
+class RunDirError(FileError):
     """A run directory that cannot be written or read: one line naming it and why."""
-
-    def __init__(self, path: str | Path, expected: str):
-        super().__init__(str(path), "", expected)
-
-
-# --------------------------------------------------------------------------- files
-
-def _file_mode() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return 0o666 & ~mask
-
-
-def atomic_write(path: Path, data: bytes, fsync: bool = True) -> None:
-    """Write ``data`` to ``path`` so that readers see the old or the new file, never half.
-
-    The file gets the permissions the process umask gives a new file."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            if fsync:
-                os.fsync(fh.fileno())
-        os.chmod(tmp, _file_mode())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-
-
-def _json_default(o: Any) -> Any:
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
 def dumps(obj: Any, indent: int | None = None) -> str:
-    return json.dumps(obj, default=_json_default, indent=indent)
+    import json
+
+    def default(o: Any) -> Any:
+        if isinstance(o, np.generic):
+            return o.item()
+        if isinstance(o, np.ndarray):
+            return o.tolist()
+        raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+    return json.dumps(obj, default=default, indent=indent)
 
 
 def new_run_id() -> str:
@@ -112,14 +85,15 @@ def new_run_id() -> str:
     return time.strftime("%Y%m%dT%H%M%SZ", time.gmtime()) + "-" + secrets.token_hex(3)
 
 
-def _npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
-    buf = io.BytesIO()
-    np.savez(buf, **arrays)
-    return buf.getvalue()
-
-
 def _cycle_name(cycle: int) -> str:
     return f"{cycle:06d}.npz"
+
+
+def _open(path: str | Path, label: str, create: bool = False) -> Folder:
+    try:
+        return Folder.open(path, create=create, label=label)
+    except FileError as exc:
+        raise RunDirError(label, exc.expected) from None
 
 
 # --------------------------------------------------------------------------- records
@@ -182,89 +156,103 @@ def split_paths(arrays: dict[str, np.ndarray]) -> list[np.ndarray]:
     return np.split(arrays["paths"], ends[:-1]) if len(ends) else []
 
 
-# --------------------------------------------------------------------------- the lock
+# --------------------------------------------------------------------------- ownership
 
-def _pid_alive(pid: int) -> bool:
+def _own_temporary(name: str, outputs: Iterable[str] = ()) -> bool:
+    m = files._TMP.match(name)
+    return bool(m) and m.group("name") in {*RUN_FILES, ERROR_FILE, MANIFEST, *outputs}
+
+
+def _replace_plan(folder: Folder) -> tuple[list[str], list[str]]:
+    """What replacing the run in ``folder`` deletes: (files, outputs), the summary first.
+
+    :class:`RunDirError` naming the first entry that is not the run's — then nothing is
+    deleted. An empty folder (but ``.lock`` and our temporary files) has nothing to delete."""
+    names = [n for n in folder.names() if n != LOCK]
+    manifest = folder.manifest()
+    outputs = [n for n in names if n in manifest and n not in (*RUN_FILES, MANIFEST)]
+    rest = [n for n in names if not _own_temporary(n, manifest)]
+    if not rest:
+        return [n for n in names], []
+    layout = {*RUN_FILES, MANIFEST, "cycles"}
+    foreign = [n for n in rest if n not in layout and not folder.owns(n, manifest)]
+    if foreign:
+        raise RunDirError(folder.where(foreign[0]), "is not a file of a run mmb-lite wrote; it is left alone "
+                                                   "(choose another --out, or move it)")
+    for n in rest:
+        want = ("folder",) if n == "cycles" else ("file",)
+        if folder.kind(n) not in want:
+            raise RunDirError(folder.where(n), f"is a {folder.kind(n)} where the run's {n} belongs")
+    if "cycles" in rest:
+        folder.check_folder("cycles", CYCLE_FILE)
+    if "summary.json" not in rest:
+        if set(rest) & (layout - {MANIFEST}):
+            first = sorted(set(rest) & (layout - {MANIFEST}))[0]
+            raise RunDirError(folder.where(first), "belongs to no run (there is no summary.json); it is left alone")
+    else:
+        summary = folder.read_json("summary.json")
+        run_id = summary.get("run_id") if isinstance(summary, dict) else None
+        if not isinstance(run_id, str) or not _RUN_ID.fullmatch(run_id) or summary.get("status") not in STATUSES:
+            raise RunDirError(folder.where("summary.json"), "is not the summary of a run mmb-lite wrote; "
+                                                            "nothing is deleted")
+        if "scenario.toml" in rest:
+            first = folder.read("scenario.toml", files.MAX_TEXT_BYTES).split(b"\n", 1)[0]
+            if first != (SCENARIO_HEADER + run_id).encode():
+                raise RunDirError(folder.where("scenario.toml"), "is not the scenario of the run there; "
+                                                                 "nothing is deleted")
+    order = ["summary.json"] + [n for n in names if n not in ("summary.json", MANIFEST)] + [MANIFEST]
+    return [n for n in order if n in names], outputs
+
+
+def _clear_previous_run(folder: Folder) -> None:
+    """Remove an earlier run from ``folder`` (whose lock we hold): summary first, then the
+    rest, after checking that every entry is the run's (:func:`_replace_plan`)."""
+    delete, _ = _replace_plan(folder)
+    for n in delete:
+        if n == "cycles":
+            folder.remove_folder("cycles", CYCLE_FILE)
+        else:
+            folder.remove(n)
+
+
+def check_replaceable(path: str | Path, flag: str = "--out") -> None:
+    """Raise :class:`RunDirError` unless a run could be written at ``path`` now: it is
+    missing, empty, or holds a run that no live process holds and nothing else."""
+    path = Path(path)
+    if files.kind_of(_lstat(path)) == "missing":
+        return
+    with _open(path, f"{flag} {path}") as folder:
+        if folder.held():
+            raise RunDirError(folder.label, f"in use: {_holder(folder)} holds its lock")
+        folder.expect(LOCK, ("missing", "file"), "the lock file")
+        _replace_plan(folder)
+
+
+def _lstat(path: Path):
     try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    except (OverflowError, ValueError, OSError):
-        return False
-    return True
+        import os
+
+        return os.lstat(path)
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        raise RunDirError(path, f"cannot be examined ({exc.strerror})") from None
 
 
-def _read_lock(path: Path) -> dict:
+def _holder(folder: Folder) -> str:
+    info = folder.lock_record()
+    return (f"process {info.get('pid')} on host {info.get('host')} (run {info.get('run_id')})"
+            if info else "another process")
+
+
+def _lock(folder: Folder, run_id: str, flag: str) -> files.Lock:
     try:
-        return json.loads((path / ".lock").read_text(encoding="utf-8") or "{}")
-    except (OSError, ValueError, UnicodeDecodeError):
-        return {}
-
-
-def lock_is_live(path: Path) -> bool:
-    """True if ``path/.lock`` names a process on this host that is still alive."""
-    info = _read_lock(Path(path))
-    pid = info.get("pid")
-    return (isinstance(pid, int) and info.get("host") == socket.gethostname() and _pid_alive(pid)
-            and pid != os.getpid())
-
-
-class _Lock:
-    """``flock`` on ``DIR/.lock``; the file names the holder (pid, host, run id)."""
-
-    def __init__(self, path: Path, run_id: str):
-        import fcntl
-
-        self.path = path
-        fd = os.open(path / ".lock", os.O_RDWR | os.O_CREAT, _file_mode())
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            os.close(fd)
-            info = _read_lock(path)
-            who = (f"process {info.get('pid')} on host {info.get('host')} (run {info.get('run_id')})"
-                   if info else "another process")
-            raise RunDirError(path, f"run directory in use: {who} is writing it; "
-                                    "wait for it, or choose another --out") from None
-        self.fd = fd
-        self.previous = _read_lock(path)          # a killed holder's record, if any
-        self.write(run_id)
-
-    def write(self, run_id: str) -> None:
-        info = {"pid": os.getpid(), "host": socket.gethostname(), "run_id": run_id,
-                "since": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
-        data = (json.dumps(info) + "\n").encode()
-        os.ftruncate(self.fd, 0)
-        os.pwrite(self.fd, data, 0)
-
-    def release(self) -> None:
-        if self.fd is not None:
-            with contextlib.suppress(OSError):
-                os.ftruncate(self.fd, 0)
-            os.close(self.fd)          # closing drops the flock
-            self.fd = None
+        return folder.lock({"run_id": run_id, "doing": f"run {run_id}"}, flag)
+    except FileError as exc:
+        raise RunDirError(exc.source, exc.expected) from None
 
 
 # --------------------------------------------------------------------------- writing
-
-def prepare_directory(path: Path, flag: str) -> None:
-    """Create ``path`` (and parents) and check it can be written; :class:`RunDirError` if not."""
-    try:
-        if path.is_symlink() and not path.exists():
-            raise RunDirError(f"{flag} {path}", "is a dangling symbolic link")
-        if path.exists() and not path.is_dir():
-            raise RunDirError(f"{flag} {path}", "exists and is not a directory")
-        path.mkdir(parents=True, exist_ok=True)
-        probe = tempfile.NamedTemporaryFile(dir=path, prefix=".probe.", delete=True)
-        probe.close()
-    except RunDirError:
-        raise
-    except (OSError, ValueError) as exc:
-        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-        raise RunDirError(f"{flag} {path}", f"cannot create or write the run directory ({reason})") from None
-
 
 class RunWriter:
     """Owns a run directory while a run writes it (see the module docstring).
@@ -274,72 +262,100 @@ class RunWriter:
     :meth:`commit_cycle`; at the end :meth:`close` with the final status.
     """
 
-    def __init__(self, path: Path, run_id: str, lock: _Lock):
-        self.path, self.run_id, self._lock = path, run_id, lock
-        self.took_over = lock.previous if lock.previous.get("pid") not in (None, os.getpid()) else {}
+    def __init__(self, folder: Folder, run_id: str, lock: files.Lock, digest: str):
+        self.folder, self.path, self.run_id, self._lock = folder, folder.path, run_id, lock
+        self.digest = digest
+        prev = lock.previous
+        self.took_over = prev if prev.get("pid") not in (None, __import__("os").getpid()) else {}
         self._events = None
+        self._cycles_dir: Folder | None = None
         self.cycles = 0
 
     # -- opening ------------------------------------------------------------------
     @classmethod
     def create(cls, path: str | Path, scenario_toml: str, flag: str = "--out") -> "RunWriter":
-        path = Path(path)
-        prepare_directory(path, flag)
+        label = f"{flag} {path}"
+        folder = _open(path, label, create=True)
         run_id = new_run_id()
-        lock = _Lock(path, run_id)
         try:
-            _clear_previous_run(path)
-            w = cls(path, run_id, lock)
-            atomic_write(path / "scenario.toml", (f"{SCENARIO_HEADER}{run_id}\n" + scenario_toml).encode())
-            atomic_write(path / "events.jsonl", b"")
-            (path / "cycles").mkdir()
+            _replace_plan(folder)                # refuse a foreign folder before writing even a lock
+            lock = _lock(folder, run_id, flag)
+        except BaseException:
+            folder.close()
+            raise
+        try:
+            _clear_previous_run(folder)
+            w = cls(folder, run_id, lock, sha256(scenario_toml.encode("utf-8")))
+            w.write_summary({"status": "running", "cycles": 0})        # first: from now on a run is here
+            folder.write_atomic("scenario.toml", (f"{SCENARIO_HEADER}{run_id}\n" + scenario_toml).encode())
+            folder.write_atomic("events.jsonl", b"")
+            w._cycles_dir = folder.sub("cycles", create=True)
             w._open_events()
             return w
+        except FileError as exc:
+            lock.release()
+            folder.close()
+            raise RunDirError(exc.source, exc.expected) from None
         except BaseException:
             lock.release()
+            folder.close()
             raise
 
     @classmethod
     def resume(cls, path: str | Path) -> tuple["RunWriter", "RunRecord"]:
         """Lock the run at ``path`` for continuing it; the record of what is complete.
 
-        The event lines and cycle files beyond the last complete cycle are removed."""
-        path = Path(path)
-        if not path.is_dir():
-            raise RunDirError(f"--resume {path}", "no such run directory")
-        rec = read_run(path, load_arrays=False)
-        lock = _Lock(path, rec.run_id)
+        The event lines and cycle files beyond the last complete cycle are removed, and the
+        merged arrays and figures (they are drawn again at the end)."""
+        label = f"--resume {path}"
+        folder = _open(path, label)
         try:
-            rec = read_run(path, load_arrays=False)       # again, now that nobody writes
-            if rec.legacy:
-                raise RunDirError(path, "written by an mmb-lite without resume support (no run id); run it again")
-            w = cls(path, rec.run_id, lock)
+            rec = _read(folder, load_arrays=False)
+            lock = _lock(folder, rec.run_id, "--resume")
+        except FileError as exc:
+            folder.close()
+            raise RunDirError(exc.source, exc.expected) from None
+        except BaseException:
+            folder.close()
+            raise
+        try:
+            rec = _read(folder, load_arrays=False)       # again, now that nobody writes
+            w = cls(folder, rec.run_id, lock, rec.summary["scenario_sha256"])
             w.cycles = rec.cycles
-            atomic_write(path / "events.jsonl", "".join(dumps(e) + "\n" for e in rec.events).encode())
-            cyc = path / "cycles"
-            cyc.mkdir(exist_ok=True)
-            for f in cyc.iterdir():
-                m = re.fullmatch(r"(\d{6})\.npz", f.name)
-                if not m or int(m.group(1)) > rec.cycles:
-                    f.unlink()
-            for f in path.iterdir():          # merged arrays and figures are redone at the end
-                if f.name == "arrays.npz" or _FIGURE.match(f.name) or f.name.endswith(".tmp"):
-                    f.unlink()
+            folder.write_atomic("events.jsonl", "".join(dumps(e) + "\n" for e in rec.events).encode())
+            w._cycles_dir = folder.sub("cycles", create=True)
+            for n in w._cycles_dir.names():
+                if CYCLE_FILE.fullmatch(n) and int(n[:6]) <= rec.cycles:
+                    continue
+                if not (CYCLE_FILE.fullmatch(n) or _own_temporary(n) or files._TMP.match(n)):
+                    raise RunDirError(w._cycles_dir.where(n), "is not a cycle file of this run; it is left alone")
+                w._cycles_dir.remove(n)
+            manifest = folder.manifest()
+            drawn = [n for n in manifest if folder.owns(n, manifest) and n not in (*RUN_FILES, ERROR_FILE)]
+            for n in ["arrays.npz", *drawn]:
+                folder.remove(n)
+            folder.forget_outputs(drawn)
+            folder.remove_temporaries({*RUN_FILES, MANIFEST, *manifest})
             w._open_events()
             return w, rec
+        except FileError as exc:
+            w_close(lock, folder)
+            raise RunDirError(exc.source, exc.expected) from None
         except BaseException:
-            lock.release()
+            w_close(lock, folder)
             raise
 
     def _open_events(self) -> None:
-        self._events = open(self.path / "events.jsonl", "a", encoding="utf-8")
+        self._events = self.folder.open_append("events.jsonl")
 
     # -- per cycle ------------------------------------------------------------------
     def commit_cycle(self, event: dict, arrays: dict[str, np.ndarray], state: str, summary: dict) -> None:
         """Write one complete cycle: its arrays and end state, its event, then the summary."""
+        import os
+
         cycle = int(event["cycle"])
         data = dict(arrays, run_id=np.array(self.run_id), state=np.array(state))
-        atomic_write(self.path / "cycles" / _cycle_name(cycle), _npz_bytes(data))
+        self._cycles_dir.write_atomic(_cycle_name(cycle), npz_bytes(data))
         self._events.write(dumps(event) + "\n")
         self._events.flush()
         os.fsync(self._events.fileno())
@@ -347,8 +363,8 @@ class RunWriter:
         self.write_summary(summary)
 
     def write_summary(self, summary: dict) -> None:
-        s = dict(summary, run_id=self.run_id)
-        atomic_write(self.path / "summary.json", (dumps(s, indent=2) + "\n").encode())
+        s = dict(summary, run_id=self.run_id, scenario_sha256=self.digest)
+        self.folder.write_atomic("summary.json", (dumps(s, indent=2) + "\n").encode())
 
     def close(self, summary: dict) -> None:
         """End the run: merged arrays.npz, the final summary; cycles/ goes if finished."""
@@ -356,118 +372,147 @@ class RunWriter:
             if self._events is not None:
                 self._events.close()
                 self._events = None
-            per_cycle = [_load_cycle(self.path, c, self.run_id)[0] for c in range(1, self.cycles + 1)]
-            atomic_write(self.path / "arrays.npz",
-                         _npz_bytes(dict(merge_arrays(per_cycle), run_id=np.array(self.run_id))))
+            per_cycle = [_load_cycle(self.folder, c, self.run_id)[0] for c in range(1, self.cycles + 1)]
+            self.folder.write_atomic("arrays.npz", npz_bytes(dict(merge_arrays(per_cycle),
+                                                                  run_id=np.array(self.run_id))))
             self.write_summary(summary)
             if summary.get("status") == "finished":
-                shutil.rmtree(self.path / "cycles", ignore_errors=True)
+                if self._cycles_dir is not None:
+                    self._cycles_dir.close()
+                    self._cycles_dir = None
+                self.folder.remove_folder("cycles", CYCLE_FILE)
         finally:
-            self._lock.release()
+            if self._cycles_dir is not None:
+                self._cycles_dir.close()
+            w_close(self._lock, self.folder)
+
+    def release(self) -> None:
+        """Give up the directory without closing the run (it stays as a kill leaves it)."""
+        if self._events is not None:
+            self._events.close()
+            self._events = None
+        if self._cycles_dir is not None:
+            self._cycles_dir.close()
+            self._cycles_dir = None
+        w_close(self._lock, self.folder)
+
+
+def w_close(lock: files.Lock, folder: Folder) -> None:
+    lock.release()
+    folder.close()
+
+
+def write_error(path: str | Path, text: str) -> None:
+    """Record why the run in ``path`` failed (``error.txt``, a study's file beside the run's
+    own, written as an output: it is replaced or deleted only while it is what we wrote)."""
+    with _open(path, str(path), create=True) as folder:
+        folder.write_output(ERROR_FILE, text.encode("utf-8"), "an error record")
+
+
+def clear_error(path: str | Path) -> None:
+    """Delete the ``error.txt`` :func:`write_error` left in ``path`` (if it is still ours)."""
+    if files.kind_of(_lstat(Path(path))) != "folder":
+        return
+    with _open(path, str(path)) as folder:
+        if folder.owns(ERROR_FILE):
+            folder.remove(ERROR_FILE)
+            folder.forget_outputs([ERROR_FILE])
+
+
+def read_error(path: str | Path) -> str:
+    """The last line of ``path/error.txt`` ("" if there is none we wrote)."""
+    try:
+        with _open(path, str(path)) as folder:
+            if not folder.owns(ERROR_FILE):
+                return ""
+            lines = folder.read(ERROR_FILE, 2**20).decode("utf-8", "replace").strip().splitlines()
+            return lines[-1] if lines else "failed"
+    except FileError:
+        return ""
+
+
+def write_figure(path: str | Path, data: bytes) -> Path:
+    """Write a figure the run directory's manifest records (so a later run may replace it)."""
+    path = Path(path)
+    with _open(path.parent, str(path.parent)) as folder:
+        return folder.write_output(path.name, data, "a figure")
 
 
 def copy_run(src: str | Path, dst: str | Path, flag: str = "--merge") -> bool:
     """Copy the finished run in ``src`` into the run directory ``dst`` as a writer would.
 
-    ``src`` is read whole first (:func:`read_run` with its arrays: a damaged run is
-    :class:`RunDirError`) and only read. ``dst`` is taken under its lock, like
-    :class:`RunWriter` takes it, so a live run there (on any host the lock reaches) is
-    :class:`RunDirError`, and no writer can start there during the copy. A run that has
-    finished in ``dst`` is kept: returns False. Otherwise the run there is replaced by the
-    ownership rule (files that are not a run's are refused), the copy's files are written
-    one by one atomically, and its ``summary.json`` last, so until the copy is complete the
-    directory holds no run. Returns True when copied."""
-    src, dst = Path(src), Path(dst)
-    rec, files = _copyable(src)
-    prepare_directory(dst, flag)
-    lock = _Lock(dst, rec.run_id or "copy")
+    ``src`` is read whole first (every file once, bounded, no link followed; a damaged run
+    is :class:`RunDirError`) and only read; what is copied is exactly what was checked.
+    ``dst`` is taken under its lock, like :class:`RunWriter` takes it, so a live run there
+    (on any host the lock reaches) is :class:`RunDirError`, and no writer can start there
+    during the copy. A run that has finished in ``dst`` is kept: returns False. Otherwise
+    the run there is replaced by the ownership rule (a directory with other files is
+    refused), the copy's files are written one by one atomically, and its
+    ``summary.json`` last, so until the copy is complete the directory holds no run.
+    Returns True when copied."""
+    rec, data = _copyable(src)
+    folder = _open(dst, f"{flag} destination {dst}", create=True)
     try:
-        with contextlib.suppress(RunDirError):
-            if read_run(dst, load_arrays=False).status == "finished":
-                return False
-        _clear_previous_run(dst)
+        lock = _lock(folder, rec.run_id, flag)
+    except BaseException:
+        folder.close()
+        raise
+    try:
         try:
-            for name in files:
-                f = src / name
-                if not f.is_file():             # not a regular file (a dangling link, a FIFO)
-                    if name in _RUN_FILES:
-                        raise RunDirError(src, f"{name} is not a regular file")
-                    continue
-                atomic_write(dst / name, f.read_bytes())
-            atomic_write(dst / "summary.json", (src / "summary.json").read_bytes())
-        except OSError as exc:
-            raise RunDirError(src, f"cannot copy the run ({exc.strerror or exc})") from None
+            if _read(folder, load_arrays=False).status == "finished":
+                return False
+        except FileError:
+            pass
+        _clear_previous_run(folder)
+        for name, raw in data.items():
+            if name in RUN_FILES:
+                if name != "summary.json":
+                    folder.write_atomic(name, raw)
+            else:
+                folder.write_output(name, raw, "a figure")
+        folder.write_atomic("summary.json", data["summary.json"])
         return True
+    except FileError as exc:
+        raise RunDirError(exc.source, exc.expected) from None
     finally:
-        lock.release()
+        w_close(lock, folder)
 
 
 def check_copy(src: str | Path, dst: str | Path) -> bool:
     """What :func:`copy_run` would do, writing nothing: True if it would copy, False if a
     finished run in ``dst`` would be kept; :class:`RunDirError` if it would refuse."""
-    src, dst = Path(src), Path(dst)
     _copyable(src)
-    if dst.is_dir():
-        if _held(dst):
-            info = _read_lock(dst)
-            raise RunDirError(dst, f"run directory in use by process {info.get('pid')} on host {info.get('host')}")
-        with contextlib.suppress(RunDirError):
-            if read_run(dst, load_arrays=False).status == "finished":
+    dst = Path(dst)
+    if files.kind_of(_lstat(dst)) == "missing":
+        return True
+    with _open(dst, f"--merge destination {dst}") as folder:
+        if folder.held():
+            raise RunDirError(folder.label, f"in use: {_holder(folder)} holds its lock")
+        try:
+            if _read(folder, load_arrays=False).status == "finished":
                 return False
-        _check_owned(dst)
+        except FileError:
+            pass
+        _replace_plan(folder)
     return True
 
 
-def _copyable(src: Path) -> tuple[RunRecord, list[str]]:
-    """The finished run in ``src``, read whole, and the files a copy takes from it."""
-    rec = read_run(src, load_arrays=True)
-    if rec.status != "finished":
-        raise RunDirError(src, f"the run there is {rec.status}, not finished")
-    return rec, ["scenario.toml", "events.jsonl", "arrays.npz"] + sorted(n for n in os.listdir(src) if _FIGURE.match(n))
-
-
-def _held(path: Path) -> bool:
-    """True if some process holds the flock of ``path/.lock`` (tried, not taken)."""
-    import fcntl
-
-    try:
-        fd = os.open(path / ".lock", os.O_RDONLY)
-    except OSError:
-        return False
-    try:
-        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
-        return False
-    except OSError:
-        return True
-    finally:
-        os.close(fd)                    # closing drops a lock taken here
-
-
-def _check_owned(path: Path) -> list[str]:
-    """The names in ``path`` (but ``.lock``); :class:`RunDirError` if some are not a run's."""
-    names = [n for n in os.listdir(path) if n != ".lock"]
-    foreign = [n for n in names if not (n in _RUN_FILES or _FIGURE.match(n) or n.endswith(".tmp")
-                                        or n.startswith(".probe."))]
-    if foreign:
-        shown = ", ".join(sorted(foreign)[:5]) + (" ..." if len(foreign) > 5 else "")
-        raise RunDirError(path, f"holds files that are not a run's ({shown}); mmb-lite only "
-                                "replaces an earlier run — choose another --out")
-    return names
-
-
-def _clear_previous_run(path: Path) -> None:
-    """Remove an earlier run from ``path`` (we hold its lock): summary first, then the rest."""
-    names = _check_owned(path)
-    if "summary.json" in names:     # finished, interrupted, failed, or killed: no run from here on
-        (path / "summary.json").unlink()
-    for n in names:
-        p = path / n
-        if n == "summary.json" or not os.path.lexists(p):
-            continue
-        if p.is_dir() and not p.is_symlink():
-            shutil.rmtree(p)
-        else:
-            p.unlink()
+def _copyable(src: str | Path) -> tuple["RunRecord", dict[str, bytes]]:
+    """The finished run in ``src``, read whole once, and the bytes a copy takes from it:
+    its layout files and the figures its manifest vouches for."""
+    with _open(src, f"--merge source {src}") as folder:
+        raw: dict[str, bytes] = {}
+        rec = _read(folder, load_arrays=True, raw=raw)
+        if rec.status != "finished":
+            raise RunDirError(folder.label, f"the run there is {rec.status}, not finished")
+        manifest = folder.manifest()
+        for n in sorted(manifest):
+            if n in (*RUN_FILES, ERROR_FILE, MANIFEST) or folder.kind(n) != "file":
+                continue
+            b = folder.read(n, files.MAX_NPZ_BYTES)
+            if sha256(b) == manifest[n]:
+                raw[n] = b
+        return rec, raw
 
 
 # --------------------------------------------------------------------------- reading
@@ -478,12 +523,12 @@ class RunRecord:
 
     ``status`` is the summary's (running, finished, interrupted, failed), except that a
     run whose summary says running while no live process holds its lock is ``killed``.
-    ``events`` and ``arrays`` hold exactly the ``cycles`` complete cycles; ``states``
-    (with ``load_arrays``) the checkpoint JSON of each cycle file still on disk.
+    ``events`` and ``arrays`` hold exactly the ``cycles`` complete cycles; ``last_state``
+    the checkpoint JSON of the last complete cycle of a run that has not finished.
     """
 
     path: Path
-    run_id: str | None
+    run_id: str
     status: str
     cycles: int
     summary: dict
@@ -491,151 +536,286 @@ class RunRecord:
     scenario_text: str
     arrays: dict[str, np.ndarray] = field(default_factory=dict)
     last_state: str | None = None
-    legacy: bool = False
     live: bool = False
 
+    @property
+    def scenario_body(self) -> str:
+        """The resolved scenario, without the run-id header line."""
+        return self.scenario_text.split("\n", 1)[1] if "\n" in self.scenario_text else ""
 
-def _bad(path: Path, what: str) -> RunDirError:
-    return RunDirError(path, f"not a readable run directory: {what}")
+
+def _bad(where: str | Path, what: str) -> RunDirError:
+    return RunDirError(where, f"not a readable run directory: {what}")
 
 
-def _load_cycle(path: Path, cycle: int, run_id: str | None) -> tuple[dict[str, np.ndarray], str | None]:
-    f = path / "cycles" / _cycle_name(cycle)
+def _load_cycle(folder: Folder, cycle: int, run_id: str) -> tuple[dict[str, np.ndarray], str | None]:
+    name = _cycle_name(cycle)
     try:
-        with np.load(f, allow_pickle=False) as z:
-            data = {k: z[k] for k in z.files}
-    except FileNotFoundError:
-        raise _bad(path, f"cycles/{f.name} is missing (the run is truncated)") from None
-    except Exception as exc:                      # zipfile / format errors: a damaged file
-        raise _bad(path, f"cycles/{f.name} is damaged ({type(exc).__name__})") from None
-    if run_id is not None and str(data.get("run_id", "")) != run_id:
-        raise _bad(path, f"cycles/{f.name} belongs to run {str(data.get('run_id'))!r}, not {run_id!r}")
-    state = str(data.pop("state")) if "state" in data else None
+        with folder.sub("cycles") as cyc:
+            data = cyc.read_npz(name)
+    except MissingFile:
+        raise _bad(folder.label, f"cycles/{name} is missing (the run is truncated)") from None
+    except FileError as exc:
+        raise _bad(folder.label, f"cycles/{name}: {exc.expected}") from None
+    if str(data.get("run_id", "")) != run_id:
+        raise _bad(folder.label, f"cycles/{name} belongs to another run, not {run_id!r}")
+    state = data.pop("state", None)
+    state = str(state) if state is not None and state.shape == () and state.dtype.kind == "U" else None
     data.pop("run_id", None)
     missing = [k for k in _ARRAY_KEYS[:5] if k not in data]
     if missing:
-        raise _bad(path, f"cycles/{f.name} lacks {', '.join(missing)}")
+        raise _bad(folder.label, f"cycles/{name} lacks {', '.join(missing)}")
+    try:
+        _check_cycle_arrays(data)
+    except ValueError as exc:
+        raise _bad(folder.label, f"cycles/{name}: {exc}") from None
     return data, state
+
+
+def _check_cycle_arrays(d: dict) -> None:
+    def want(key, kind, shape):
+        a = d[key]
+        if a.dtype.kind not in kind or (shape is not None and a.shape != shape):
+            raise ValueError(f"{key} has dtype {a.dtype} and shape {a.shape}")
+    want("k", "iu", ())
+    want("success", "b", ())
+    want("start", "f", (3,))
+    want("sim_time", "f", ())
+    a = d["path"]
+    if a.dtype.kind != "f" or a.ndim != 2 or a.shape[1] != 2:
+        raise ValueError(f"path has dtype {a.dtype} and shape {a.shape}")
+    for key in ("input_weights", "output_weights"):
+        if key in d and d[key].dtype.kind not in "fiu":
+            raise ValueError(f"{key} has dtype {d[key].dtype}")
 
 
 def read_run(path: str | Path, load_arrays: bool = True) -> RunRecord:
     """Read a run directory, checking that its files are one run; raise :class:`RunDirError`
-    (one line, exit 2 in the CLI) for a missing, corrupt, truncated or mixed directory.
+    (one line, exit 2 in the CLI) for a missing, corrupt, truncated, mixed or edited
+    directory, a link or special file where a file of it belongs, or a file over its bound.
 
     Returns a :class:`RunRecord`: ``summary`` (dict), ``events`` (list of dicts, one per
     complete cycle), ``arrays`` (the arrays.npz layout: ``k``, ``success``, ``start``,
     ``sim_time``, ``path_lengths``, ``paths``, ``input_weights``, ``output_weights``),
-    ``scenario_text`` (the resolved TOML), ``status``, ``run_id``, ``cycles``.
-    Directories written before run ids existed are read too (``legacy=True``).
+    ``scenario_text`` (the resolved TOML), ``status``, ``run_id``, ``cycles``. Every field
+    the package's readers use is checked for its type and range.
     """
     path = Path(path)
-    if not path.is_dir():
+    if files.kind_of(_lstat(path)) == "missing":
         raise RunDirError(path, "no such run directory")
+    with _open(path, str(path)) as folder:
+        return _read(folder, load_arrays)
+
+
+def _read(folder: Folder, load_arrays: bool, raw: dict[str, bytes] | None = None) -> RunRecord:
+    where = folder.label
+    keep = raw if raw is not None else {}
+
+    def read(name: str, limit: int) -> bytes:
+        try:
+            b = folder.read(name, limit)
+        except MissingFile:
+            raise
+        except FileError as exc:
+            raise _bad(where, f"{name} {exc.expected}") from None
+        if raw is not None:
+            keep[name] = b
+        return b
+
     try:
-        summary = json.loads((path / "summary.json").read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise RunDirError(path, "not a run directory (no summary.json; a run may be starting there, "
-                                "or its start was killed)") from None
-    except (OSError, ValueError, UnicodeDecodeError) as exc:
-        raise _bad(path, f"summary.json does not parse ({type(exc).__name__})") from None
+        summary = files.loads_json(read("summary.json", files.MAX_JSON_BYTES), folder.where("summary.json"))
+    except MissingFile:
+        raise RunDirError(where, "not a run directory (no summary.json)") from None
+    except FileError as exc:
+        raise _bad(where, f"summary.json {exc.expected}") from None
     if not isinstance(summary, dict):
-        raise _bad(path, "summary.json is not a JSON object")
-    run_id = summary.get("run_id")
-    legacy = run_id is None
-    if legacy:
-        status = "finished" if summary.get("finished") else ("failed" if summary.get("error") else "interrupted")
-    else:
-        status = summary.get("status")
-        if status not in STATUSES or not isinstance(run_id, str):
-            raise _bad(path, f"summary.json has no valid status/run_id (status {status!r})")
-    cycles = summary.get("cycles")
-    if isinstance(cycles, bool) or not isinstance(cycles, int) or cycles < 0:
-        raise _bad(path, f"summary.json: cycles = {cycles!r}")
+        raise _bad(where, "summary.json is not a JSON object")
+    run_id, status, cycles = summary.get("run_id"), summary.get("status"), summary.get("cycles")
+    if not isinstance(run_id, str) or not _RUN_ID.fullmatch(run_id) or status not in STATUSES:
+        raise _bad(where, "summary.json has no valid status and run_id")
+    if isinstance(cycles, bool) or not isinstance(cycles, int) or not 0 <= cycles <= MAX_CYCLES:
+        raise _bad(where, f"summary.json: cycles = {_short(cycles)}")
+    digest = summary.get("scenario_sha256")
+    if not isinstance(digest, str) or not re.fullmatch(r"[0-9a-f]{64}", digest):
+        raise _bad(where, "summary.json has no scenario digest (scenario_sha256)")
+    full = not (status == "running" and cycles == 0)
+    if full:
+        _check_summary(summary, where)
     live = False
     if status == "running":
-        live = lock_is_live(path)
+        live = folder.held() and folder.lock_record().get("pid") != __import__("os").getpid()
         if not live:
             status = "killed"
 
     try:
-        scenario_text = (path / "scenario.toml").read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise _bad(path, "scenario.toml is missing") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise _bad(path, f"scenario.toml cannot be read ({type(exc).__name__})") from None
-    if not legacy:
-        first = scenario_text.split("\n", 1)[0]
-        if first != SCENARIO_HEADER + run_id:
-            raise _bad(path, f"scenario.toml belongs to another run ({first[:60]!r}, summary says {run_id!r})")
+        scenario_text = read("scenario.toml", files.MAX_TEXT_BYTES).decode("utf-8")
+    except MissingFile:
+        raise _bad(where, "scenario.toml is missing") from None
+    except UnicodeDecodeError:
+        raise _bad(where, "scenario.toml is not UTF-8 text") from None
+    first, _, body = scenario_text.partition("\n")
+    if first != SCENARIO_HEADER + run_id:
+        raise _bad(where, f"scenario.toml belongs to another run ({_short(first)}, summary says {run_id!r})")
+    if sha256(body.encode("utf-8")) != digest:
+        raise _bad(where, "scenario.toml is not the scenario the run was started with (edited since: "
+                          "its digest differs from the summary's)")
 
-    events = _read_event_lines(path, cycles, run_id)
+    try:
+        events = _read_event_lines(read("events.jsonl", files.MAX_TEXT_BYTES), where, cycles, run_id,
+                                   len(summary.get("instantiations") or []) if full else 0)
+    except MissingFile:
+        raise _bad(where, "events.jsonl is missing") from None
 
     arrays: dict[str, np.ndarray] = {}
     last_state = None
     if load_arrays:
-        npz = path / "arrays.npz"
-        if status == "finished" or legacy:
-            if npz.is_file():
-                arrays = _load_merged(path, npz, run_id)
+        if status == "finished":
+            try:
+                arrays = _load_merged(folder, read("arrays.npz", files.MAX_NPZ_BYTES), run_id)
+            except MissingFile:
+                raise _bad(where, "arrays.npz is missing") from None
         else:
             per = []
             for c in range(1, cycles + 1):
-                data, last_state = _load_cycle(path, c, run_id)
+                data, last_state = _load_cycle(folder, c, run_id)
                 per.append(data)
             arrays = merge_arrays(per)
-        if arrays and len(arrays["k"]) != cycles:
-            raise _bad(path, f"arrays hold {len(arrays['k'])} cycles, summary.json {cycles}")
-        if arrays and events and [e.get("k") for e in events] != arrays["k"].tolist():
-            raise _bad(path, "arrays and events.jsonl disagree on the instantiations tried")
-    elif cycles and not legacy and status != "finished":
-        _, last_state = _load_cycle(path, cycles, run_id)
-    return RunRecord(path, run_id, status, cycles, summary, events, scenario_text, arrays,
-                     last_state, legacy, live)
+        if len(arrays["k"]) != cycles:
+            raise _bad(where, f"arrays hold {len(arrays['k'])} cycles, summary.json {cycles}")
+        if events and [e["k"] for e in events] != arrays["k"].tolist():
+            raise _bad(where, "arrays and events.jsonl disagree on the instantiations tried")
+    elif cycles and status != "finished":
+        _, last_state = _load_cycle(folder, cycles, run_id)
+    if status != "finished" and cycles and last_state is None:
+        raise _bad(where, f"cycles/{_cycle_name(cycles)} holds no saved state")
+    return RunRecord(folder.path, run_id, status, cycles, summary, events, scenario_text, arrays,
+                     last_state, live)
 
 
-def _read_event_lines(path: Path, cycles: int, run_id: str | None) -> list[dict]:
-    try:
-        raw = (path / "events.jsonl").read_bytes()
-    except FileNotFoundError:
-        raise _bad(path, "events.jsonl is missing") from None
-    except OSError as exc:
-        raise _bad(path, f"events.jsonl cannot be read ({exc.strerror})") from None
+def _short(v: Any) -> str:
+    return files.short(v)
+
+
+def _finite(v: Any, low: float = -math.inf) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v >= low
+
+
+def _check_summary(s: dict, where: str) -> None:
+    """The summary's fields have the types and ranges every reader relies on."""
+    inst = s.get("instantiations")
+    if not (isinstance(inst, list) and 1 <= len(inst) <= 4096 and all(
+            isinstance(a, list) and a and all(x in (0, 1) and not isinstance(x, float) for x in a) for a in inst)):
+        raise _bad(where, "summary.json: instantiations is not a list of 0/1 vectors")
+    m = len(inst)
+
+    def ks(v, exact=False):
+        return isinstance(v, list) and (len(v) == m if exact else len(v) <= m) and all(
+            isinstance(x, int) and not isinstance(x, bool) and (1 <= x <= m if not exact else x >= 0) for x in v)
+    checks = {
+        "scenario": lambda v: isinstance(v, str),
+        "backend": lambda v: isinstance(v, str),
+        "seed": lambda v: isinstance(v, int) and not isinstance(v, bool) and 0 <= v < 2**63,
+        "converged": lambda v: isinstance(v, bool),
+        "winner": lambda v: v is None or (isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= m),
+        "winner_alpha": lambda v: v is None or v in inst,
+        "successful": ks,
+        "trials": lambda v: ks(v, exact=True),
+        "successes": lambda v: ks(v, exact=True),
+        "probabilities": lambda v: isinstance(v, list) and len(v) == m and all(_finite(x, 0.0) and x <= 1.0 for x in v),
+        "sim_time_s": lambda v: _finite(v, 0.0),
+        "wall_time_s": lambda v: _finite(v, 0.0),
+    }
+    for key, ok in checks.items():
+        if key not in s or not ok(s[key]):
+            raise _bad(where, f"summary.json: {key} = {_short(s.get(key))} is not what a run writes")
+    if "error" in s and not isinstance(s["error"], str):
+        raise _bad(where, "summary.json: error is not a string")
+
+
+_EVENT_CHECKS = {
+    "success": lambda v: isinstance(v, bool),
+    "alpha": lambda v: isinstance(v, list) and all(x in (0, 1) and not isinstance(x, float) for x in v),
+    "mode": lambda v: isinstance(v, str),
+    "min_distance_m": lambda v: _finite(v, 0.0),
+    "final_distance_m": lambda v: _finite(v, 0.0),
+    "eval_time_s": lambda v: _finite(v, 0.0),
+    "sim_time_s": lambda v: _finite(v, 0.0),
+    "wall_time_s": lambda v: _finite(v, 0.0),
+    "accepted_moves": lambda v: isinstance(v, int) and not isinstance(v, bool),
+    "start": lambda v: isinstance(v, list) and len(v) == 3 and all(_finite(x) for x in v),
+}
+
+
+def _read_event_lines(raw: bytes, where: str, cycles: int, run_id: str, m: int) -> list[dict]:
     lines = raw.split(b"\n")
     complete = lines[:-1]                           # the part after the last newline is in flight
     if len(complete) < cycles:
-        raise _bad(path, f"events.jsonl has {len(complete)} complete lines, summary.json says {cycles} cycles")
+        raise _bad(where, f"events.jsonl has {len(complete)} complete lines, summary.json says {cycles} cycles")
     events = []
     for i, line in enumerate(complete[:cycles]):
         try:
-            e = json.loads(line.decode("utf-8"))
-        except (ValueError, UnicodeDecodeError):
-            raise _bad(path, f"events.jsonl line {i + 1} does not parse") from None
+            e = files.loads_json(line, f"{where}/events.jsonl line {i + 1}")
+        except FileError:
+            raise _bad(where, f"events.jsonl line {i + 1} does not parse") from None
         if not isinstance(e, dict) or e.get("cycle") != i + 1:
-            raise _bad(path, f"events.jsonl line {i + 1} is not the event of cycle {i + 1}")
-        if run_id is not None and e.get("run_id") != run_id:
-            raise _bad(path, f"events.jsonl line {i + 1} belongs to run {e.get('run_id')!r}, not {run_id!r}")
+            raise _bad(where, f"events.jsonl line {i + 1} is not the event of cycle {i + 1}")
+        if e.get("run_id") != run_id:
+            raise _bad(where, f"events.jsonl line {i + 1} belongs to another run, not {run_id!r}")
+        k, p = e.get("k"), e.get("probabilities")
+        if not (isinstance(k, int) and not isinstance(k, bool) and 1 <= k <= m):
+            raise _bad(where, f"events.jsonl line {i + 1}: k = {_short(k)} is not one of 1..{m}")
+        if not (isinstance(p, list) and len(p) == m and all(_finite(x, 0.0) and x <= 1.0 for x in p)):
+            raise _bad(where, f"events.jsonl line {i + 1}: probabilities are not {m} numbers in [0, 1]")
+        for key, ok in _EVENT_CHECKS.items():
+            if key not in e or not ok(e[key]):
+                raise _bad(where, f"events.jsonl line {i + 1}: {key} = {_short(e.get(key))} is not what a run writes")
         events.append(e)
     return events
 
 
-def _load_merged(path: Path, npz: Path, run_id: str | None) -> dict[str, np.ndarray]:
+def _load_merged(folder: Folder, raw: bytes, run_id: str) -> dict[str, np.ndarray]:
+    where = folder.label
     try:
-        with np.load(npz, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
-    except Exception as exc:
-        raise _bad(path, f"arrays.npz is damaged ({type(exc).__name__})") from None
-    if run_id is not None and str(arrays.pop("run_id", "")) != run_id:
-        raise _bad(path, "arrays.npz belongs to another run")
-    arrays.pop("run_id", None)
-    for k in ("k", "start", "path_lengths", "paths"):
+        arrays = files.load_npz(raw, folder.where("arrays.npz"))
+    except FileError as exc:
+        raise _bad(where, f"arrays.npz {exc.expected}") from None
+    rid = arrays.pop("run_id", None)
+    if rid is None or str(rid) != run_id:
+        raise _bad(where, "arrays.npz belongs to another run")
+    for k in ("k", "success", "start", "sim_time", "path_lengths", "paths"):
         if k not in arrays:
-            raise _bad(path, f"arrays.npz lacks {k}")
-    if int(arrays["path_lengths"].sum()) != len(arrays["paths"]):
-        raise _bad(path, "arrays.npz: paths and path_lengths disagree")
+            raise _bad(where, f"arrays.npz lacks {k}")
+    n = len(arrays["k"]) if arrays["k"].ndim == 1 else -1
+    shapes = {"k": ("iu", (n,)), "success": ("b", (n,)), "start": ("f", (n, 3)), "sim_time": ("f", (n,)),
+              "path_lengths": ("iu", (n,))}
+    for k, (kinds, shape) in shapes.items():
+        a = arrays[k]
+        if a.dtype.kind not in kinds or a.shape != shape:
+            raise _bad(where, f"arrays.npz: {k} has dtype {a.dtype} and shape {a.shape}")
+    p = arrays["paths"]
+    if p.dtype.kind != "f" or p.ndim != 2 or p.shape[1] != 2:
+        raise _bad(where, f"arrays.npz: paths has dtype {p.dtype} and shape {p.shape}")
+    if (arrays["path_lengths"] < 0).any() or int(arrays["path_lengths"].sum()) != len(p):
+        raise _bad(where, "arrays.npz: paths and path_lengths disagree")
+    for k in ("input_weights", "output_weights"):
+        if k in arrays and (arrays[k].dtype.kind not in "fiu" or arrays[k].ndim < 1 or len(arrays[k]) != n):
+            raise _bad(where, f"arrays.npz: {k} has dtype {arrays[k].dtype} and shape {arrays[k].shape}")
     return arrays
 
 
 # --------------------------------------------------------------------------- helpers
+
+def arrays_whole(path: str | Path) -> bool:
+    """True if ``path/arrays.npz`` is a regular file and a whole zip archive with arrays in
+    it (its central directory read, not its data: cheap enough for every run of a study)."""
+    import zipfile
+
+    try:
+        with _open(path, str(path)) as folder, folder.open_read("arrays.npz") as fh, zipfile.ZipFile(fh) as z:
+            return bool(z.namelist())
+    except (FileError, OSError, zipfile.BadZipFile, ValueError):
+        return False
+
 
 def read_events(path: str | Path) -> list[dict]:
     """The complete cycles' events (through :func:`read_run`)."""

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from mmb_lite import cli, plugins
-from mmb_lite.runlog import RunWriter, read_run, strip_wall_times
+from mmb_lite.runlog import RunDirError, RunWriter, read_run, strip_wall_times
 
 from conftest import run_cli
 
@@ -41,7 +41,7 @@ def test_every_file_carries_the_run_id_and_the_reader_agrees(finished_run):
     out = finished_run
     rec = read_run(out)
     rid = rec.run_id
-    assert rec.status == "finished" and rec.cycles == 3 and not rec.legacy
+    assert rec.status == "finished" and rec.cycles == 3
     assert (out / "scenario.toml").read_text().splitlines()[0] == f"# mmb-lite run {rid}"
     assert all(e["run_id"] == rid for e in rec.events)
     assert json.loads((out / "summary.json").read_text())["run_id"] == rid
@@ -94,9 +94,9 @@ def test_a_killed_holders_lock_is_taken_over(exp1_path, tmp_path, capsys):
 
 def test_an_earlier_run_is_replaced_as_a_whole(exp1_path, tmp_path):
     out = tmp_path / "run"
-    assert _run(exp1_path, out) == 0
+    assert _run(exp1_path, out, "--plots") == 0
     old = read_run(out)
-    (out / "probabilities.png").write_bytes(b"a figure of the old run")
+    assert (out / "probabilities.png").is_file()
     (out / "cycles").mkdir()
     (out / "cycles" / "000009.npz").write_bytes(b"left by a kill")
     assert _run(exp1_path, out, "--seed", "2", "--set", "protocol.max_cycles=2") == 0
@@ -106,19 +106,38 @@ def test_an_earlier_run_is_replaced_as_a_whole(exp1_path, tmp_path):
     assert not (out / "cycles").exists()
 
 
+@pytest.mark.parametrize("name", ["probabilities.png", "paper.pdf", "talk.gif", "draft.tmp", "cycles"])
+def test_a_file_mmb_lite_did_not_write_is_never_deleted(exp1_path, tmp_path, capsys, name):
+    """A run's own figure that the user has changed, or any file beside a run, is the user's:
+    the run there is not replaced and every file stays as it was."""
+    out = tmp_path / "run"
+    assert _run(exp1_path, out, "--plots") == 0
+    capsys.readouterr()
+    if name == "cycles":
+        (out / "cycles").mkdir()
+        (out / "cycles" / "notes.txt").write_text("mine")
+    else:
+        (out / name).write_bytes(b"the user's own file")
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    assert _run(exp1_path, out, "--seed", "2") == 2
+    lines = _err_lines(capsys)
+    assert len(lines) == 1 and lines[0].startswith("error:") and "left alone" in lines[0], lines
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+
+
 def test_a_directory_with_other_files_is_refused_and_left_alone(exp1_path, tmp_path, capsys):
     out = tmp_path / "mine"
     out.mkdir()
     (out / "thesis.tex").write_text("years of work")
     assert _run(exp1_path, out) == 2
     lines = _err_lines(capsys)
-    assert len(lines) == 1 and "not a run's (thesis.tex)" in lines[0]
-    assert sorted(p.name for p in out.iterdir()) == [".lock", "thesis.tex"]
+    assert len(lines) == 1 and "thesis.tex: is not a file of a run mmb-lite wrote" in lines[0], lines
+    assert sorted(p.name for p in out.iterdir()) == ["thesis.tex"]          # not even a lock file
     assert (out / "thesis.tex").read_text() == "years of work"
 
 
 @pytest.mark.parametrize("damage, says", [
-    ("event_run_id", "belongs to run"),
+    ("event_run_id", "belongs to another run"),
     ("scenario_run_id", "scenario.toml belongs to another run"),
     ("summary_garbage", "summary.json does not parse"),
     ("events_truncated", "complete lines"),
@@ -158,11 +177,11 @@ def test_files_follow_the_umask(exp1_path, tmp_path):
         assert (out / name).stat().st_mode & 0o777 == 0o640, name
 
 
-def test_legacy_run_directories_are_still_read(exp1_path, tmp_path):
+def test_a_directory_without_a_run_id_is_not_a_run(tmp_path):
     out = tmp_path / "old"
     out.mkdir()
     (out / "summary.json").write_text(json.dumps({"finished": True, "cycles": 1, "instantiations": [[1]]}))
     (out / "events.jsonl").write_text(json.dumps({"cycle": 1, "k": 1}) + "\n")
     (out / "scenario.toml").write_text("[scenario]\nname = 'x'\n")
-    rec = read_run(out)
-    assert rec.legacy and rec.status == "finished" and rec.events == [{"cycle": 1, "k": 1}]
+    with pytest.raises(RunDirError, match="no valid status and run_id"):
+        read_run(out)

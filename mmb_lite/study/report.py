@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from ..errors import ScenarioError
-from ..runlog import atomic_write
+from ..files import write_output
 from .stats import bootstrap_median, wilson
 from .tables import RUN_COLUMNS, read_table
 
@@ -209,7 +209,6 @@ def write_report(studydir: str | Path, out: str | Path | None = None,
     if not results:
         raise ScenarioError(str(d / "results.csv"), "", "no runs in the table yet")
     out = Path(out) if out else d / "report.md"
-    out.parent.mkdir(parents=True, exist_ok=True)
     prefix = out.stem
     parts_meta = {p["name"]: p for p in meta.get("parts", [])}
     part_names = list(parts_meta) or list(dict.fromkeys(r["part"] for r in results))
@@ -337,7 +336,7 @@ def write_report(studydir: str | Path, out: str | Path | None = None,
         for title_, path in figs:
             lines.append(f"![{title_}]({path.name})\n")
     text = "\n".join(lines).rstrip("\n") + "\n"
-    atomic_write(out, text.encode("utf-8"))
+    write_output(out, text.encode("utf-8"), "a report")
     return out, claim_lines
 
 

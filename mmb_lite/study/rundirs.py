@@ -14,9 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..runlog import atomic_write
-
-ERROR_FILE = "error.txt"
+from ..runlog import ERROR_FILE, arrays_whole, read_error, write_error  # noqa: F401 (re-exported)
 
 
 @dataclass
@@ -43,16 +41,13 @@ def read_run(path: str | Path, events: bool = True) -> RunRecord:
     from ..runlog import read_run as read_rundir
 
     path = Path(path)
-    error = ""
+    error = read_error(path) if path.is_dir() and not path.is_symlink() else ""
     try:
-        if (path / ERROR_FILE).is_file():
-            text = (path / ERROR_FILE).read_text(encoding="utf-8", errors="replace").strip().splitlines()
-            error = text[-1] if text else "failed"
         run = read_rundir(path, load_arrays=False)
     except (RunDirError, OSError):              # OSError: a directory this process may not read
         return RunRecord(path, "failed" if error else "incomplete", error=error)
     summary = run.summary
-    if run.status == "finished" and not _arrays_whole(path):
+    if run.status == "finished" and not arrays_whole(path):
         status, error = "incomplete", "arrays.npz is damaged or missing"     # run again, not tabulated
     elif run.status == "finished":
         status = "finished"
@@ -73,18 +68,6 @@ def read_run(path: str | Path, events: bool = True) -> RunRecord:
     return rec
 
 
-def _arrays_whole(path: Path) -> bool:
-    """True if ``path/arrays.npz`` is a whole zip archive with arrays in it (its central
-    directory read, not its data: cheap enough for every run of a study)."""
-    import zipfile
-
-    try:
-        with zipfile.ZipFile(path / "arrays.npz") as z:
-            return bool(z.namelist())
-    except (OSError, zipfile.BadZipFile):
-        return False
-
-
 def _resolved_today(scen: dict[str, Any], source: Path, seed, backend) -> dict[str, Any] | None:
     """A run's scenario as today's code resolves it — what a sweep compares with its cell's
     :func:`~mmb_lite.study.spec.resolved_scenario`. A key added to mmb-lite since the run
@@ -101,10 +84,3 @@ def _resolved_today(scen: dict[str, Any], source: Path, seed, backend) -> dict[s
         if isinstance(scen.get("scenario"), dict):
             scen["scenario"] = {**scen["scenario"], "seed": seed, "backend": backend}
         return scen
-
-
-def write_error(path: str | Path, text: str) -> None:
-    """Record why the run in ``path`` failed (a sweep-owned file beside the run's own)."""
-    path = Path(path)
-    path.mkdir(parents=True, exist_ok=True)
-    atomic_write(path / ERROR_FILE, text.encode("utf-8"))

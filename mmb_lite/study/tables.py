@@ -30,7 +30,7 @@ import io
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
-from ..runlog import atomic_write
+from ..files import read_text, write_output
 from .rundirs import RunRecord
 from .spec import Cell, display_value
 
@@ -101,14 +101,18 @@ def write_csv(path: Path, columns: Sequence[str], rows: Iterable[dict]) -> Path:
     w.writeheader()
     for row in rows:
         w.writerow({k: ("" if v is None else v) for k, v in row.items()})
-    atomic_write(Path(path), buf.getvalue().encode("utf-8"))
-    return Path(path)
+    return write_output(Path(path), buf.getvalue().encode("utf-8"), "a table")
 
 
 def read_table(path: str | Path) -> list[dict[str, Any]]:
     """A table written by :func:`write_csv`, values typed back (bool, int, float, str, None)."""
-    with open(path, newline="", encoding="utf-8") as fh:
-        return [{k: _typed(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+    text = read_text(path)
+    try:
+        return [{k: _typed(v) for k, v in row.items()} for row in csv.DictReader(io.StringIO(text, newline=""))]
+    except csv.Error as exc:
+        from ..files import FileError
+
+        raise FileError(path, f"is not a table mmb-lite wrote ({exc})") from None
 
 
 def _typed(v: str) -> Any:

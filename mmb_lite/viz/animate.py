@@ -190,7 +190,7 @@ def frames(run: RunData, dpi: int = 80):
 
 def write(rundir: str | Path, out: str | Path | None = None, fps: float = 2.0) -> Path:
     """Write the learning animation of ``rundir`` to ``out`` (default RUNDIR/learning.gif)."""
-    from ..runlog import atomic_write
+    from ..files import write_output
 
     rundir = Path(rundir)
     out = Path(out) if out is not None else rundir / "learning.gif"
@@ -206,7 +206,6 @@ def write(rundir: str | Path, out: str | Path | None = None, fps: float = 2.0) -
     run = read_run(rundir)
     if not run.events:
         raise ScenarioError(str(rundir), "events.jsonl", "the run has no complete cycle to animate")
-    out.parent.mkdir(parents=True, exist_ok=True)
     if suffix == ".gif":
         from PIL import Image
 
@@ -215,9 +214,9 @@ def write(rundir: str | Path, out: str | Path | None = None, fps: float = 2.0) -
         duration = int(round(1000 / fps))
         images[0].save(buf, format="GIF", save_all=True, append_images=images[1:], loop=0,
                        duration=[duration] * (len(images) - 1) + [4 * duration], optimize=False)
-        atomic_write(out, buf.getvalue())
+        write_output(out, buf.getvalue(), "an animation")
     else:
-        atomic_write(out, _mp4(list(frames(run)), fps, ffmpeg))
+        write_output(out, _mp4(list(frames(run)), fps, ffmpeg), "an animation")
     return out
 
 
@@ -259,7 +258,7 @@ def walk_gif(rec: dict, path: str | Path, fps: int = 15, max_frames: int = 30) -
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from PIL import Image
 
-    from ..runlog import atomic_write
+    from ..files import write_output
     from . import walk
 
     frames_ = rec["frames"]
@@ -323,5 +322,4 @@ def walk_gif(rec: dict, path: str | Path, fps: int = 15, max_frames: int = 30) -
     buf = io.BytesIO()
     images[0].save(buf, format="GIF", save_all=True, append_images=images[1:], loop=0,
                    duration=int(round(1000 / fps)))
-    atomic_write(Path(path), buf.getvalue())
-    return Path(path)
+    return write_output(Path(path), buf.getvalue(), "an animation")

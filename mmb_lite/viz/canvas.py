@@ -1,11 +1,12 @@
-"""Headless matplotlib figures, saved atomically (a killed run never leaves half a PNG)."""
+"""Headless matplotlib figures, saved atomically (a killed run never leaves half a PNG) and
+only over a figure mmb-lite wrote."""
 
 from __future__ import annotations
 
 import io
 from pathlib import Path
 
-from ..runlog import atomic_write
+from ..files import write_output
 
 
 def new_figure(**kw):
@@ -16,11 +17,11 @@ def new_figure(**kw):
 
 
 def save_figure(fig, path: Path, dpi: int = 120) -> Path:
-    """Render ``fig`` and write it to ``path`` atomically; returns ``path``."""
+    """Render ``fig`` and write it to ``path`` atomically, replacing only a figure mmb-lite
+    wrote there (:func:`mmb_lite.files.write_output`); returns ``path``."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     FigureCanvasAgg(fig)
     buf = io.BytesIO()
     fig.savefig(buf, format=Path(path).suffix.lstrip(".") or "png", dpi=dpi)
-    atomic_write(Path(path), buf.getvalue())
-    return Path(path)
+    return write_output(Path(path), buf.getvalue(), "a figure")
