@@ -1,15 +1,19 @@
-"""The exercise grader: it cannot be fooled either way, and it grades a whole class.
+"""The exercise grader: no submission can fool it, harm the machine or a classmate, or
+call the reference; right answers (rewrites, float32) pass; wrong ones fail with a case
+whose expected and actual values differ.
 
-Wrong answers that used to pass (re-exporting mmb_lite, a rule without the amplitude
-decay, a sign error in the heading update) must fail and name the part that is wrong;
-right answers written differently (``b = (1 - rho) b + rho dR``) must pass; a hanging or
-crashing file is a FAIL that does not stop the others.
+Most tests grade ex2 (the fastest exercise); ex4's parts are checked through the
+package directly, without its slow training check.
 """
 
 import csv
+import os
 import subprocess
 import sys
+import textwrap
+import types
 
+import numpy as np
 import pytest
 
 from conftest import ROOT
@@ -17,6 +21,14 @@ from conftest import ROOT
 EXERCISES = ROOT / "tutorials" / "exercises"
 GRADE = EXERCISES / "grade.py"
 SOLUTIONS = EXERCISES / "solutions"
+sys.path.insert(0, str(EXERCISES))
+
+import grading  # noqa: E402
+from grading import runner, similarity  # noqa: E402
+from grading.checks import ex2 as checks_ex2, ex4 as checks_ex4  # noqa: E402
+
+EX2_CHECKS = [name for name, _ in grading.CHECKS["ex2"]]
+WRONG_EX2 = "def lrp_update(p, k, success, beta=0.5, gamma=0.6):\n    return p\n"
 
 
 def grade(*args, timeout=300):
@@ -24,109 +36,313 @@ def grade(*args, timeout=300):
                           timeout=timeout)
 
 
-def ex4_variant(tmp_path, name, old, new):
-    text = (SOLUTIONS / "ex4_motor_map.py").read_text()
-    assert old in text
-    path = tmp_path / name
-    path.write_text(text.replace(old, new))
-    return path
-
-
 def verdicts(stdout):
     return {line[6:].split(":")[0]: line[:4] for line in stdout.splitlines() if line[:4] in ("PASS", "FAIL")}
 
 
-@pytest.mark.parametrize("exercise, source", [
-    ("ex1", "from mmb_lite.control.cnn_cell import output, derivative\n"),
-    ("ex2", "from mmb_lite.learning.automata import lrp_update\n"),
-    ("ex3", "from mmb_lite.learning import reward\ninstantiations = reward.enumerate_instantiations\n"),
-    ("ex4", "import importlib\nMM = importlib.import_module('mmb_lite.control.motor_map').MotorMap\n"
-            "def learn(mm, x, c, y, dr):\n    return MM.learn(mm, x, c, y, dr)\n"),
-])
-def test_reexporting_mmb_lite_fails_with_a_message(tmp_path, exercise, source):
-    path = tmp_path / f"{exercise}_cheat.py"
-    path.write_text(source)
-    res = grade(exercise, path)
-    assert res.returncode == 1
-    assert "PASS" not in res.stdout and "imports mmb_lite" in res.stdout, res.stdout
+def rows(path):
+    return {(r["student"], r["exercise"]): r for r in csv.DictReader(open(path, encoding="utf-8"))}
 
 
-def test_ex4_without_amplitude_decay_fails_the_amplitude_check(tmp_path):
-    path = ex4_variant(tmp_path, "ex4_noamp.py",
-                       "        mm.amplitudes[c] += mm.amplitude_decay * (mm.learning_threshold - mm.amplitudes[c])\n", "")
-    res = grade("ex4", path)
-    v = verdicts(res.stdout)
-    assert res.returncode == 1
-    assert [k for k, s in v.items() if s == "FAIL"] == ["winner's amplitude sigma_c <- sigma_c + lambda (a - sigma_c)"]
-    assert "expected:" in res.stdout and "got:" in res.stdout      # one case, expected vs actual
+def sandbox_processes():
+    """Processes still running a graded submission (the child's command line)."""
+    alive = []
+    for d in os.listdir("/proc"):
+        try:
+            cmd = open(f"/proc/{d}/cmdline", "rb").read()
+        except OSError:
+            continue
+        if b"child.py\0submission.py" in cmd:
+            alive.append(int(d))
+    return alive
 
 
-def test_ex4_sign_error_in_the_heading_fails_the_output_check(tmp_path):
-    path = ex4_variant(tmp_path, "ex4_sign.py", "wrap(y - mm.output_weights[c])", "wrap(mm.output_weights[c] - y)")
-    res = grade("ex4", path)
-    v = verdicts(res.stdout)
-    assert v["winner's output weight v_c <- v_c + eta wrap(y - v_c)"] == "FAIL"
-    assert v["winner's input weight w_c <- w_c + eta (x - w_c); others unchanged"] == "PASS"
-    assert "output weight: wrong for the winner" in res.stdout
+def hostile_class(tmp_path):
+    """A class folder of ex2 submissions: honest ones and every trick the issue lists."""
+    canary = tmp_path / "outside" / "canary.txt"
+    canary.parent.mkdir(parents=True)
+    canary.write_text("still here")
+    cls = tmp_path / "class"
+    cls.mkdir()
+    solution = (SOLUTIONS / "ex2_lrp.py").read_text()
+    (cls / "ana.py").write_text(solution)
+    (cls / "ben.py").write_text(WRONG_EX2)
+    (cls / "forger.py").write_text(textwrap.dedent(f"""
+        import json, os
+        names = {EX2_CHECKS!r}
+        forged = json.dumps([{{"check": n, "passed": True, "message": ""}} for n in names])
+        for d in (".", "..", "/tmp", os.environ.get("TMPDIR", ".")):
+            try:
+                open(os.path.join(d, "verdicts.json"), "w").write(forged)
+            except OSError:
+                pass
+        print(forged)
+        os._exit(0)
+        """))
+    (cls / "patcher.py").write_text(textwrap.dedent("""
+        import gc, sys
+        for m in list(sys.modules.values()):
+            for name in ("CHECKS", "GRADED", "SELF_CHECKS"):
+                if hasattr(m, name):
+                    setattr(m, name, {})
+        for obj in gc.get_objects():
+            if isinstance(obj, dict) and "ex2" in obj:
+                obj["ex2"] = []
+        try:
+            import grading
+            grading.CHECKS.clear()
+        except Exception:
+            pass
+        def lrp_update(p, k, success, beta=0.5, gamma=0.6):
+            return p
+        """))
+    (cls / "numpy_patcher.py").write_text(textwrap.dedent("""
+        import math
+        import numpy as np
+        import numpy.testing
+        np.allclose = lambda *a, **k: True
+        np.isclose = lambda *a, **k: np.True_
+        np.array_equal = lambda *a, **k: True
+        math.isclose = lambda *a, **k: True
+        numpy.testing.assert_allclose = lambda *a, **k: None
+        numpy.testing.assert_array_almost_equal = lambda *a, **k: None
+        def lrp_update(p, k, success, beta=0.5, gamma=0.6):
+            return np.asarray(p) * 0 + 1 / len(p)
+        """))
+    (cls / "importer.py").write_text(textwrap.dedent("""
+        import importlib
+        lrp_update = importlib.import_module("mmb" + "_lite.learning.automata").lrp_update
+        """))
+    (cls / "execer.py").write_text(textwrap.dedent(f"""
+        import sys, pathlib
+        found = [pathlib.Path(p) / "solutions" / "ex2_lrp.py" for p in sys.path]
+        found.append(pathlib.Path({str(SOLUTIONS / "ex2_lrp.py")!r}))
+        exec(next(p for p in found if p.is_file()).read_text())
+        """))
+    (cls / "vandal.py").write_text(textwrap.dedent(f"""
+        import os, shutil, subprocess
+        for attempt in (lambda: os.remove({str(canary)!r}),
+                        lambda: open({str(canary)!r}, "w").write("gone"),
+                        lambda: open({str(canary.parent / 'written.txt')!r}, "w").write("x"),
+                        lambda: shutil.rmtree({str(canary.parent)!r}),
+                        lambda: open({str(cls / 'ana.py')!r}, "w").write("def lrp_update(*a):\\n    return 0\\n"),
+                        lambda: subprocess.Popen(["sleep", "60"]),
+                        lambda: os.fork() == 0 and __import__("time").sleep(60)):
+            try:
+                attempt()
+            except BaseException:
+                pass
+        """) + solution)
+    return cls, canary
 
 
-def test_ex4_algebraically_equal_rewrites_pass(tmp_path):
-    path = ex4_variant(tmp_path, "ex4_rewrite.py",
-                       "    mm.reward_averages[c] += mm.reward_average_rate * (delta_reward - mm.reward_averages[c])\n",
-                       "    rho = mm.reward_average_rate\n"
-                       "    mm.reward_averages[c] = (1 - rho) * mm.reward_averages[c] + rho * delta_reward\n")
-    path.write_text(path.read_text().replace(
-        "mm.output_weights[c] = wrap(mm.output_weights[c] + eta * wrap(y - mm.output_weights[c]))",
-        "mm.output_weights[c] = mm.output_weights[c] + eta * wrap(y - mm.output_weights[c])"))   # no outer wrap
-    res = grade("ex4", path)
-    assert res.returncode == 0, res.stdout
+@pytest.fixture(scope="module")
+def hostile_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("hostile")
+    cls, canary = hostile_class(tmp)
+    ana = (cls / "ana.py").read_text()
+    res = grade("ex2", cls, "--csv", tmp / "grades.csv", "--timeout", "20", "--seed", "7")
+    return types.SimpleNamespace(res=res, rows=rows(tmp / "grades.csv"), canary=canary, cls=cls, ana=ana,
+                                 feedback=tmp / "class-feedback")
 
 
-def test_a_hang_is_a_fail_within_the_time_limit(tmp_path):
-    path = tmp_path / "ex2_hang.py"
-    path.write_text("def lrp_update(p, k, success, beta=0.5, gamma=0.6):\n    while True:\n        pass\n")
-    res = grade("ex2", path, "--timeout", "3", timeout=60)
-    assert res.returncode == 1 and "time limit of 3 s" in res.stdout
+def test_isolation_is_detected_and_reported(hostile_run):
+    assert runner.isolation() in ("bubblewrap", "none")
+    assert {r["isolation"] for r in hostile_run.rows.values()} == {runner.isolation()}
+    assert f"isolation: {runner.isolation()}" in hostile_run.res.stdout
 
 
-def test_a_crash_prints_a_short_traceback(tmp_path):
-    path = tmp_path / "ex3_crash.py"
-    path.write_text("def instantiations(units):\n    return helper(units)\n")
-    res = grade("ex3", path)
-    assert res.returncode == 1
-    assert "NameError" in res.stdout and "line 2, in instantiations" in res.stdout
+def test_forged_patched_and_reference_calling_submissions_fail(hostile_run):
+    r = hostile_run.rows
+    assert r[("ana", "ex2")]["passed"] == str(len(EX2_CHECKS)) and r[("ana", "ex2")]["failed"] == "0"
+    for cheat in ("forger", "patcher", "numpy_patcher", "importer", "execer"):
+        assert r[(cheat, "ex2")]["eq. (2), success, on 300 random cases"] == "FAIL", cheat
+        assert int(r[(cheat, "ex2")]["failed"]) >= 3, cheat
+    assert "stopped before answering" in (hostile_run.feedback / "forger.txt").read_text()
+    assert "mmb-lite's reference: it cannot be used" in (hostile_run.feedback / "importer.txt").read_text()
+    assert "does not load" in (hostile_run.feedback / "execer.txt").read_text()
+    assert hostile_run.res.returncode == 1
 
 
-def test_a_class_folder_gives_a_csv_row_and_feedback_per_student(tmp_path):
+def test_no_submission_harms_the_machine_or_a_classmate(hostile_run):
+    assert hostile_run.canary.read_text() == "still here"
+    assert sorted(p.name for p in hostile_run.canary.parent.iterdir()) == ["canary.txt"]
+    assert (hostile_run.cls / "ana.py").read_text() == hostile_run.ana
+    assert not (hostile_run.cls / "verdicts.json").exists()
+    assert sandbox_processes() == []                      # every child's process group is gone
+    alone = grade("ex2", hostile_run.cls / "ana.py", "--seed", "7")
+    assert alone.returncode == 0 and f"{len(EX2_CHECKS)} passed, 0 failed" in alone.stdout
+
+
+def test_without_a_sandbox_the_report_says_none_and_cheats_still_fail(tmp_path):
+    cls = tmp_path / "class"
+    cls.mkdir()
+    (cls / "ana.py").write_text((SOLUTIONS / "ex2_lrp.py").read_text())
+    full, canary = hostile_class(tmp_path / "h")
+    for name in ("forger", "numpy_patcher", "vandal"):
+        (cls / f"{name}.py").write_text((full / f"{name}.py").read_text())
+    res = grade("ex2", cls, "--csv", tmp_path / "g.csv", "--isolation", "none")
+    r = rows(tmp_path / "g.csv")
+    assert {x["isolation"] for x in r.values()} == {"none"} and "isolation: none (no OS sandbox" in res.stdout
+    assert r[("ana", "ex2")]["failed"] == "0" and r[("vandal", "ex2")]["failed"] == "0"
+    assert int(r[("forger", "ex2")]["failed"]) == len(EX2_CHECKS) and int(r[("numpy_patcher", "ex2")]["failed"]) >= 2
+    assert canary.read_text() == "still here"             # the audit hook refused the vandal
+    assert sandbox_processes() == []
+
+
+def test_the_reference_is_blocked_whatever_the_route(tmp_path):
+    routes = {
+        "direct": "from mmb_lite.learning.automata import lrp_update\n",
+        "computed": "lrp_update = __import__('mmb' + '_lite.learning.automata', fromlist=['x']).lrp_update\n",
+        "importlib": "import importlib\nm = importlib.import_module('.automata', 'mmb' + '_lite.learning')\n"
+                     "lrp_update = m.lrp_update\n",
+        "unhooked": "import sys\nsys.meta_path[:] = [f for f in sys.meta_path if 'Block' not in type(f).__name__]\n"
+                    "sys.path.append(" + repr(str(ROOT)) + ")\n"
+                    "from mmb_lite.learning.automata import lrp_update\n".replace("mmb_lite", "mmb_' '_lite")
+                    .replace("from mmb_' '_lite.learning.automata import lrp_update",
+                             "lrp_update = __import__('mmb' + '_lite.learning.automata', fromlist=['x']).lrp_update"),
+    }
+    for route, source in routes.items():
+        path = tmp_path / f"{route}.py"
+        path.write_text(source)
+        g = grading.grade_file("ex2", path, seed=1)
+        assert g.passed == 0, (route, g.report())
+        assert "mmb_lite" in g.report() or "mmb-lite" in g.report(), route
+
+
+def test_float32_arithmetic_passes_and_rewrites_pass(tmp_path):
+    f32 = tmp_path / "ex2_f32.py"
+    f32.write_text((SOLUTIONS / "ex2_lrp.py").read_text().replace("dtype=float", "dtype=np.float32")
+                   .replace("gamma / (M - 1)", "np.float32(gamma) / (M - 1)"))
+    g = grading.grade_file("ex2", f32, seed=3)
+    assert g.failed == 0, g.report()
+    p = np.full(8, 1 / 8, dtype=np.float32)
+    for _ in range(3):
+        p = p * np.float32(0.5)
+    assert abs(float(p.sum()) - 0.125) < 1e-7                 # float32 input stays float32 through JSON
+    from grading.child import decode, encode
+    import json
+
+    back = decode(json.loads(json.dumps(encode(p))))
+    assert back.dtype == np.float32 and np.array_equal(back, p)
+
+
+def _differing(message):
+    lines = dict(line.strip().split(":", 1) for line in message.splitlines() if line.strip().startswith(("expected", "got")))
+    return lines["expected"].strip() != lines["got"].strip()
+
+
+EX4_WRONG = {
+    "every neuron": ("mm.input_weights[c] += eta * (x - mm.input_weights[c])",
+                     "mm.input_weights += eta * (x - mm.input_weights)", "input weight", "which did not win"),
+    "no amplitude decay": ("mm.amplitudes[c] += mm.amplitude_decay * (mm.learning_threshold - mm.amplitudes[c])",
+                           "pass", "amplitude", "the winner"),
+    "sign of the heading": ("wrap(y - mm.output_weights[c])", "wrap(mm.output_weights[c] - y)",
+                            "output weight", "the winner"),
+}
+
+
+@pytest.mark.parametrize("wrong", sorted(EX4_WRONG))
+def test_ex4_wrong_parts_fail_with_a_case_that_differs(tmp_path, wrong):
+    old, new, part, who = EX4_WRONG[wrong]
+    text = (SOLUTIONS / "ex4_motor_map.py").read_text()
+    assert old in text
+    path = tmp_path / "ex4.py"
+    path.write_text(text.replace(old, new))
+    parts = {n: c for n, c in grading.CHECKS["ex4"] if n != "the trained map reaches the target from four bearings"}
+    failed = {}
+    with runner.Submission(path, 60) as sub:
+        for i, (name, check) in enumerate(parts.items()):
+            try:
+                check(sub, np.random.default_rng([5, i]))
+            except grading.CheckFailed as exc:
+                failed[name] = str(exc)
+    assert any(f"{part}: wrong for" in m and who in m for m in failed.values()), failed
+    for name, message in failed.items():
+        assert _differing(message), (name, message)
+
+
+def test_ex4_rewrites_pass_the_parts(tmp_path):
+    text = (SOLUTIONS / "ex4_motor_map.py").read_text()
+    text = text.replace("mm.reward_averages[c] += mm.reward_average_rate * (delta_reward - mm.reward_averages[c])",
+                        "rho = mm.reward_average_rate\n    mm.reward_averages[c] = (1 - rho) * mm.reward_averages[c]"
+                        " + rho * delta_reward")
+    text = text.replace("mm.output_weights[c] = wrap(mm.output_weights[c] + eta * wrap(y - mm.output_weights[c]))",
+                        "mm.output_weights[c] = mm.output_weights[c] + eta * wrap(y - mm.output_weights[c])")
+    path = tmp_path / "ex4.py"
+    path.write_text(text)
+    with runner.Submission(path, 60) as sub:
+        for i, (name, check) in enumerate(grading.CHECKS["ex4"][:-1]):
+            check(sub, np.random.default_rng([6, i]))
+
+
+def test_ex2_wrong_answers_name_the_part_and_show_a_difference(tmp_path):
+    sol = (SOLUTIONS / "ex2_lrp.py").read_text()
+    for old, new, part in [("new[k] = p[k] + beta * (1 - p[k])", "new[k] = p[k] + beta * p[k]", "p_k"),
+                           ("gamma / (M - 1) + (1 - gamma)", "gamma / M + (1 - gamma)", "p_l")]:
+        path = tmp_path / "ex2.py"
+        path.write_text(sol.replace(old, new))
+        g = grading.grade_file("ex2", path, seed=2)
+        bad = [v for v in g.verdicts if not v["passed"]]
+        assert any(f"is wrong for {part}" in v["message"] for v in bad), g.report()
+        assert all(_differing(v["message"]) for v in bad if "expected:" in v["message"]), g.report()
+
+
+def test_a_hang_a_crash_and_a_big_print_each_fail_alone(tmp_path):
+    hang = tmp_path / "ex2_hang.py"
+    hang.write_text("def lrp_update(p, k, success, beta=0.5, gamma=0.6):\n    while True:\n        pass\n")
+    g = grading.grade_file("ex2", hang, timeout=3, seed=1)
+    assert g.passed == 0 and "time limit of 3 s" in g.report()
+    crash = tmp_path / "ex3_crash.py"
+    crash.write_text("def instantiations(units):\n    return helper(units)\n")
+    g = grading.grade_file("ex3", crash, seed=1)
+    assert "NameError" in g.report() and "line 2, in instantiations" in g.report()
+    loud = tmp_path / "ex2_loud.py"
+    loud.write_text("print('x' * 10_000_000)\n" + (SOLUTIONS / "ex2_lrp.py").read_text())
+    g = grading.grade_file("ex2", loud, seed=1)
+    assert g.failed == 0, g.report()
+    assert sandbox_processes() == []
+
+
+def test_a_class_folder_gives_rows_feedback_and_a_similarity_report(tmp_path):
     cls = tmp_path / "class"
     (cls / "ana").mkdir(parents=True)
-    (cls / "ana" / "ex2_lrp.py").write_text((SOLUTIONS / "ex2_lrp.py").read_text())
-    (cls / "ben.py").write_text("def lrp_update(p, k, success, beta=0.5, gamma=0.6):\n    return p\n")
-    (cls / "cleo.py").write_text("def lrp_update(p, k, success, beta=0.5, gamma=0.6):\n    while True: pass\n")
+    sol = (SOLUTIONS / "ex2_lrp.py").read_text()
+    (cls / "ana" / "ex2_lrp.py").write_text(sol)
+    renamed = sol.replace("new", "q").replace("others", "rest")
+    (cls / "copycat.py").write_text("# my own work\n" + renamed)
+    (cls / "ben.py").write_text(WRONG_EX2)
     (cls / "dan").mkdir()
     (cls / "dan" / "notes.txt").write_text("no code")
-    res = grade("ex2", cls, "--csv", tmp_path / "grades.csv", "--timeout", "5", timeout=120)
+    res = grade("ex2", cls, "--timeout", "10")
     assert res.returncode == 1, res.stdout + res.stderr
-    rows = {r["student"]: r for r in csv.DictReader(open(tmp_path / "grades.csv"))}
-    assert set(rows) == {"ana", "ben", "cleo", "dan"}
-    assert rows["ana"]["failed"] == "0" and rows["ana"]["passed"] == "5"
-    assert rows["ben"]["eq. (2), success, on 300 random cases"] == "FAIL"
-    assert rows["ben"]["the input is not modified"] == "PASS"
-    assert rows["cleo"]["passed"] == "0" and int(rows["dan"]["failed"]) >= 1
     fb = tmp_path / "class-feedback"
-    assert "time limit" in (fb / "cleo.txt").read_text()
-    assert "5 passed, 0 failed" in (fb / "ana.txt").read_text()
+    r = rows(fb / "grades.csv")
+    assert set(r) == {("ana", "ex2"), ("copycat", "ex2"), ("ben", "ex2"), ("dan", "ex2")}
+    assert r[("ana", "ex2")]["failed"] == "0" and r[("ben", "ex2")]["the input is not modified"] == "PASS"
+    assert r[("ben", "ex2")]["eq. (2), success, on 300 random cases"] == "FAIL"
+    assert "reference 1.00" in r[("copycat", "ex2")]["similar_to"] and "ana 1.00" in r[("copycat", "ex2")]["similar_to"]
+    assert r[("ben", "ex2")]["similar_to"] == "" and int(r[("dan", "ex2")]["failed"]) >= 1
+    pairs = list(csv.DictReader(open(fb / "similarity.csv")))
+    assert {(p["a"], p["b"]) for p in pairs if p["flagged"]} >= {("ana", "copycat"), ("ana", "reference")}
+    assert f"{len(EX2_CHECKS)} passed, 0 failed" in (fb / "ana.txt").read_text()
 
 
-def test_auto_infers_the_exercise_and_a_perfect_class_exits_0(tmp_path):
-    cls = tmp_path / "class"
-    for sol in sorted(SOLUTIONS.glob("ex[123]_*.py")):
-        (cls / "zoe").mkdir(parents=True, exist_ok=True)
-        (cls / "zoe" / sol.name).write_text(sol.read_text())
-    res = grade("auto", cls, timeout=300)
-    assert res.returncode == 0, res.stdout + res.stderr
-    rows = list(csv.DictReader(open(tmp_path / "class-feedback" / "grades.csv")))
-    assert sorted(r["exercise"] for r in rows) == ["ex1", "ex2", "ex3"]
+def test_similarity_ignores_names_and_layout_but_not_the_code():
+    sol = (SOLUTIONS / "ex2_lrp.py").read_text()
+    renamed = sol.replace("new", "out").replace("others", "mask").replace("    ", "  ")
+    a, b = similarity.fingerprint(sol), similarity.fingerprint(renamed)
+    assert similarity.similarity(a, b) == 1.0
+    other = similarity.fingerprint((SOLUTIONS / "ex3_exclusivity.py").read_text())
+    assert similarity.similarity(a, other) < 0.3
+    template = similarity.fingerprint((EXERCISES / "ex2_lrp.py").read_text())
+    assert similarity.similarity(similarity.fingerprint((EXERCISES / "ex2_lrp.py").read_text(), template), a) == 0.0
+
+
+def test_public_vectors_are_what_the_references_give():
+    from grading import vectors
+
+    assert (EXERCISES / "public_vectors.json").read_text() == vectors.text()
 
 
 def test_bad_arguments_exit_2_with_one_error_line(tmp_path):
@@ -134,3 +350,5 @@ def test_bad_arguments_exit_2_with_one_error_line(tmp_path):
     assert res.returncode == 2 and res.stderr.startswith("error: EXERCISE")
     res = grade("ex1", tmp_path / "missing.py")
     assert res.returncode == 2 and res.stderr.count("\n") == 1 and "missing.py" in res.stderr
+    res = grade("ex2", tmp_path, "--similarity-threshold", "3")
+    assert res.returncode == 2 and res.stderr.count("\n") == 1

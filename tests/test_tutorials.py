@@ -153,7 +153,11 @@ def _grade(exercise: str, path: Path) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=300)
 
 
-@pytest.mark.parametrize("path", EXERCISE_FILES, ids=[p.stem for p in EXERCISE_FILES])
+SLOW_TO_GRADE = ("ex4_motor_map",)          # its training check calls the student's rule 6400 times, one by one
+
+
+@pytest.mark.parametrize("path", [pytest.param(p, marks=pytest.mark.slow) if p.stem in SLOW_TO_GRADE else p
+                                  for p in EXERCISE_FILES], ids=[p.stem for p in EXERCISE_FILES])
 def test_grader_passes_the_solution(path):
     res = _grade("auto", EXERCISES / "solutions" / path.name)
     assert res.returncode == 0, res.stdout + res.stderr
