@@ -31,7 +31,8 @@ from pathlib import Path
 import numpy as np
 
 from mmb_lite.experiment import CycleResult
-from mmb_lite.runlog import RunWriter, atomic_write, cycle_arrays, dumps, event_record
+from mmb_lite.files import Folder
+from mmb_lite.runlog import RunWriter, cycle_arrays, dumps, event_record
 
 
 def fake_cycle(i: int, rng: np.random.Generator) -> CycleResult:
@@ -84,16 +85,18 @@ def one_repeat(args) -> dict:
         # the old scheme: events.jsonl rewritten whole after every cycle
         old_dir = Path(d) / "old"
         old_dir.mkdir()
+        old = Folder.open(old_dir)
         events, old_times, old_cpu, old_written = [], [], [], []
         for i in range(1, args.cycles + 1):
             e = event_record("x", fake_cycle(i, rng))
             t, c = time.perf_counter(), time.process_time()
             events.append(e)
-            atomic_write(old_dir / "events.jsonl", "".join(dumps(x) + "\n" for x in events).encode())
-            atomic_write(old_dir / "summary.json", (dumps(summary(i), indent=2) + "\n").encode())
+            old.write_atomic("events.jsonl", "".join(dumps(x) + "\n" for x in events).encode())
+            old.write_atomic("summary.json", (dumps(summary(i), indent=2) + "\n").encode())
             old_times.append(time.perf_counter() - t)
             old_cpu.append(time.process_time() - c)
             old_written.append((old_dir / "events.jsonl").stat().st_size + (old_dir / "summary.json").stat().st_size)
+        old.close()
 
     n = args.window
 

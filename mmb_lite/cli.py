@@ -140,10 +140,10 @@ def cmd_run(args) -> int:
 
     from .experiment import Experiment, resume
     from .runlog import RunDirError, RunWriter, read_run
-    from .scenario import MAX_SEED
+    from .scenario import check_seed
 
-    if args.seed is not None and not 0 <= args.seed <= MAX_SEED:
-        raise ScenarioError("--seed", "", f"expected an integer in 0 .. 2^63-1, got {args.seed}")
+    if args.seed is not None:
+        check_seed(args.seed, "--seed")
     if args.out is not None and not args.out.strip():
         raise ScenarioError("--out", "", "expected a directory path, got an empty string")
     if args.resume is not None:
@@ -157,8 +157,7 @@ def cmd_run(args) -> int:
         if rec.live:
             raise RunDirError(f"--resume {out}", "the run is live (its process still holds the lock)")
         if args.scenario or args.overrides or args.seed is not None or args.backend:
-            saved = rec.scenario_text.split("\n", 1)[1] if rec.scenario_text.startswith("#") else rec.scenario_text
-            if _resolved_text(args) != saved:
+            if _resolved_text(args) != rec.scenario_body:
                 raise ScenarioError(f"--resume {out}", "", "this scenario (with the given --seed/--backend/--set) "
                                     "is not the one the run was started with; resume without them")
         print(f"resuming {out} after cycle {rec.cycles} ({rec.status})", file=sys.stderr)
@@ -288,12 +287,30 @@ def _seconds(value: float, flag: str, high: float) -> None:
         raise ScenarioError(flag, "", f"expected seconds of simulated time in [0.1, {high:g}], got {value}")
 
 
+def _check_outputs(folder: Path, names: list[str]) -> None:
+    """Refuse, before any work, outputs that would land on files mmb-lite did not write."""
+    from .files import FileError, Folder
+
+    try:
+        f = Folder.open(folder, follow=True, label=f"--out {folder}")
+    except FileError:
+        if not folder.exists() and not folder.is_symlink():
+            return                          # created when the first output is written
+        raise
+    with f:
+        m = f.manifest()
+        for n in names:
+            if f.lstat(n) is not None and not f.owns(n, m):
+                raise FileError(f.where(n), "exists and is not a file mmb-lite wrote (or was changed since): "
+                                            "it is left alone; move it or choose another --out")
+
+
 def cmd_compare(args) -> int:
     import json
 
     from .compare import compare_backends, summary
     from .plugins import registry
-    from .runlog import atomic_write, prepare_directory
+    from .files import write_output
     from .viz import figures
 
     sc = _load(args)
@@ -303,10 +320,10 @@ def cmd_compare(args) -> int:
     if not args.out.strip():
         raise ScenarioError("--out", "", "expected a directory path, got an empty string")
     out = Path(args.out)
-    prepare_directory(out, "--out")
+    _check_outputs(out, ["compare.json", "compare.png"])
     result = compare_backends(sc, tuple(args.backends), args.seconds, args.seed)
     s = summary(result)
-    atomic_write(out / "compare.json", (json.dumps(s, indent=2) + "\n").encode())
+    write_output(out / "compare.json", (json.dumps(s, indent=2) + "\n").encode(), "a comparison")
     path = figures.comparison(result, out / "compare.png")
     print(json.dumps(s, indent=2))
     print(f"wrote {path}")
@@ -314,7 +331,6 @@ def cmd_compare(args) -> int:
 
 
 def cmd_walk(args) -> int:
-    from .runlog import prepare_directory
     from .viz import walk
 
     sc = _load(args)
@@ -324,8 +340,8 @@ def cmd_walk(args) -> int:
     if not args.out.strip():
         raise ScenarioError("--out", "", "expected a directory path, got an empty string")
     out = Path(args.out)
-    prepare_directory(out, "--out")
     backend = args.backend or sc.meta.backend
+    _check_outputs(out, [f"walk-{backend}.png"] + ([f"walk-{backend}.gif"] if args.gif else []))
     rec = walk.record_walk(sc, backend, args.seconds, args.steer)
     print(f"wrote {walk.walk_figure(rec, out / f'walk-{backend}.png')}")
     if args.gif:
@@ -371,10 +387,19 @@ def _add_study_parsers(sub) -> None:
     s.add_argument("--part", metavar="P1,P2", help="run only these parts of a study file")
     s.add_argument("--name", help="the study's name (default: the scenario's or the study file's)")
     s.add_argument("--out", required=True, help="the study directory (on a cluster: a shared file system)")
-    s.add_argument("--jobs", type=int, help="worker processes (default: every core; with --scheduler local: workers)")
+    s.add_argument("--jobs", type=int, help="worker processes (default: every core; with --scheduler local: workers; "
+                                            "never more than the runs)")
+    s.add_argument("--max-runs", type=int, metavar="N", default=None,
+                   help="refuse a study of more than N runs (default 100000), counted before any work")
     s.add_argument("--scheduler", metavar="ADDRESS",
                    help="run on a Dask cluster: a scheduler address (tcp://host:8786), a scheduler file (.json) "
-                        "or 'local' (needs the [cluster] extra)")
+                        "or 'local' (needs the [cluster] extra; a local cluster is TLS-secured on loopback)")
+    s.add_argument("--tls-ca-file", metavar="FILE",
+                   help="with a tls:// --scheduler: the PEM file of the CA that signed the cluster's certificates "
+                        "(default: Dask's configuration, distributed.comm.tls.*)")
+    s.add_argument("--tls-cert", metavar="FILE", help="with a tls:// --scheduler: this client's PEM certificate")
+    s.add_argument("--tls-key", metavar="FILE",
+                   help="with a tls:// --scheduler: this client's PEM private key (unless --tls-cert holds it)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.add_argument("--dry-run", action="store_true", help="validate every cell and list them; run nothing")
     s.add_argument("--tables-only", action="store_true",
@@ -396,11 +421,25 @@ def cmd_sweep(args) -> int:
     from .study import load_study, parse_grid, parse_seeds, study_from_scenario, sweep
     from .study.spec import is_study_file
 
+    tls = (args.tls_ca_file, args.tls_cert, args.tls_key)
+    if any(tls) and not args.scheduler:
+        flag = next(f for f, v in zip(("--tls-ca-file", "--tls-cert", "--tls-key"), tls) if v)
+        raise ScenarioError(flag, "", "TLS credentials are for a running Dask scheduler: give --scheduler tls://HOST:PORT")
+    from .study.sweep import MAX_RUNS, check_runs
+
+    if args.jobs is not None and args.jobs < 1:
+        raise ScenarioError("--jobs", "", f"expected a positive number of processes, got {args.jobs}")
+    max_runs = MAX_RUNS if args.max_runs is None else args.max_runs
+    if max_runs < 1:
+        raise ScenarioError("--max-runs", "", f"expected a positive number of runs, got {max_runs}")
     seeds = parse_seeds(args.seeds) if args.seeds is not None else None
     grid = [parse_grid(g) for g in args.grid]
     backends = [b.strip() for b in args.backend.split(",") if b.strip()] if args.backend else None
     if args.backend is not None and not backends:
         raise ScenarioError("--backend", "", f"expected backend names like planar,dart, got {args.backend!r}")
+    if backends and len(set(backends)) != len(backends):
+        twice = next(b for i, b in enumerate(backends) if b in backends[:i])
+        raise ScenarioError("--backend", "", f"{twice!r} is listed twice: its cells would be one run each")
     if is_study_file(args.target):
         study = load_study(args.target)
         parts = [p.strip() for p in args.part.split(",")] if args.part else None
@@ -422,6 +461,7 @@ def cmd_sweep(args) -> int:
 
         from .study.sweep import merge_preview, merge_sources
 
+        check_runs(study, max_runs)             # counted before a cell is made
         cells = study.cells()
         out = Path(args.out).resolve()
         merged = {}
@@ -434,7 +474,8 @@ def cmd_sweep(args) -> int:
               + (f", {len(merged)} of them to be merged" if args.merge else "") + "; nothing run")
         return 0
     done = sweep(study, args.out, jobs=args.jobs, scheduler=args.scheduler, quiet=args.quiet,
-                 argv=_sweep_command(args), run=not args.tables_only, merge=args.merge)
+                 argv=_sweep_command(args), run=not args.tables_only, merge=args.merge, max_runs=max_runs,
+                 tls=tls if any(tls) else None)
     for src, n in done.merged.items():
         print(f"merged {n} finished run{'s' if n != 1 else ''} from {src}")
     merged = sum(done.merged.values())
@@ -465,8 +506,13 @@ def _sweep_command(args) -> list[str]:
     cmd += ["--out", args.out]
     if args.jobs is not None:
         cmd += ["--jobs", str(args.jobs)]
+    if getattr(args, "max_runs", None) is not None:
+        cmd += ["--max-runs", str(args.max_runs)]
     if args.scheduler is not None:
         cmd += ["--scheduler", args.scheduler]
+    for flag, value in (("--tls-ca-file", args.tls_ca_file), ("--tls-cert", args.tls_cert), ("--tls-key", args.tls_key)):
+        if value is not None:
+            cmd += [flag, value]
     cmd += [a for src in args.merge for a in ("--merge", src)]
     if args.tables_only:
         cmd.append("--tables-only")
@@ -483,8 +529,11 @@ def cmd_report(args) -> int:
             suitable = parse_seeds(args.suitable, "--suitable")
         except ScenarioError:
             suitable = (0,)
-        if 0 in suitable:
-            raise ScenarioError("--suitable", "", f"expected instantiation numbers like 2,5,6 (k >= 1), got {args.suitable!r}")
+        from .scenario import MAX_INSTANTIATIONS
+
+        if 0 in suitable or suitable[-1] > MAX_INSTANTIATIONS:       # Seeds: counted, not expanded
+            raise ScenarioError("--suitable", "", f"expected instantiation numbers like 2,5,6 "
+                                f"(1 <= k <= {MAX_INSTANTIATIONS}), got {args.suitable[:80]!r}")
     path, claims = write_report(args.studydir, out=args.out, suitable=suitable)
     for line in claims:
         print(line)

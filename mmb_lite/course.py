@@ -68,12 +68,12 @@ def write_notebooks(out: str | Path, lessons: str | Path | None = None) -> list[
     if out.exists() and not out.is_dir():
         raise ScenarioError("OUT", "", f"{out} exists and is not a folder")
     out.mkdir(parents=True, exist_ok=True)
-    from .runlog import atomic_write
+    from .files import write_output
 
     written = []
     for script in scripts:
         nb = lesson_notebook(script)
         target = out / f"{script.stem}.ipynb"
-        atomic_write(target, nbformat.writes(nb).encode("utf-8"))
+        write_output(target, nbformat.writes(nb).encode("utf-8"), "a notebook")
         written.append(target)
     return written

@@ -56,13 +56,14 @@ MANIFEST = ".mmb-lite-written"
 LOCK = ".lock"
 
 #: bounds on what is read (bytes, unless named otherwise); generous for anything mmb-lite
-#: writes (a 1000-cycle run's events.jsonl is about 1 MB, its arrays.npz a few tens of MB)
+#: writes (a 1000-cycle run's events.jsonl is about 1 MB; its arrays.npz, 1000 evaluation
+#: paths of some 2500 points, about 40 MB)
 MAX_JSON_BYTES = 32 * 2**20
 MAX_JSON_DEPTH = 64
 MAX_TEXT_BYTES = 1 * 2**30            # events.jsonl, scenario.toml, a study's CSV tables
 MAX_NPZ_BYTES = 1 * 2**30             # an .npz file on disk
-MAX_NPZ_MEMBER_BYTES = 1 * 2**30      # one array, uncompressed
-MAX_NPZ_TOTAL_BYTES = 2 * 2**30       # all arrays of one .npz, uncompressed
+MAX_NPZ_MEMBER_BYTES = 256 * 2**20   # one array, uncompressed
+MAX_NPZ_TOTAL_BYTES = 512 * 2**20    # all arrays of one .npz, uncompressed
 MAX_NPZ_MEMBERS = 64
 
 _TMP = re.compile(r"^\.(?P<name>.+)\.[0-9a-f]{8}\.tmp$")

@@ -10,8 +10,10 @@
 """
 
 import csv
+import hashlib
 import json
 import math
+import shutil
 import signal
 import subprocess
 import sys
@@ -107,6 +109,10 @@ def test_resume_skips_finished_runs_and_reruns_the_others(tmp_path):
     sc1 = out / "runs" / "paper_exp1-planar-1" / "scenario.toml"
     assert "reset_each_cycle = true\n" in sc1.read_text()
     sc1.write_text(sc1.read_text().replace("reset_each_cycle = true\n", ""))
+    s1 = sc1.parent / "summary.json"           # ... and its summary the digest of that text
+    body = sc1.read_text().split("\n", 1)[1]
+    s1.write_text(json.dumps(dict(json.loads(s1.read_text()),
+                                  scenario_sha256=hashlib.sha256(body.encode()).hexdigest())))
     third = sweep(study, out, jobs=2, quiet=True)
     assert (third.ran, third.skipped) == (2, 1)
     assert _without_wall(_csv(out / "results.csv")) == table
@@ -435,8 +441,8 @@ def test_merge_brings_in_runs_made_elsewhere_and_never_replaces_a_finished_one(t
     mine = b / "runs" / "paper_exp1-planar-2" / "summary.json"
     inode = mine.stat().st_ino
     half = b / "runs" / "paper_exp1-planar-1"               # a killed run of seed 1 here: replaced
-    half.mkdir()
-    (half / "events.jsonl").write_text('{"cycle": 1}\n')
+    shutil.copytree(a / "runs" / "paper_exp1-planar-1", half)
+    (half / "summary.json").write_text((half / "summary.json").read_text().replace('"finished"', '"running"'))
     capsys.readouterr()
     assert cli.main(["sweep", scen, "--seeds", "1-2", "--out", str(b), "--quiet", *_sets(),
                      "--merge", str(a), "--tables-only"]) == 0
@@ -473,7 +479,7 @@ def test_merge_refuses_another_study_before_writing_anything(tmp_path, capsys):
     for src, expected in ((a, "holds the study 'other', not 'paper_exp1'"), (tmp_path / "nothing", "study directory"),
                           (b, "is --out itself"), (str(b) + "/", "is --out itself"),
                           (tmp_path / "list", "study.json: expected a JSON object"),
-                          (tmp_path / "garbled", "study.json: cannot be read (not JSON)")):
+                          (tmp_path / "garbled", "study.json: does not parse as JSON")):
         for extra in ([], ["--dry-run"], ["--tables-only"]):
             assert cli.main(["sweep", scen, "--seeds", "1", "--out", str(b), "--quiet", *_sets(),
                              "--merge", str(src), *extra]) == 2
@@ -485,7 +491,7 @@ def test_merge_refuses_another_study_before_writing_anything(tmp_path, capsys):
 def test_merge_leaves_alone_what_it_must_not_replace_and_says_why(tmp_path, capsys):
     """Held by a live writer, holding other files: each cell is left as it was, with one
     warning line; a finished run with another scenario is kept, a damaged source run not copied."""
-    from mmb_lite.runlog import _Lock
+    from mmb_lite.files import Folder
 
     scen = str(ROOT / "scenarios/paper_exp1.toml")
     a, b = tmp_path / "a", tmp_path / "b"
@@ -493,7 +499,8 @@ def test_merge_leaves_alone_what_it_must_not_replace_and_says_why(tmp_path, caps
     assert cli.main(["sweep", scen, "--seeds", "3", "--out", str(b), "--quiet", *_sets("learner.beta=0.4")]) == 0
     runs = b / "runs"
     (runs / "paper_exp1-planar-1").mkdir()
-    held = _Lock(runs / "paper_exp1-planar-1", "a-live-writer")          # another writer's flock
+    held_dir = Folder.open(runs / "paper_exp1-planar-1")
+    held = held_dir.lock({"run_id": "a-live-writer"})                  # another writer's flock
     (runs / "paper_exp1-planar-2").mkdir()
     (runs / "paper_exp1-planar-2" / "notes.txt").write_text("mine")
     other = (runs / "paper_exp1-planar-3" / "events.jsonl").read_bytes()  # finished with beta = 0.4
@@ -504,10 +511,11 @@ def test_merge_leaves_alone_what_it_must_not_replace_and_says_why(tmp_path, caps
                          "--merge", str(a), "--merge", str(a) + "/", "--tables-only"]) == 0
     finally:
         held.release()
+        held_dir.close()
     cap = capsys.readouterr()
     warnings = sorted(line for line in cap.err.splitlines() if line.startswith("warning:"))
     assert len(warnings) == 2, cap.err           # a damaged source run is not a finished one: not tried
-    assert "paper_exp1-planar-1 not merged: run directory in use" in warnings[0]
+    assert "paper_exp1-planar-1 not merged: " in warnings[0] and "in use: process" in warnings[0]
     assert "paper_exp1-planar-2 not merged" in warnings[1] and "notes.txt" in warnings[1]
     assert f"merged 0 finished runs from {a}" in cap.out and cap.out.count("merged ") == 1   # a given twice: once
     assert (runs / "paper_exp1-planar-2" / "notes.txt").read_text() == "mine"

@@ -13,15 +13,19 @@ the run with that advice if it does not.
 
 :class:`LocalPool`  ``--jobs N`` processes on this machine (default: every core).
 :class:`DaskCluster`  ``--scheduler ADDRESS`` (a running scheduler) or ``--scheduler local``
-    (a ``distributed.LocalCluster`` of ``--jobs`` single-threaded worker processes).
-    Needs the ``[cluster]`` extra (``pip install "mmb-lite[cluster]"``).
+    (a ``distributed.LocalCluster`` of ``--jobs`` single-threaded worker processes, on
+    loopback, over TLS with temporary credentials: no other local process can use it).
+    ``--tls-ca-file/--tls-cert/--tls-key`` are the credentials for a running ``tls://``
+    scheduler. Needs the ``[cluster]`` extra (``pip install "mmb-lite[cluster]"``).
 """
 
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import socket
+import stat
 import threading
 import time
 import traceback
@@ -38,15 +42,16 @@ CONNECT_TIMEOUT_S = 6.0       # with start-up and validation, `--scheduler` fail
 def run_cell(task: dict) -> dict:
     """Run one cell in this process; never raises for a failed run (it is an outcome)."""
     from ..experiment import Experiment
+    from ..runlog import clear_error, write_error
     from ..scenario import loads
-    from .rundirs import ERROR_FILE, write_error
 
     t0 = time.perf_counter()
     out = Path(task["out"])
     # A stale run of this cell (killed, interrupted, failed) is replaced as a whole by the
     # run's own writer, which refuses a directory a live run holds; the sweep's own record
     # of an earlier failure goes first.
-    (out / ERROR_FILE).unlink(missing_ok=True)
+    with contextlib.suppress(OSError, ScenarioError):
+        clear_error(out)
     outcome = {"id": task["id"], "host": socket.gethostname(), "pid": os.getpid(), "status": "finished",
                "error": "", "run_wall_s": 0.0}
     try:
@@ -148,39 +153,131 @@ def _distributed():
     return distributed
 
 
+def _credential_file(source: str, path: str) -> None:
+    """Refuse a credentials path that is not a regular file (stat only: a FIFO or a
+    device is never opened, so it cannot hang the sweep; a symlink to a file is fine)."""
+    try:
+        st = os.stat(path)
+    except OSError as exc:
+        raise ScenarioError(source, "", f"cannot read {path}: {exc.strerror or exc}") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise ScenarioError(source, "", f"{path} is not a regular file")
+
+
+def _scheduler_address(address: str) -> str:
+    """The address of ``--scheduler``: itself, or the one its scheduler file names ('' if none)."""
+    if not address.endswith(".json"):
+        return address
+    try:
+        info = json.loads(Path(address).read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise ScenarioError("--scheduler", "", f"{address} is not a Dask scheduler file ({exc})") from None
+    return str(info.get("address", "")) if isinstance(info, dict) else ""
+
+
+def _security(distributed, tls: tuple[str, str, str | None] | None, address: str):
+    """The client's ``distributed.Security`` for a running scheduler at ``address``: from
+    ``tls`` = (CA file, cert file, key file or None), else from Dask's configuration.
+    ``None`` if Dask's configuration names a security loader (Dask then calls it)."""
+    import dask
+
+    scheme = (address.split("://", 1)[0] if "://" in address
+              else dask.config.get("distributed.comm.default-scheme", "tcp")) if address else ""
+    if tls:
+        ca, cert, key = tls
+        if not ca or not cert:
+            raise ScenarioError("--tls-cert" if ca else "--tls-ca-file", "",
+                                "give --tls-ca-file and --tls-cert together "
+                                "(and --tls-key, unless the cert file holds the key too)")
+        for flag, path in (("--tls-ca-file", ca), ("--tls-cert", cert), ("--tls-key", key)):
+            if path is not None:
+                _credential_file(flag, path)
+        if scheme and scheme != "tls":
+            raise ScenarioError("--scheduler", "", f"{address} is not a tls:// address: its connections would "
+                                "not be encrypted; give the scheduler's tls:// address with the TLS credentials")
+        sec = distributed.Security(tls_ca_file=ca, tls_client_cert=cert, tls_client_key=key,
+                                   require_encryption=True)
+        source = "--tls-cert"
+    else:
+        if dask.config.get("distributed.client.security-loader", None):
+            return None
+        source = "Dask's configuration (distributed.comm.tls.*)"
+        try:
+            sec = distributed.Security()
+        except (TypeError, ValueError) as exc:
+            raise ScenarioError(source, "", str(exc)) from None
+        if scheme and scheme != "tls":
+            if sec.require_encryption:
+                raise ScenarioError("--scheduler", "", f"Dask's configuration requires encryption "
+                                    f"(distributed.comm.require-encryption) and {address} is not a tls:// address")
+            return sec
+        for key, value in (("distributed.comm.tls.ca-file", sec.tls_ca_file),
+                           ("distributed.comm.tls.client.cert", sec.tls_client_cert),
+                           ("distributed.comm.tls.client.key", sec.tls_client_key)):
+            if value and "\n" not in value:         # a path, not an in-memory PEM
+                _credential_file(key, value)
+        if scheme == "tls" and not (sec.tls_ca_file and sec.tls_client_cert):
+            raise ScenarioError("--scheduler", "", f"{address} is a TLS scheduler: give the cluster's credentials "
+                                "with --tls-ca-file, --tls-cert and --tls-key (or distributed.comm.tls.* in "
+                                "Dask's configuration)")
+    try:
+        sec.get_connection_args("client")       # loads the files: a bad one is bad input, not a lost scheduler
+    except (OSError, ValueError) as exc:        # ssl.SSLError is an OSError
+        raise ScenarioError(source, "", f"cannot load the TLS credentials ({type(exc).__name__}: {exc})") from None
+    return sec
+
+
 class DaskCluster:
     """Runs on a Dask distributed cluster: ``address`` of a running scheduler
     (``tcp://host:8786``, or a ``dask-jobqueue`` cluster's ``scheduler_address``), the
     path of a scheduler file (``dask scheduler --scheduler-file PATH.json``), or
     ``"local"`` for a ``LocalCluster`` of ``jobs`` single-threaded worker processes on
-    loopback. Dask reschedules the run of a worker that dies."""
+    loopback. Dask reschedules the run of a worker that dies.
+
+    Security: the local cluster listens on 127.0.0.1 only, over TLS with credentials made
+    for it in memory (``Security.temporary()``), so that no other process can submit code
+    to its workers. For a running scheduler, ``tls`` is ``(ca_file, cert_file, key_file)``
+    (``--tls-ca-file/--tls-cert/--tls-key``; the key may be ``None`` if the cert file holds
+    it); without it, Dask's own configuration (``distributed.comm.tls.*``) is used."""
 
     name = "Dask"
 
-    def __init__(self, address: str, jobs: int | None = None, timeout: float = CONNECT_TIMEOUT_S):
-        self.address, self.jobs, self.timeout = address, jobs, timeout
-        self.cluster = self.client = None
+    def __init__(self, address: str, jobs: int | None = None, timeout: float = CONNECT_TIMEOUT_S,
+                 tls: tuple[str, str, str | None] | None = None):
+        self.address, self.jobs, self.timeout, self.tls = address, jobs, timeout, tls
+        self.cluster = self.client = self.security = None
 
     def __enter__(self) -> "DaskCluster":
         import logging
 
         distributed = _distributed()
         if self.address == "local":
+            if self.tls:
+                raise ScenarioError("--tls-cert", "", "--scheduler local makes its own temporary credentials; "
+                                    "--tls-ca-file/--tls-cert/--tls-key are for a running tls:// scheduler")
+            try:
+                self.security = distributed.Security.temporary()
+            except ImportError:
+                raise ScenarioError("--scheduler", "", "local needs the cryptography package for its TLS "
+                                    "credentials: pip install \"mmb-lite[cluster]\"") from None
             n = max(1, int(self.jobs or os.cpu_count() or 1))
             self.cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                                    host="127.0.0.1", dashboard_address=None,
-                                                    silence_logs=logging.ERROR)
-            self.client = distributed.Client(self.cluster)
+                                                    host="127.0.0.1", protocol="tls", security=self.security,
+                                                    dashboard_address=None, silence_logs=logging.ERROR)
+            self.client = distributed.Client(self.cluster, security=self.security)
         else:
             where = ({"scheduler_file": self.address} if self.address.endswith(".json")
                      else {"address": self.address})
             if "scheduler_file" in where and not Path(self.address).is_file():
                 raise ScenarioError("--scheduler", "", f"no such scheduler file {self.address}")
+            self.security = _security(distributed, self.tls, _scheduler_address(self.address))
             try:
-                self.client = distributed.Client(**where, timeout=f"{self.timeout}s")
-            except (OSError, TimeoutError, ValueError) as exc:
+                self.client = distributed.Client(**where, timeout=f"{self.timeout}s", security=self.security)
+            except (OSError, TimeoutError, ValueError, RuntimeError) as exc:
+                hint = ("; with TLS, check that the certificates are the cluster's (signed by the CA that "
+                        "its scheduler trusts)" if self.security is not None and self.security.tls_ca_file else "")
                 raise ScenarioError("--scheduler", "", f"cannot reach a Dask scheduler at {self.address} "
-                                    f"within {self.timeout:.0f} s ({type(exc).__name__}: {exc})") from None
+                                    f"within {self.timeout:.0f} s ({type(exc).__name__}: {exc}){hint}") from None
         return self
 
     def __exit__(self, *exc) -> None:

@@ -35,10 +35,12 @@ from pathlib import Path
 from typing import Sequence
 
 from ..errors import ScenarioError
-from ..runlog import atomic_write
+from .. import files
+from ..files import FileError, Folder
+from ..runlog import check_replaceable
 from . import tables
 from .engines import DaskCluster, LocalPool
-from .rundirs import RunRecord, read_run, write_error
+from .rundirs import RunRecord, read_error, read_run, write_error
 from .spec import Cell, Study
 
 
@@ -65,39 +67,70 @@ class SweepOutcome:
         return self.out / "cycles.csv"
 
 
+#: the most runs a sweep makes unless told otherwise (``--max-runs``): a study is counted
+#: before any cell is made, so a mistyped ``--seeds 1-1000000000`` is refused at once
+MAX_RUNS = 100_000
+
+
+def check_runs(study: Study, max_runs: int = MAX_RUNS) -> int:
+    """The number of runs of ``study`` (:meth:`Study.count`: counted, nothing enumerated
+    or read); :class:`ScenarioError` if it is more than ``max_runs``."""
+    if isinstance(max_runs, bool) or not isinstance(max_runs, int) or max_runs < 1:
+        raise ScenarioError("--max-runs", "", f"expected a positive number of runs, got {max_runs!r}")
+    n = study.count()
+    if n > max_runs:
+        def text(k: int) -> str:        # str() of an int of thousands of digits raises
+            return str(k) if k.bit_length() <= 200 else f"more than 10^{int(k.bit_length() * 0.30103)}"
+        parts = "" if len(study.parts) == 1 else " (" + ", ".join(f"{p.name}: {text(p.count())}"
+                                                                  for p in study.parts) + ")"
+        raise ScenarioError(f"study {study.name}", "", f"{text(n)} runs (seeds x backends x grid values){parts}, "
+                            f"more than the limit of {max_runs}: sweep fewer seeds or grid values, "
+                            "or raise the limit with --max-runs N")
+    return n
+
+
 def sweep(study: Study, out: str | Path, jobs: int | None = None, scheduler: str | None = None,
           quiet: bool = False, argv: Sequence[str] | None = None, engine=None, run: bool = True,
-          merge: Sequence[str | Path] = ()) -> SweepOutcome:
+          merge: Sequence[str | Path] = (), tls: tuple[str, str, str | None] | None = None,
+          max_runs: int | None = None) -> SweepOutcome:
     """Run every cell of ``study`` into ``out`` (see the module docstring); returns what it did.
     With ``run=False`` (``--tables-only``) nothing runs: study.json and the tables are
     rewritten from the runs that have finished. ``merge`` lists study directories whose
-    finished runs of these cells are copied in first (``--merge``).
+    finished runs of these cells are copied in first (``--merge``). ``tls`` is the
+    (CA, cert, key) files for a ``tls://`` scheduler (``--tls-ca-file/--tls-cert/--tls-key``).
+    A study of more than ``max_runs`` runs (``--max-runs``, default :data:`MAX_RUNS`) is
+    refused before a cell is made; the engine gets at most one process (or local Dask
+    worker) per cell.
 
-    Raises :class:`ScenarioError` (bad input: a cell, ``--out``, ``--scheduler``,
-    ``--merge``) before anything runs or is written.
+    Raises :class:`ScenarioError` (bad input: the number of runs, ``--jobs``, a cell, two
+    cells that are the same run, ``--out``, ``--scheduler``, ``--merge``) before anything
+    runs or is written.
     """
     from tqdm import tqdm
 
     t0 = time.perf_counter()
+    if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
+        raise ScenarioError("--jobs", "", f"expected a positive number of processes, got {jobs!r}")
+    check_runs(study, MAX_RUNS if max_runs is None else max_runs)     # counted before a cell is made
     cells = study.cells()
-    out = Path(out).resolve()
+    out = study_path(out)
     if out.exists() and not out.is_dir():
         raise ScenarioError("--out", "", f"{out} exists and is not a directory")
     old = _study_json(out, f"--out {out}")
     if old is not None and old.get("study") != study.name:
         raise ScenarioError("--out", "", f"{out} holds the study {old.get('study')!r}, not {study.name!r}: "
                             "choose another --out")
-    if jobs is not None and jobs < 1:
-        raise ScenarioError("--jobs", "", f"expected a positive number of processes, got {jobs}")
     sources = merge_sources(merge, study.name, out)
-    engine = engine or (DaskCluster(scheduler, jobs) if scheduler else LocalPool(jobs))
+    # never more processes (or local Dask workers) than there are runs to make
+    jobs = max(1, min(jobs or os.cpu_count() or 1, len(cells) if run else 1))
+    engine = engine or (DaskCluster(scheduler, jobs, tls=tls) if scheduler else LocalPool(jobs))
     runs = out / "runs"
     records: dict[str, RunRecord] = {}
     todo: list[Cell] = []
     done = SweepOutcome(out, len(cells), 0, 0)
-    with engine:
+    check_study_dir(out)                        # refused before a cluster starts or a folder is made
+    with engine, owned_study_dir(out, study.name):
         done.engine = engine.describe()
-        runs.mkdir(parents=True, exist_ok=True)
         for src in sources:
             done.merged[str(src)] = merge_runs(src, runs, cells)
         for c in cells:
@@ -108,6 +141,8 @@ def sweep(study: Study, out: str | Path, jobs: int | None = None, scheduler: str
                 todo.append(c)
         done.skipped = len(records) - sum(done.merged.values())
         todo.sort(key=lambda c: -c.cost)        # longest first (stable: cell order among equals)
+        for c in todo if run else ():           # a cell's folder must take a run: checked before any runs
+            check_replaceable(runs / c.id, f"cell {c.id}:")
         if not run:                             # --tables-only: the finished runs' tables, nothing run
             todo = []
         # the commands that made the directory's runs: the earlier ones, those of the
@@ -154,12 +189,16 @@ def merge_sources(merge: Sequence[str | Path], name: str, out: Path) -> list[Pat
     ``out``) and each once; :class:`ScenarioError` for the first that is not."""
     sources: list[Path] = []
     for src in merge:
-        path = Path(src).resolve()
         flag = f"--merge {src}"
+        if not str(src).strip():
+            raise ScenarioError("--merge", "", "expected a study folder, got an empty string")
+        if Path(src).is_symlink():
+            raise FileError(flag, "is a symbolic link where a study folder belongs; name the folder itself")
+        path = Path(os.path.abspath(src))
         if path == out:
             raise ScenarioError(flag, "", "is --out itself: expected another study directory to copy runs from")
         meta = _study_json(path, flag)
-        if meta is None or not (path / "runs").is_dir():
+        if meta is None or files.kind_of(_lstat(path / "runs")) != "folder":
             raise ScenarioError(flag, "", "expected a study directory written by mmb-lite sweep "
                                 "(with study.json and runs/)")
         if meta.get("study") != name:
@@ -185,11 +224,11 @@ def merge_plan(src: Path, runs: Path, cells: list[Cell]) -> list[Cell]:
 def merge_preview(src: Path, runs: Path, cells: list[Cell]) -> list[Cell]:
     """The cells of :func:`merge_plan` that :func:`merge_runs` would copy now (``--dry-run``:
     the same checks, nothing written)."""
-    from ..runlog import RunDirError, check_copy
+    from ..runlog import check_copy
 
     ok = []
     for c in merge_plan(src, runs, cells):
-        with contextlib.suppress(RunDirError, OSError):
+        with contextlib.suppress(ScenarioError, OSError):
             if check_copy(src / "runs" / c.id, runs / c.id):
                 ok.append(c)
     return ok
@@ -203,14 +242,14 @@ def merge_runs(src: Path, runs: Path, cells: list[Cell]) -> int:
     that cell itself unless ``--tables-only``."""
     import sys
 
-    from ..runlog import RunDirError, copy_run
+    from ..runlog import copy_run
 
     copied = 0
     for c in merge_plan(src, runs, cells):
         try:
             copied += copy_run(src / "runs" / c.id, runs / c.id)
-        except (RunDirError, OSError) as exc:
-            why = exc.expected if isinstance(exc, RunDirError) else (exc.strerror or str(exc))
+        except (ScenarioError, OSError) as exc:         # RunDirError, FileError: one line naming the file
+            why = str(exc) if isinstance(exc, ScenarioError) else (exc.strerror or str(exc))
             print(f"warning: --merge {src}: {c.id} not merged: {why}", file=sys.stderr)
     return copied
 
@@ -225,7 +264,7 @@ def _record(path: Path, outcome: dict) -> RunRecord:
     elif outcome["status"] != "finished":
         rec.status = "failed"
         rec.error = rec.error or outcome["error"]
-        if not (path / "error.txt").is_file():
+        if not read_error(path):
             write_error(path, outcome["error"] + "\n")
     return rec
 
@@ -310,20 +349,74 @@ def _write_study(path: Path, study: Study, cells: list[Cell], argv, engine: str,
     }
     if extra:                           # the end of a sweep: keep the machine facts of its start
         data["machine"], data["started_utc"] = old.get("machine", data["machine"]), old.get("started_utc")
-    atomic_write(path, (json.dumps(data, indent=1) + "\n").encode("utf-8"))
+    files.write_output(path, (json.dumps(data, indent=1) + "\n").encode("utf-8"), "a study's study.json")
+
+
+def study_path(out: str | Path, flag: str = "--out") -> Path:
+    """``out`` made absolute; :class:`ScenarioError` for an empty path or a link (the study
+    folder itself is never reached through a symbolic link)."""
+    if not str(out).strip():
+        raise ScenarioError(flag, "", "expected a folder path, got an empty string")
+    path = Path(out)
+    if path.is_symlink():
+        raise FileError(f"{flag} {out}", "is a symbolic link where the study folder belongs; name the folder itself")
+    if path.exists() and not path.is_dir():
+        raise FileError(f"{flag} {out}", f"exists and is not a folder")
+    return Path(os.path.abspath(path))
+
+
+def check_study_dir(out: Path) -> None:
+    """What :func:`owned_study_dir` would refuse, checked without writing anything."""
+    if files.kind_of(_lstat(out)) == "missing":
+        return
+    with Folder.open(out, label=f"--out {out}") as folder:
+        _check_study_names(folder)
+        if folder.held():
+            info = folder.lock_record()
+            raise FileError(folder.label, f"in use: process {info.get('pid')} on host {info.get('host')} "
+                                          f"({info.get('doing', 'a sweep')}) holds its lock; wait for it, "
+                                          "or choose another --out")
+
+
+def _check_study_names(folder: Folder) -> None:
+    names = [n for n in folder.names() if n not in (files.LOCK, files.MANIFEST) and not files._TMP.match(n)]
+    if names and "study.json" not in names:
+        raise FileError(folder.where(names[0]), "is not a file of a study mmb-lite wrote: --out must be a "
+                                                "new or empty folder, or a study folder of mmb-lite sweep")
+    if "study.json" in names and not folder.owns("study.json"):
+        raise FileError(folder.where("study.json"), "was not written by mmb-lite sweep (or was changed since): "
+                                                    "the folder is left alone; choose another --out")
+
+
+@contextlib.contextmanager
+def owned_study_dir(out: Path, name: str):
+    """Hold the study folder ``out`` for one sweep (see :mod:`mmb_lite.files`): it is new,
+    empty, or a study folder mmb-lite wrote (its ``study.json`` as the manifest says we
+    wrote it); a folder holding anything else is refused, naming the first foreign file.
+    Its ``.lock`` names the sweep; a second sweep on it is :class:`FileError` naming the
+    first. ``runs/`` is created (a real folder, not a link)."""
+    folder = Folder.open(out, create=True, label=f"--out {out}")
+    try:
+        _check_study_names(folder)
+        with folder.lock({"doing": f"sweep of the study {name}"}, "--out"):
+            folder.sub("runs", create=True).close()
+            yield folder
+    finally:
+        folder.close()
 
 
 def _study_json(d: Path, flag: str) -> dict | None:
     """``d/study.json`` as a dict, None if there is none; :class:`ScenarioError` if it is
     there but not a study's (unreadable, not JSON, not an object)."""
-    path = d / "study.json"
-    if not path.exists():
+    if d.is_symlink():
+        raise FileError(f"{flag}", "is a symbolic link where a study folder belongs; name the folder itself")
+    if not d.is_dir() or files.kind_of(_lstat(d / "study.json")) == "missing":
         return None
     try:
-        meta = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else "not JSON"
-        raise ScenarioError(flag, "study.json", f"cannot be read ({why}): expected the study.json "
+        with Folder.open(d, label=flag) as folder:
+            meta = folder.read_json("study.json")
+    except FileError as exc:
+        raise ScenarioError(flag, "study.json", f"{exc.expected}: expected the study.json "
                             "mmb-lite sweep writes") from None
     if not isinstance(meta, dict) or not isinstance(meta.get("study"), str):
         raise ScenarioError(flag, "study.json", "expected a JSON object with the study's name (\"study\")")
@@ -358,6 +451,15 @@ def _commands(meta: dict | None) -> list[str]:
 
 def _json(path: Path) -> dict | None:
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+        with Folder.open(path.parent) as folder:
+            meta = folder.read_json(path.name)
+    except FileError:
+        return None
+    return meta if isinstance(meta, dict) else None
+
+
+def _lstat(path: Path):
+    try:
+        return os.lstat(path)
+    except OSError:
         return None

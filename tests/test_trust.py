@@ -1,0 +1,231 @@
+"""What mmb-lite never does (docs/run-directory.md): follow a link when writing, delete or
+overwrite a file it did not write, read an unbounded file, continue another run than the
+one that was started, or let two writers share a study folder."""
+
+import io
+import json
+import os
+import shutil
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mmb_lite import cli
+from mmb_lite.files import FileError, Folder, json_depth, load_npz, write_output
+from mmb_lite.runlog import RunDirError, read_run
+
+ROOT = Path(__file__).resolve().parent.parent
+EXP1 = ROOT / "scenarios" / "paper_exp1.toml"
+TINY = ["protocol.epochs=1", "protocol.leg_cycles_per_epoch=1", "protocol.t_max_s=2", "protocol.max_cycles=2"]
+
+
+def run(*args: str) -> int:
+    return cli.main(list(args))
+
+
+def run_tiny(out: Path, *extra: str) -> int:
+    sets = [a for s in TINY for a in ("--set", s)]
+    return run("run", str(EXP1), "--out", str(out), "--quiet", *sets, *extra)
+
+
+def one_error(capsys) -> str:
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert len(err) == 1 and err[0].startswith("error:"), err
+    return err[0]
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("trust") / "run"
+    assert run_tiny(out, "--plots") == 0
+    return out
+
+
+@pytest.fixture
+def canary(tmp_path) -> Path:
+    c = tmp_path / "canary" / "secret.txt"
+    c.parent.mkdir()
+    c.write_bytes(b"not mmb-lite's")
+    return c
+
+
+def _same(canary: Path, st: os.stat_result) -> bool:
+    now = canary.stat()
+    return canary.read_bytes() == b"not mmb-lite's" and (now.st_ino, now.st_mtime_ns) == (st.st_ino, st.st_mtime_ns)
+
+
+# --------------------------------------------------------------------------- links
+
+@pytest.mark.parametrize("where", ["summary.json", "scenario.toml", "events.jsonl", "arrays.npz", ".lock"])
+def test_a_symlink_is_never_followed_when_writing(finished, tmp_path, canary, capsys, where):
+    """A link where a file of the run belongs: replacing the run there is refused, the
+    link's target is untouched."""
+    out = tmp_path / "run"
+    shutil.copytree(finished, out, symlinks=True)
+    (out / where).unlink()
+    (out / where).symlink_to(canary)
+    st = canary.stat()
+    assert run_tiny(out, "--seed", "2") == 2
+    assert "symbolic link" in one_error(capsys)
+    assert _same(canary, st) and (out / where).is_symlink()
+
+
+def test_resume_never_follows_a_linked_cycles_folder(tmp_path, canary, capsys):
+    out = tmp_path / "run"
+    assert run_tiny(out, "--set", "protocol.max_cycles=3") == 0
+    summary = json.loads((out / "summary.json").read_text())
+    # make it look killed after cycle 1, with its cycles/ replaced by a link to the canary's folder
+    (out / "cycles").mkdir()
+    (out / "cycles" / "000001.npz").write_bytes(b"")
+    shutil.rmtree(out / "cycles")
+    (out / "cycles").symlink_to(canary.parent, target_is_directory=True)
+    summary.update(status="running", cycles=1)
+    (out / "summary.json").write_text(json.dumps(summary))
+    st = canary.stat()
+    assert run("run", "--resume", str(out), "--quiet") == 2
+    one_error(capsys)
+    assert _same(canary, st) and sorted(os.listdir(canary.parent)) == ["secret.txt"]
+
+
+def test_the_run_folder_itself_is_not_reached_through_a_link(tmp_path, canary, capsys):
+    link = tmp_path / "link"
+    link.symlink_to(canary.parent, target_is_directory=True)
+    st = canary.stat()
+    assert run_tiny(link) == 2
+    assert "symbolic link" in one_error(capsys)
+    assert _same(canary, st) and sorted(os.listdir(canary.parent)) == ["secret.txt"]
+
+
+def test_merge_never_copies_what_a_link_in_the_source_points_at(finished, tmp_path, canary):
+    """A figure in a source run that is a link to any readable file is not copied."""
+    from mmb_lite.runlog import copy_run
+
+    src = tmp_path / "src"
+    shutil.copytree(finished, src, symlinks=True)
+    (src / "probabilities.png").unlink()
+    (src / "probabilities.png").symlink_to(canary)
+    dst = tmp_path / "dst"
+    assert copy_run(src, dst) is True
+    assert not (dst / "probabilities.png").exists()
+    assert (dst / "trajectories.png").read_bytes() == (src / "trajectories.png").read_bytes()
+    assert not any(b"not mmb-lite's" in p.read_bytes() for p in dst.iterdir() if p.is_file())
+
+
+# --------------------------------------------------------------------------- deleting
+
+def test_a_folder_of_user_files_is_never_cleaned(tmp_path, capsys):
+    out = tmp_path / "thesis"
+    out.mkdir()
+    names = ["paper.pdf", "fig1.png", "talk.gif", "logo.svg", "defense.mp4", "draft.tmp"]
+    for n in names:
+        (out / n).write_bytes(n.encode())
+    assert run_tiny(out) == 2
+    assert "is not a file of a run mmb-lite wrote" in one_error(capsys)
+    assert sorted(os.listdir(out)) == sorted(names)
+    assert all((out / n).read_bytes() == n.encode() for n in names)
+
+
+def test_an_output_is_never_written_over_a_file_mmb_lite_did_not_write(tmp_path):
+    target = tmp_path / "fig.png"
+    target.write_bytes(b"mine")
+    with pytest.raises(FileError, match="left alone"):
+        write_output(target, b"a figure")
+    assert target.read_bytes() == b"mine"
+    other = tmp_path / "new.png"
+    write_output(other, b"one")
+    write_output(other, b"two")                    # ours, unchanged since: replaced
+    assert other.read_bytes() == b"two"
+    other.write_bytes(b"edited by the user")
+    with pytest.raises(FileError, match="changed since"):
+        write_output(other, b"three")
+    assert other.read_bytes() == b"edited by the user"
+
+
+def test_a_study_goes_only_into_a_new_empty_or_own_folder(tmp_path, capsys):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "results.csv").write_text("my,own\n1,2\n")
+    args = ["sweep", str(EXP1), "--seeds", "1", "--quiet", "--jobs", "1"] + [a for s in TINY for a in ("--set", s)]
+    assert run(*args, "--out", str(out)) == 2
+    assert "results.csv: is not a file of a study" in one_error(capsys)
+    assert sorted(os.listdir(out)) == ["results.csv"] and (out / "results.csv").read_text() == "my,own\n1,2\n"
+    assert run(*args, "--out", "") == 2
+    assert "--out" in one_error(capsys)
+
+
+def test_a_second_sweep_on_a_study_folder_is_refused(tmp_path, capsys):
+    from mmb_lite.files import Folder as F
+
+    out = tmp_path / "study"
+    out.mkdir()
+    with F.open(out) as f, f.lock({"doing": "sweep of the study paper_exp1"}, "--out"):
+        args = ["sweep", str(EXP1), "--seeds", "1", "--quiet", "--jobs", "1", "--out", str(out)]
+        assert run(*args, *[a for s in TINY for a in ("--set", s)]) == 2
+        line = one_error(capsys)
+    assert f"process {os.getpid()}" in line and "sweep of the study" in line
+    assert sorted(os.listdir(out)) == [".lock"]
+
+
+# --------------------------------------------------------------------------- reading
+
+def test_an_npz_bomb_is_refused_before_it_is_inflated():
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("paths.npy", b"\0" * (64 * 2**20))        # 64 MiB of zeros, about 64 KiB on disk
+    data = buf.getvalue()
+    assert len(data) < 2**20
+    with pytest.raises(FileError, match="would inflate"):
+        load_npz(data, "bomb.npz", max_member=2**20)
+    good = io.BytesIO()
+    np.savez(good, k=np.arange(3))
+    assert load_npz(good.getvalue(), "good.npz")["k"].tolist() == [0, 1, 2]
+
+
+def test_deep_json_is_refused_before_it_is_parsed(finished, tmp_path, capsys):
+    assert json_depth('{"a": [1, {"b": "[[[["}]}') == 3            # brackets in strings do not count
+    out = tmp_path / "run"
+    shutil.copytree(finished, out)
+    (out / "summary.json").write_text("[" * 100_000 + "]" * 100_000)
+    assert run("plot", str(out)) == 2
+    assert "nested deeper" in one_error(capsys)
+
+
+def test_a_fifo_is_never_waited_on(finished, tmp_path, capsys):
+    out = tmp_path / "run"
+    shutil.copytree(finished, out)
+    (out / "events.jsonl").unlink()
+    os.mkfifo(out / "events.jsonl")
+    with pytest.raises(RunDirError, match="special file"):
+        read_run(out)
+    with Folder.open(out) as f:
+        with pytest.raises(FileError, match="special file"):
+            f.read("events.jsonl")
+
+
+def test_a_summary_field_that_is_not_what_a_run_writes_is_refused(finished, tmp_path):
+    for key, value in [("probabilities", "0.5"), ("winner", 99), ("cycles", -1), ("sim_time_s", float("nan")),
+                       ("instantiations", [[2, 0]])]:
+        out = tmp_path / key
+        shutil.copytree(finished, out)
+        s = json.loads((out / "summary.json").read_text())
+        s[key] = value
+        (out / "summary.json").write_text(json.dumps(s))
+        with pytest.raises(RunDirError):
+            read_run(out)
+
+
+# --------------------------------------------------------------------------- resuming
+
+def test_resume_refuses_an_edited_scenario(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert run_tiny(out, "--set", "protocol.max_cycles=3") == 0
+    s = json.loads((out / "summary.json").read_text())
+    s.update(status="interrupted")
+    (out / "summary.json").write_text(json.dumps(s))
+    text = (out / "scenario.toml").read_text()
+    (out / "scenario.toml").write_text(text.replace("max_cycles = 3", "max_cycles = 30"))
+    assert run("run", "--resume", str(out), "--quiet") == 2
+    assert "not the scenario the run was started with" in one_error(capsys)
+    assert (out / "scenario.toml").read_text().count("max_cycles = 30") == 1
