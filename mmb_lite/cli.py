@@ -73,6 +73,8 @@ def _parser() -> argparse.ArgumentParser:
     nb = co_sub.add_parser("notebooks", help="write one unexecuted .ipynb per lesson (needs the [course] extra)")
     nb.add_argument("out", help="folder for the notebooks")
     nb.add_argument("--lessons", help="the lessons' folder (default: tutorials/ of this checkout)")
+    nb.add_argument("--force", action="store_true", help="replace notebooks and scenarios that differ from what "
+                    "this writes (never a link or a FIFO)")
     _add_study_parsers(sub)
     return p
 
@@ -361,7 +363,7 @@ def cmd_animate(args) -> int:
 def cmd_course(args) -> int:
     from . import course
 
-    for path in course.write_notebooks(args.out, args.lessons):
+    for path in course.write_notebooks(args.out, args.lessons, force=args.force):
         print(f"wrote {path}")
     return 0
 

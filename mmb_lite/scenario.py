@@ -286,6 +286,20 @@ MAX_INSTANTIATIONS = 10_000
 _NAME = re.compile(r"^[A-Za-z0-9._-]+$")
 
 
+def check_seed(seed: Any, source: str, key: str = "") -> int:
+    """The one check of a root seed, wherever it comes from: ``mmb-lite run --seed``, a
+    scenario's ``scenario.seed`` and every seed of a sweep (``--seeds``, a study file's
+    ``seeds``): an integer in 0 .. ``MAX_SEED``, so that every run a sweep makes can be made
+    again with ``mmb-lite run`` and its seed fits the TOML integers of ``scenario.toml``."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
+        if isinstance(seed, int) and not isinstance(seed, bool) and abs(seed).bit_length() > 128:
+            got = f"an integer of {abs(seed).bit_length()} bits"
+        else:
+            got = shorten(repr(seed) if not isinstance(seed, int) else str(seed))
+        raise ScenarioError(source, key, f"expected an integer in 0 .. 2^63-1, got {got}")
+    return seed
+
+
 def check_limits(meta: "Meta", reward: "RewardSpec", source: str) -> None:
     """What makes a run misplaced or explode, refused before any work (issue 11):
     ``scenario.name`` is one file-name component (it names the run directory), the seed
@@ -297,8 +311,7 @@ def check_limits(meta: "Meta", reward: "RewardSpec", source: str) -> None:
     if (not _NAME.match(name) or name in (".", "..") or len(name) > MAX_NAME):
         raise ScenarioError(source, "scenario.name", f"expected a file-name component of letters, digits, "
                             f"'-', '_' and '.' (not '.' or '..', at most {MAX_NAME} characters), got {name[:120]!r}")
-    if not 0 <= meta.seed <= MAX_SEED:
-        raise ScenarioError(source, "scenario.seed", f"expected an integer in 0 .. 2^63-1, got {meta.seed}")
+    check_seed(meta.seed, source, "scenario.seed")
     if reward.instantiations is None:
         m = count_instantiations(reward.units)
     else:

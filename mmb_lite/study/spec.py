@@ -23,11 +23,18 @@ and optionally named parts, each inheriting the keys above and overriding some o
 (``[study.parts.exp1]``, ``[study.parts.exp2]``, ...), and claims the report checks
 (``[[study.claims]]``, see :mod:`.report`). On the command line the same study is
 ``mmb-lite sweep SCENARIO --seeds 1-20 --grid KEY=V1,V2 --backend B1,B2 --set KEY=VALUE``.
+
+Seeds are :class:`Seeds` (merged ranges), so a study's cells are counted
+(:meth:`Study.count`) before any is made; every cell must be a distinct run (two cells
+with the same resolved scenario are refused, naming both), and ``scenario.seed`` /
+``scenario.backend`` are never grid keys or sets of a sweep (it sets them per cell).
 """
 
 from __future__ import annotations
 
+import bisect
 import hashlib
+import json
 import math
 import os
 import re
@@ -56,35 +63,153 @@ CLAIM_KINDS = ("into_suitable", "converged", "success_rate")
 
 # --------------------------------------------------------------------------- values
 
-def parse_seeds(spec: Any, source: str = "--seeds", key: str = "") -> tuple[int, ...]:
-    """Seeds from ``"1-20"``, ``"1,4,9"``, ``"1-5,9"``, an integer or a list of integers.
+class Seeds:
+    """An immutable set of seeds, held as sorted, merged ranges: counted (:attr:`size`,
+    ``len``), tested (``in``), indexed and printed (``"1-20,25"``) without being expanded,
+    so ``--seeds 1-1000000000`` costs two integers until its cells are made.
 
-    Duplicates are dropped; the order is ascending.
+    Iterating gives the seeds in ascending order. A :class:`Seeds` equals another with the
+    same seeds, and a tuple or list of the same seeds in ascending order (``parse_seeds("4,1")
+    == (1, 4)``). Every seed is checked by :func:`mmb_lite.scenario.check_seed`.
     """
+
+    __slots__ = ("_ranges", "_size")
+
+    def __init__(self, seeds: Iterable[int] = (), source: str = "seeds", key: str = ""):
+        if isinstance(seeds, Seeds):
+            ranges = seeds._ranges
+        else:
+            ranges = [(s, s) for s in seeds]
+        self._set(ranges, source, key)
+
+    @classmethod
+    def from_ranges(cls, ranges: Iterable[tuple[int, int]], source: str = "seeds", key: str = "") -> "Seeds":
+        """The seeds of inclusive ranges ``(lo, hi)``, in any order, overlapping or not."""
+        out = cls.__new__(cls)
+        out._set(list(ranges), source, key)
+        return out
+
+    def _set(self, ranges: list[tuple[int, int]], source: str, key: str) -> None:
+        from ..scenario import check_seed
+
+        merged: list[list[int]] = []
+        for lo, hi in sorted(ranges):
+            check_seed(lo, source, key)
+            check_seed(hi, source, key)
+            if hi < lo:
+                raise ScenarioError(source, key, f"the range {lo}-{hi} is empty")
+            if merged and lo <= merged[-1][1] + 1:
+                merged[-1][1] = max(merged[-1][1], hi)
+            else:
+                merged.append([lo, hi])
+        self._ranges = tuple((lo, hi) for lo, hi in merged)
+        self._size = sum(hi - lo + 1 for lo, hi in self._ranges)
+
+    @property
+    def size(self) -> int:
+        """How many seeds (a Python int: ``len`` cannot return more than ``sys.maxsize``)."""
+        return self._size
+
+    @property
+    def ranges(self) -> tuple[tuple[int, int], ...]:
+        """The inclusive ranges ``(lo, hi)``, ascending, neither overlapping nor adjacent."""
+        return self._ranges
+
+    def __len__(self) -> int:
+        return self._size
+
+    def __bool__(self) -> bool:
+        return self._size > 0
+
+    def __iter__(self):
+        for lo, hi in self._ranges:
+            yield from range(lo, hi + 1)
+
+    def __contains__(self, seed: object) -> bool:
+        if isinstance(seed, bool) or not isinstance(seed, int):
+            return False
+        i = bisect.bisect_right(self._ranges, (seed, math.inf)) - 1
+        return i >= 0 and self._ranges[i][0] <= seed <= self._ranges[i][1]
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return tuple(self)[index]
+        if not isinstance(index, int) or isinstance(index, bool):
+            raise TypeError(f"Seeds indices must be integers, not {type(index).__name__}")
+        i = index + self._size if index < 0 else index
+        if not 0 <= i < self._size:
+            raise IndexError("Seeds index out of range")
+        for lo, hi in self._ranges:
+            if i <= hi - lo:
+                return lo + i
+            i -= hi - lo + 1
+        raise IndexError("Seeds index out of range")     # pragma: no cover
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, Seeds):
+            return self._ranges == other._ranges
+        if isinstance(other, (tuple, list)):
+            return len(other) == self._size and all(a == b for a, b in zip(self, other))
+        return NotImplemented
+
+    def __hash__(self) -> int:
+        return hash(self._ranges)
+
+    def __str__(self) -> str:
+        return ",".join(f"{lo}" if lo == hi else f"{lo}-{hi}" for lo, hi in self._ranges)
+
+    def __repr__(self) -> str:
+        return f"Seeds({str(self)!r})"
+
+
+def parse_seeds(spec: Any, source: str = "--seeds", key: str = "") -> Seeds:
+    """Seeds from ``"1-20"``, ``"1,4,9"``, ``"1-5,9"``, an integer or a list of integers,
+    as :class:`Seeds` (counted without being expanded; iterating gives them ascending).
+
+    Duplicates are dropped. Each seed is checked by :func:`mmb_lite.scenario.check_seed`
+    (0 .. 2^63-1: what ``mmb-lite run --seed`` accepts).
+    """
+    from ..scenario import check_seed
+
     want = "expected seeds like 1-20 or 1,4,9 (non-negative integers)"
-    seeds: list[int] = []
+    shown = _shown(spec)
+    ranges: list[tuple[int, int]] = []
     if isinstance(spec, bool):
-        raise ScenarioError(source, key, f"{want}, got {spec!r}")
+        raise ScenarioError(source, key, f"{want}, got {shown}")
     if isinstance(spec, int):
-        seeds = [spec]
+        ranges = [(spec, spec)]
     elif isinstance(spec, list):
         if not all(isinstance(s, int) and not isinstance(s, bool) for s in spec):
-            raise ScenarioError(source, key, f"{want}, got {spec!r}")
-        seeds = list(spec)
+            raise ScenarioError(source, key, f"{want}, got {shown}")
+        ranges = [(s, s) for s in spec]
     elif isinstance(spec, str):
         for item in spec.replace(" ", "").split(","):
-            m = re.fullmatch(r"(\d+)(?:-(\d+))?", item)
+            m = re.fullmatch(r"([0-9]+)(?:-([0-9]+))?", item)
             if not m:
-                raise ScenarioError(source, key, f"{want}, got {spec!r}")
-            lo, hi = int(m.group(1)), int(m.group(2) or m.group(1))
+                raise ScenarioError(source, key, f"{want}, got {shown}")
+            ends = []
+            for digits in (m.group(1), m.group(2) or m.group(1)):
+                if len(digits.lstrip("0")) > 19:        # beyond 2^63-1; int() of 5000 digits raises
+                    raise ScenarioError(source, key, f"expected an integer in 0 .. 2^63-1, got "
+                                        f"an integer of {len(digits.lstrip('0'))} digits")
+                ends.append(check_seed(int(digits), source, key))
+            lo, hi = ends
             if hi < lo:
-                raise ScenarioError(source, key, f"{want}; the range {item!r} is empty")
-            seeds.extend(range(lo, hi + 1))
+                raise ScenarioError(source, key, f"{want}; the range {_shown(item)} is empty")
+            ranges.append((lo, hi))
     else:
-        raise ScenarioError(source, key, f"{want}, got {spec!r}")
-    if not seeds or any(s < 0 for s in seeds):
-        raise ScenarioError(source, key, f"{want}, got {spec!r}")
-    return tuple(sorted(set(seeds)))
+        raise ScenarioError(source, key, f"{want}, got {shown}")
+    if not ranges:
+        raise ScenarioError(source, key, f"{want}, got {shown}")
+    return Seeds.from_ranges(ranges, source, key)
+
+
+def _shown(value: Any, n: int = 80) -> str:
+    try:
+        text = repr(value) if not isinstance(value, list) or len(value) <= 20 else f"a list of {len(value)} values"
+    except ValueError:                  # an integer of thousands of digits
+        text = f"a {type(value).__name__} too large to print"
+    return text if len(text) <= n else text[:n] + f"... ({len(text)} characters)"
 
 
 def toml_value(v: Any) -> str:
@@ -129,8 +254,12 @@ def parse_grid(item: str, source: str = "--grid") -> tuple[str, tuple[Any, ...]]
             raise ScenarioError(source, key, f"{item!r}: expected a comma-separated list of TOML values") from None
     if not values:
         raise ScenarioError(source, key, f"{item!r}: expected at least one value")
-    if len({toml_value(v) for v in values}) != len(values):
-        raise ScenarioError(source, key, f"{item!r}: a value is listed twice")
+    seen: set[str] = set()
+    for v in values:
+        if toml_value(v) in seen:       # e.g. 0.5 and 5e-1: the cells of both would be one run
+            raise ScenarioError(source, key, f"{item!r}: a value is listed twice ({toml_value(v)}): "
+                                "every cell must be a distinct run")
+        seen.add(toml_value(v))
     return key, tuple(values)
 
 
@@ -182,13 +311,31 @@ BACKEND_COST = {"planar": 1.0, "dart": 20.0}
 class Part:
     name: str
     scenario: str                                   # path of the scenario file
-    seeds: tuple[int, ...] | None = None            # None: the scenario's seed
-    seeds_by_backend: Mapping[str, tuple[int, ...]] = field(default_factory=dict)
+    seeds: Seeds | None = None                      # None: the scenario's seed
+    seeds_by_backend: Mapping[str, Seeds] = field(default_factory=dict)
     backends: tuple[str, ...] | None = None         # None: the scenario's backend
     grid: tuple[tuple[str, tuple[Any, ...]], ...] = ()
     sets: tuple[str, ...] = ()
     suitable: tuple[int, ...] | None = None
     description: str = ""
+
+    def __post_init__(self):            # seeds given as a tuple or list become Seeds (checked)
+        if self.seeds is not None and not isinstance(self.seeds, Seeds):
+            object.__setattr__(self, "seeds", Seeds(self.seeds))
+        if not all(isinstance(s, Seeds) for s in self.seeds_by_backend.values()):
+            object.__setattr__(self, "seeds_by_backend",
+                               {b: s if isinstance(s, Seeds) else Seeds(s) for b, s in self.seeds_by_backend.items()})
+
+    def count(self) -> int:
+        """The part's number of cells, counted, not enumerated (no scenario is read): the
+        product of the grid's value counts times the seeds, summed over the backends (a
+        part without seeds or backends runs the scenario's one seed or backend)."""
+        backends = self.backends if self.backends is not None else (tuple(self.seeds_by_backend) or (None,))
+        seeds = 0
+        for b in backends:
+            s = self.seeds_by_backend.get(b, self.seeds) if b is not None else self.seeds
+            seeds += 1 if s is None else s.size
+        return math.prod(len(vals) for _, vals in self.grid) * seeds
 
 
 @dataclass(frozen=True)
@@ -213,12 +360,21 @@ class Study:
     def part(self, name: str) -> Part:
         return next(p for p in self.parts if p.name == name)
 
-    def with_options(self, seeds: tuple[int, ...] | None = None, backends: Sequence[str] | None = None,
+    def count(self) -> int:
+        """The number of cells (runs) :meth:`cells` would make, summed over the parts,
+        computed from the counts alone: no cell is made and no scenario is read, so a study
+        of 10^9 seeds or a grid of 10^6 points is measured before any work."""
+        return sum(p.count() for p in self.parts)
+
+    def with_options(self, seeds: Sequence[int] | None = None, backends: Sequence[str] | None = None,
                      grid: Sequence[tuple[str, tuple]] = (), sets: Sequence[str] = (),
                      parts: Sequence[str] | None = None) -> "Study":
         """The study with command-line options applied: ``--seeds`` replaces every part's
         seeds, ``--backend`` keeps only those backends, ``--grid`` adds (or replaces) a grid
-        key, ``--set`` is appended to every part's overrides, ``--part`` keeps those parts."""
+        key, ``--set`` is appended to every part's overrides, ``--part`` keeps those parts.
+        A key given twice in ``grid``, a grid over or a ``--set`` of ``scenario.seed`` or
+        ``scenario.backend`` (which a sweep sets per cell) is a :class:`ScenarioError`."""
+        check_command_line(grid, sets)
         chosen = list(self.parts)
         if parts is not None:
             names = [p.name for p in self.parts]
@@ -290,7 +446,9 @@ class Study:
                         resolved = resolved_scenario(base, seed, backend)
                         cells.append(Cell(_cell_id(part.name, backend, seed, grid), part.name, sc.name,
                                           part.scenario, text, backend, seed, grid, overrides, resolved))
-        return _unique_ids(cells)
+        cells = _unique_ids(cells)
+        _distinct(cells)
+        return cells
 
 
 def resolved_scenario(d: Mapping[str, Any], seed: int, backend: str) -> dict[str, Any]:
@@ -298,6 +456,89 @@ def resolved_scenario(d: Mapping[str, Any], seed: int, backend: str) -> dict[str
     out = dict(d)
     out["scenario"] = {**d["scenario"], "seed": int(seed), "backend": backend}
     return tomllib.loads(tomli_w.dumps(out))          # as a run directory's scenario.toml reads back
+
+
+def scenario_digest(resolved: Mapping[str, Any]) -> str:
+    """A canonical digest of a resolved scenario (SHA-256 of its data as sorted JSON): two
+    cells with the same digest are the same run (the resolved scenario holds the seed and
+    the backend)."""
+    text = json.dumps(resolved, sort_keys=True, separators=(",", ":"), ensure_ascii=True, default=repr)
+    return hashlib.sha256(text.encode("ascii")).hexdigest()
+
+
+def _distinct(cells: Sequence[Cell]) -> None:
+    """Refuse two cells that are the same run (the same resolved scenario, seed and
+    backend): each would count once more in the tables, and they share nothing else."""
+    seen: dict[str, str] = {}
+    for c in cells:
+        d = scenario_digest(c.resolved)
+        if d in seen:
+            other = seen[d]
+            what = (f"cell {other} is listed twice" if other == c.id else
+                    f"cells {other} and {c.id} are the same run (the same resolved scenario, seed and backend)")
+            raise ScenarioError(f"cell {c.id}", "", f"{what}: every cell of a study must be a distinct run; "
+                                "drop the repeated grid value, part or backend")
+        seen[d] = c.id
+
+
+#: the scenario keys a sweep sets in each cell itself, and where to choose them instead
+SWEPT_KEYS = {"seed": "with --seeds (or a study file's seeds)",
+              "backend": "with --backend (or a study file's backends)"}
+
+
+def check_not_swept(key: str, values: Sequence[Any], source: str, what: str, skey: str = "") -> None:
+    """Refuse ``what`` (``"grid"``: a grid key, ``"set"``: a ``--set``) over ``scenario.seed`` or
+    ``scenario.backend`` (or a ``scenario`` table holding them): a sweep gives every cell
+    its seed and backend, so such a value would be silently replaced and its cells repeat
+    one run. ``values`` are the values set (to see inside a ``scenario = {...}`` table)."""
+    from ..overrides import split_key
+
+    try:
+        path = split_key(key.strip(), source, key)
+    except ScenarioError:
+        return                          # not a key: the cell's validation names it
+    if not path or path[0] != "scenario":
+        return
+    if len(path) >= 2 and path[1] in SWEPT_KEYS:
+        swept = [path[1]]
+    elif len(path) == 1:
+        swept = [k for k in SWEPT_KEYS if any(isinstance(v, Mapping) and k in v for v in values)]
+    else:
+        swept = []
+    if swept:
+        k = swept[0]
+        what = ("a grid over it would repeat one run" if what == "grid" else
+                "a --set of it would be silently replaced")
+        raise ScenarioError(source, skey or key.strip(), f"sets scenario.{k}, but a sweep sets each cell's "
+                            f"{k} itself ({what}): choose the {k}s {SWEPT_KEYS[k]}")
+
+
+def _set_value(ov: str) -> list[Any]:
+    """The value of ``--set KEY=VALUE`` if it reads as TOML (else none: a bare word)."""
+    text = ov.partition("=")[2].strip()
+    try:
+        return [tomllib.loads(f"v = {text}")["v"]]
+    except (tomllib.TOMLDecodeError, RecursionError, ValueError, KeyError):
+        return []
+
+
+def check_command_line(grid: Sequence[tuple[str, tuple]], sets: Sequence[str]) -> None:
+    """The checks of a sweep's ``--grid`` and ``--set`` options: each grid key once, and
+    neither over ``scenario.seed`` nor ``scenario.backend`` (:func:`check_not_swept`)."""
+    seen: set[str] = set()
+    for k, vals in grid:
+        if k in seen:
+            raise ScenarioError("--grid", k, "given twice: give a grid key once, with all its values "
+                                "(--grid KEY=V1,V2,...)")
+        seen.add(k)
+        check_not_swept(k, vals, "--grid", "grid")
+    for ov in sets:
+        check_not_swept(ov.partition("=")[0], _set_value(ov), f"--set {_oneline_short(ov)}", "set")
+
+
+def _oneline_short(text: str, n: int = 80) -> str:
+    text = text if len(text) <= n else text[:n] + f"... ({len(text)} characters)"
+    return "".join(ch if ch.isprintable() else ch.encode("unicode_escape").decode("ascii") for ch in text)
 
 
 def _first_cell(part: Part, text: str, grid) -> str:
@@ -347,12 +588,14 @@ def _unique_ids(cells: list[Cell]) -> list[Cell]:
 
 # --------------------------------------------------------------------------- construction
 
-def study_from_scenario(scenario: str | Path, seeds: tuple[int, ...] | None = None,
+def study_from_scenario(scenario: str | Path, seeds: Sequence[int] | None = None,
                         grid: Sequence[tuple[str, tuple]] = (), backends: Sequence[str] | None = None,
                         sets: Sequence[str] = (), name: str | None = None) -> Study:
-    """The study of one scenario file, as the command line describes it."""
+    """The study of one scenario file, as the command line describes it (``grid`` and
+    ``sets`` checked by :func:`check_command_line`)."""
     from ..scenario import load
 
+    check_command_line(grid, sets)
     label = name or load(scenario).name      # the overrides are checked per cell, by Study.cells
     if not _NAME.match(label):
         raise ScenarioError("--name", "", f"expected a name of letters, digits, '_', '.', '-', got {label!r}")
@@ -456,7 +699,9 @@ def _part(name: str, t: Mapping[str, Any], path: Path, key: str) -> Part:
             raise ScenarioError(src, f"{key}.seeds", f"no seeds for backend {missing[0]!r}")
     sets = t.get("sets", [])
     if not isinstance(sets, list) or not all(isinstance(s, str) and "=" in s for s in sets):
-        raise ScenarioError(src, f"{key}.sets", f"expected a list of \"key=value\" strings, got {sets!r}")
+        raise ScenarioError(src, f"{key}.sets", f"expected a list of \"key=value\" strings, got {_shown(sets)}")
+    for ov in sets:
+        check_not_swept(ov.partition("=")[0], _set_value(ov), src, "set", f"{key}.sets ({_oneline_short(ov)})")
     grid_raw = t.get("grid", {})
     if not isinstance(grid_raw, dict):
         raise ScenarioError(src, f"{key}.grid", "expected a table of key = [values]")
@@ -468,6 +713,7 @@ def _part(name: str, t: Mapping[str, Any], path: Path, key: str) -> Part:
             raise ScenarioError(src, f"{key}.grid.{gk}", f"expected a non-empty list of values, got {vals!r}")
         if len({toml_value(v) for v in vals}) != len(vals):
             raise ScenarioError(src, f"{key}.grid.{gk}", "a value is listed twice")
+        check_not_swept(gk, vals, src, "grid", f"{key}.grid.{gk}")
         grid.append((gk, tuple(vals)))
     suitable = t.get("suitable")
     if suitable is not None:
