@@ -1,25 +1,33 @@
-"""The course as notebooks: every lesson script, opened as a Jupyter notebook.
+"""The course as notebooks, and what a lesson needs to run as a script or a notebook.
 
 The lessons in ``tutorials/`` are plain scripts in Jupytext's *percent* format: ``# %%``
 starts a code cell, ``# %% [markdown]`` a text cell. Each script stays the one source —
 it runs with ``python``, opens as a notebook in JupyterLab or VS Code (with Jupytext),
 and :func:`write_notebooks` (``mmb-lite course notebooks OUT``) writes unexecuted
 ``.ipynb`` files for a course that hands out notebooks. The lesson's docstring becomes
-the notebook's first, markdown cell; a code cell after it sets ``__file__`` to the
-script's path, so the notebook finds ``scenarios/`` beside the lessons' folder.
+the notebook's first, markdown cell. A notebook holds no path of the machine it was
+written on: ``OUT/scenarios/`` receives a copy of the scenario files, and a lesson finds
+them with :func:`scenario_path` — beside its own folder when it runs as a script, beside
+the notebook (the kernel's working folder) when it runs as one.
 
-Needs the optional extra: ``pip install "mmb-lite[course]"`` (jupytext, nbclient,
-ipykernel).
+A lesson writes each figure with :func:`save_figure` (or, for a file a library function
+wrote, :func:`show_file`): as a script that writes the file; under an IPython kernel it
+also displays the image, so an executed notebook holds every figure the lesson writes.
+
+Needs the optional extra for notebooks: ``pip install "mmb-lite[course]"`` (jupytext,
+nbclient, ipykernel).
 """
 
 from __future__ import annotations
 
 import ast
+import sys
 from pathlib import Path
 
 from .errors import ScenarioError
 
 LESSON_GLOB = "[0-9][0-9]_*.py"
+SCENARIO_GLOB = "*.toml"
 
 
 def default_lessons() -> Path:
@@ -28,12 +36,49 @@ def default_lessons() -> Path:
     return here if here.is_dir() else Path.cwd() / "tutorials"
 
 
+# ------------------------------------------------------------------ inside a lesson
+def in_notebook() -> bool:
+    """True when running under an IPython kernel (a notebook), False as a script."""
+    return "ipykernel" in sys.modules
+
+
+def scenario_path(name: str, lesson_file: str | None = None) -> Path:
+    """The scenario file ``name``: ``scenarios/`` beside the lesson's folder (``lesson_file``,
+    the script's ``__file__``; None in a notebook), else ``scenarios/`` in or above the
+    current folder (a notebook's own folder). :class:`ScenarioError` names where it looked."""
+    places = []
+    if lesson_file:
+        places.append(Path(lesson_file).resolve().parent.parent / "scenarios")
+    places += [Path.cwd() / "scenarios", Path.cwd().parent / "scenarios"]
+    for folder in places:
+        if (folder / name).is_file():
+            return folder / name
+    raise ScenarioError(name, "", "no such scenario file in " + ", ".join(str(p) for p in places))
+
+
+def show_file(path: str | Path) -> Path:
+    """Display the image file ``path`` when running in a notebook; return ``path``."""
+    path = Path(path)
+    if in_notebook():
+        from IPython.display import Image, display
+
+        display(Image(filename=str(path)))
+    return path
+
+
+def save_figure(fig, path: str | Path, **savefig_kwargs) -> Path:
+    """``fig.savefig(path)`` and, in a notebook, display the written image; return ``path``."""
+    fig.savefig(path, **savefig_kwargs)
+    return show_file(path)
+
+
+# ------------------------------------------------------------------ the notebooks
 def lesson_notebook(path: Path):
     """The notebook (nbformat node) of one lesson script, not executed."""
     import jupytext
     import nbformat
 
-    path = Path(path).resolve()
+    path = Path(path)
     nb = jupytext.read(path, fmt="py:percent")
     cells = nb.cells
     if cells and cells[0].cell_type == "code":
@@ -42,38 +87,56 @@ def lesson_notebook(path: Path):
         if doc:
             rest = cells[0].source.split('"""', 2)[2].lstrip("\n") if cells[0].source.count('"""') >= 2 else ""
             title, _, body = doc.partition("\n")
-            md = nbformat.v4.new_markdown_cell(f"# {title}\n{body}".replace("\n\n", "\n\n"))
-            new = [md, nbformat.v4.new_code_cell(
-                f"__file__ = {str(path)!r}   # the lesson script: lets it find scenarios/ beside tutorials/")]
+            new = [nbformat.v4.new_markdown_cell(f"# {title}\n{body}")]
             if rest.strip():
                 new.append(nbformat.v4.new_code_cell(rest))
             cells[:1] = new
+    for i, cell in enumerate(nb.cells):             # fixed ids: the same lesson, the same bytes
+        cell["id"] = f"cell-{i:02d}"
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
     nb.metadata.pop("jupytext", None)
     return nb
 
 
-def write_notebooks(out: str | Path, lessons: str | Path | None = None) -> list[Path]:
-    """Write ``OUT/NN_topic.ipynb`` for every lesson script; returns the paths."""
+def write_notebooks(out: str | Path, lessons: str | Path | None = None, force: bool = False) -> list[Path]:
+    """Write ``OUT/NN_topic.ipynb`` for every lesson and ``OUT/scenarios/*.toml``; the paths.
+
+    A file already there with the content this would write is left as it is. One that
+    differs is replaced only with ``force``; otherwise nothing is written and
+    :class:`ScenarioError` names it. A symbolic link, a folder or a FIFO where a notebook
+    or scenario belongs is never followed or replaced: :class:`ScenarioError` naming it.
+    """
     try:
         import jupytext  # noqa: F401
         import nbformat
     except ImportError:
         raise ScenarioError("course notebooks", "", 'needs the [course] extra: pip install "mmb-lite[course]"') from None
+    from .files import Folder
+
     src = Path(lessons) if lessons else default_lessons()
     scripts = sorted(src.glob(LESSON_GLOB))
     if not scripts:
         raise ScenarioError("--lessons", "", f"expected a folder with lesson scripts NN_topic.py, got {src}")
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise ScenarioError("OUT", "", f"{out} exists and is not a folder")
-    out.mkdir(parents=True, exist_ok=True)
-    from .files import write_output
-
-    written = []
-    for script in scripts:
-        nb = lesson_notebook(script)
-        target = out / f"{script.stem}.ipynb"
-        write_output(target, nbformat.writes(nb).encode("utf-8"), "a notebook")
-        written.append(target)
-    return written
+    scenarios = sorted((src.resolve().parent / "scenarios").glob(SCENARIO_GLOB))
+    books = {f"{s.stem}.ipynb": nbformat.writes(lesson_notebook(s)).encode("utf-8") for s in scripts}
+    data = {f"scenarios/{s.name}": s.read_bytes() for s in scenarios}
+    with Folder.open(out, create=True, label=str(out), follow=True) as top:
+        sub = top.sub("scenarios", create=True) if data else None
+        try:
+            plan = []
+            for rel, content in {**books, **data}.items():
+                folder, name = (sub, rel.split("/", 1)[1]) if rel.startswith("scenarios/") else (top, rel)
+                kind = folder.expect(name, ("missing", "file"), "a notebook" if rel.endswith(".ipynb") else "a scenario")
+                if kind == "file":
+                    if folder.read(name) == content:
+                        continue
+                    if not force:
+                        raise ScenarioError(folder.where(name), "", "exists and differs from what this would write: "
+                                            "left alone (--force replaces it)")
+                plan.append((folder, name, content))
+            for folder, name, content in plan:
+                folder.write_atomic(name, content, fsync=False)
+        finally:
+            if sub is not None:
+                sub.close()
+    return [Path(out) / rel for rel in books]

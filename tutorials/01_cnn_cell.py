@@ -36,6 +36,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from mmb_lite.control import cnn_cell  # noqa: E402
+from mmb_lite.course import save_figure, scenario_path, show_file  # noqa: E402
 
 CHECKED = dict(mu=0.5, eps=0.0, s=1.0, i1=-0.3, i2=0.3)
 
@@ -92,7 +93,7 @@ def main(argv=None) -> dict:
     a3.legend(fontsize=8, loc="lower right", ncols=3)
     a3.set(xlabel="cell time")
     a3.set_title(f"the rhythm: x1 > 0 for {100 * fraction:.0f}% of the period", fontsize=11)
-    fig.savefig(out / "cell.png", dpi=110)
+    save_figure(fig, out / "cell.png", dpi=110)
 
     fig, ax = plt.subplots(figsize=(5, 4), layout="constrained")
     cycles = {}
@@ -102,7 +103,7 @@ def main(argv=None) -> dict:
         ax.plot(xs[:, 0], xs[:, 1], label=f"mu = {mu}: {'limit cycle' if ok else 'equilibrium'}")
     ax.legend(loc="upper right", fontsize=9)
     ax.set(xlabel="x1", ylabel="x2", title="not every parameter set oscillates")
-    fig.savefig(out / "no_cycle.png", dpi=110)
+    save_figure(fig, out / "no_cycle.png", dpi=110)
     plt.close("all")
     print(f"lesson 1: figures in {out}")
     return {"out": out, "swing_fraction": fraction, "period": period, "limit_cycle": cycles}

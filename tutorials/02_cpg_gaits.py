@@ -41,6 +41,7 @@ from mmb_lite.control.cnn_cpg import CNNCPG  # noqa: E402
 from mmb_lite.control.gaits import lag_error, measure_lags  # noqa: E402
 from mmb_lite.control.phase_cpg import PhaseCPG  # noqa: E402
 from mmb_lite.robot import LEGS  # noqa: E402
+from mmb_lite.course import save_figure, scenario_path, show_file  # noqa: E402
 
 
 # %% [markdown]
@@ -112,7 +113,7 @@ def main(argv=None) -> dict:
     for at in (phase, 2 * phase):
         ax.axvline(at, color="#d73027", ls="--", lw=1.2)
     fig.suptitle("gait diagrams (black = swing)", fontsize=10)
-    fig.savefig(out / "gaits.png", dpi=100)
+    save_figure(fig, out / "gaits.png", dpi=100)
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.2), layout="constrained")
     for ax, cls in zip(axes, (CNNCPG, PhaseCPG)):
@@ -120,7 +121,7 @@ def main(argv=None) -> dict:
         cpg.reset(np.random.default_rng(2))
         t, sw = record(cpg, 6.0)
         diagram(ax, t, sw, f"{cls.__name__}: ripple from a random start")
-    fig.savefig(out / "compare_cpgs.png", dpi=100)
+    save_figure(fig, out / "compare_cpgs.png", dpi=100)
     plt.close("all")
     print(f"lesson 2: figures in {out}")
     return {"out": out, "gaits": numbers}

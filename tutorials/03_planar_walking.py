@@ -44,8 +44,9 @@ from mmb_lite import assembly, load  # noqa: E402
 from mmb_lite.cosim import Trace  # noqa: E402
 from mmb_lite.robot import LEGS  # noqa: E402
 from mmb_lite.viz import animate, walk  # noqa: E402
+from mmb_lite.course import save_figure, scenario_path, show_file  # noqa: E402
 
-SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper_exp1.toml"
+SCENARIO = scenario_path("paper_exp1.toml", globals().get("__file__"))   # beside the lesson or the notebook
 
 
 SETPOINTS = (0, 90, 90, 180, -90, -45, 0, 0)
@@ -64,7 +65,7 @@ def main(argv=None) -> dict:
     setpoints = SETPOINTS[:4] if args.fast else SETPOINTS
 
     rec = walk.record_walk(sc, "planar", seconds=1.5 if args.fast else 3.0, steer=0.15)
-    walk.walk_figure(rec, out / "walk-planar.png")
+    show_file(walk.walk_figure(rec, out / "walk-planar.png"))
     stance_pct = 100 * walk.contact_fractions(rec["stance"])
     print("in stance (% of the walk): " + ", ".join(f"{leg} {p:.0f}" for leg, p in zip(LEGS, stance_pct)))
     t_gif = time.process_time()
@@ -98,7 +99,7 @@ def main(argv=None) -> dict:
     ax.set(xlabel="x (m)", ylabel="y (m)")
     ax.set_title(f"heading set-points: turn, then stride\n{len(setpoints)} set-points in {t[-1]:.1f} s; "
                  f"geometric stride speed {speed:.2f} m/s", fontsize=10)
-    fig.savefig(out / "setpoints.png", dpi=100)
+    save_figure(fig, out / "setpoints.png", dpi=100)
     plt.close("all")
     t_lesson = time.process_time() - t_lesson
     print(f"GIF written in {t_gif:.2f} s CPU of the lesson's {t_lesson:.2f} s CPU")

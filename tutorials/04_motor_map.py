@@ -40,6 +40,7 @@ import numpy as np  # noqa: E402
 from mmb_lite import training  # noqa: E402
 from mmb_lite.control.motor_map import MotorMap  # noqa: E402
 from mmb_lite.world.kinematic import KinematicPursuit, inverse_intensity_reward  # noqa: E402
+from mmb_lite.course import save_figure, scenario_path, show_file  # noqa: E402
 
 BEARINGS = (0, 90, 180, 270)
 
@@ -129,7 +130,7 @@ def main(argv=None) -> dict:
     a3.set_aspect("equal")
     a3.set(xlabel="x (m)", ylabel="y (m)")
     a3.set_title("one greedy path per bearing after training", fontsize=10)
-    fig.savefig(out / "motor_map.png", dpi=100)
+    save_figure(fig, out / "motor_map.png", dpi=100)
     plt.close("all")
     print(f"lesson 4: figures in {out}")
     result["out"] = out

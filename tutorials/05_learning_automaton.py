@@ -36,6 +36,7 @@ import numpy as np  # noqa: E402
 from mmb_lite.learning.automata import LinearRewardInaction, LinearRewardPenalty, Pursuit  # noqa: E402
 from mmb_lite.learning.reward import RewardSet  # noqa: E402
 from mmb_lite.viz import figures  # noqa: E402
+from mmb_lite.course import save_figure, scenario_path, show_file  # noqa: E402
 
 # experiment 1's pooled success rates (docs/reproduction.md): 43/58, 1/28, 48/64, 58/72
 SUCCESS = np.array([0.0, 43 / 58, 1 / 28, 0.0, 48 / 64, 58 / 72, 0.0, 0.0])
@@ -75,7 +76,7 @@ def main(argv=None) -> dict:
     summary = {"scenario": "synthetic critic", "backend": "none", "seed": 3,
                "instantiations": rs.instantiations.tolist(), "probabilities": lrp.p.tolist(),
                "winner": None if lrp.winner is None else lrp.winner + 1}
-    figures.probabilities(events, summary, out / "fig2_lrp.png")
+    show_file(figures.probabilities(events, summary, out / "fig2_lrp.png"))
 
     runs = 100 if args.fast else 300
     makers = {
@@ -105,7 +106,7 @@ def main(argv=None) -> dict:
     a2.set(xlabel="cycles to convergence", ylabel="runs")
     a2.set_title(f"how fast (n = {runs} runs each)", fontsize=10)
     a2.legend(fontsize=8)
-    fig.savefig(out / "automata.png", dpi=110)
+    save_figure(fig, out / "automata.png", dpi=110)
     plt.close("all")
     print(f"lesson 5: figures in {out}")
     result["out"] = out

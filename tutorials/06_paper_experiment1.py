@@ -34,9 +34,11 @@ import matplotlib
 matplotlib.use("Agg")
 
 from mmb_lite import Experiment, load  # noqa: E402
+from mmb_lite.errors import ScenarioError  # noqa: E402
 from mmb_lite.viz import animate, figures  # noqa: E402
+from mmb_lite.course import save_figure, scenario_path, show_file  # noqa: E402
 
-SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper_exp1.toml"
+SCENARIO = scenario_path("paper_exp1.toml", globals().get("__file__"))   # beside the lesson or the notebook
 
 
 # %%
@@ -54,9 +56,13 @@ def main(argv=None) -> dict:
         overrides = [] if args.paper else ["protocol.epochs=40"]
     sc = load(SCENARIO, overrides=overrides)
     exp = Experiment(sc, seed=args.seed)
-    summary = exp.run(out=str(out), quiet=False)
+    try:
+        summary = exp.run(out=str(out), quiet=False)
+    except ScenarioError as exc:             # e.g. --out names a folder holding other files
+        print(f"error: {exc}", file=sys.stderr)
+        raise SystemExit(2) from None
     for path in figures.draw_run(out):
-        print(f"wrote {path}")
+        print(f"wrote {show_file(path)}")
     print(f"wrote {animate.write(out, out / 'learning.gif', fps=2)}")
     if summary["converged"]:
         k = summary["winner"]

@@ -46,9 +46,10 @@ import numpy as np  # noqa: E402
 
 from mmb_lite import Experiment, load  # noqa: E402
 from mmb_lite.viz import animate, figures  # noqa: E402
+from mmb_lite.course import save_figure, scenario_path, show_file  # noqa: E402
 
-HERE = Path(__file__).resolve().parent.parent / "scenarios"
-FAULT_SCENARIO = HERE / "fault_recovery.toml"
+FAULT_SCENARIO = scenario_path("fault_recovery.toml", globals().get("__file__"))   # beside the lesson or the notebook
+EXP2_SCENARIO = scenario_path("paper_exp2.toml", globals().get("__file__"))
 
 
 # %% [markdown]
@@ -57,7 +58,7 @@ FAULT_SCENARIO = HERE / "fault_recovery.toml"
 # %%
 def success_rates(trials, epochs, ks=(2, 4, 5)):
     """Train and evaluate each k of experiment 2 ``trials`` times; successes per k."""
-    sc = load(HERE / "paper_exp2.toml", overrides=[f"protocol.epochs={epochs}", "behavior.amplitude_decay=0.05"])
+    sc = load(EXP2_SCENARIO, overrides=[f"protocol.epochs={epochs}", "behavior.amplitude_decay=0.05"])
     wins = {}
     for k in ks:
         exp = Experiment(sc, seed=k)
@@ -114,7 +115,7 @@ def recovery_figure(events, fault, path, title):
     ax.set_yticks([0, 0.2, 0.4, 0.6, 0.8, 1.0])
     ax.set_title(title + "\n(top markers: the cycle's selection, o = success, x = failure)", fontsize=9)
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, dpi=100)
     plt.close(fig)
     return path
 
@@ -137,7 +138,7 @@ def main(argv=None) -> dict:
     ax.set(ylim=(0, 1), xlabel="instantiation k", ylabel="success rate")
     ax.set_title(f"experiment 2, detector 2 noisy (std 0.1 x peak)\nn = {trials} trained maps per k, "
                  f"{epochs} epochs each, amplitude decay 0.05", fontsize=9)
-    fig.savefig(out / "noise.png", dpi=100)
+    save_figure(fig, out / "noise.png", dpi=100)
     plt.close(fig)
 
     overrides = ["protocol.max_cycles=10", "protocol.epochs=10"] if args.fast else []
@@ -147,7 +148,7 @@ def main(argv=None) -> dict:
     summary = exp.run(out=str(rundir), quiet=True)
     run = animate.read_run(rundir)                  # the run directory, as a reader sees it
     events = run.events                             # one line per cycle, as events.jsonl has it
-    print(f"wrote {figures.probabilities(events, run.summary, rundir / 'probabilities.png')}")
+    print(f"wrote {show_file(figures.probabilities(events, run.summary, rundir / 'probabilities.png'))}")
     fault = fault_cycle(sc)
     before, after = before_and_after(events, fault, sc.learner.stop_probability)
     print("cycle: k, + success / - failure, (c) converged mode:")

@@ -31,8 +31,9 @@ matplotlib.use("Agg")
 from mmb_lite import Experiment, load  # noqa: E402
 from mmb_lite.robot import LEGS  # noqa: E402
 from mmb_lite.viz import animate, figures, walk  # noqa: E402
+from mmb_lite.course import save_figure, scenario_path, show_file  # noqa: E402
 
-SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper_exp1.toml"
+SCENARIO = scenario_path("paper_exp1.toml", globals().get("__file__"))   # beside the lesson or the notebook
 
 
 # %%
@@ -45,7 +46,7 @@ def main(argv=None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     sc = load(SCENARIO)
     rec = walk.record_walk(sc, "dart", seconds=2.0 if args.fast else 3.0, steer=0.1, every=2)
-    print(f"wrote {walk.walk_figure(rec, out / 'walk-dart.png')}")
+    print(f"wrote {show_file(walk.walk_figure(rec, out / 'walk-dart.png'))}")
     measured = 100 * walk.contact_fractions(rec["stance"])
     commanded = 100 * walk.contact_fractions(rec["commanded"])
     agree = 100 * (rec["stance"] == rec["commanded"]).mean()
@@ -57,7 +58,7 @@ def main(argv=None) -> dict:
     exp = Experiment(load(SCENARIO, overrides=short), backend="dart", seed=1)
     summary = exp.run(out=str(out / "run"), quiet=False)
     for path in figures.draw_run(out / "run"):
-        print(f"wrote {path}")
+        print(f"wrote {show_file(path)}")
     print(f"{summary['cycles']} cycles on dart: successes {summary['successes']}, "
           f"sim {summary['sim_time_s']:.0f} s in {summary['wall_time_s']:.1f} s wall")
     return {"out": out, "stance": rec["stance"], "commanded": rec["commanded"]}

@@ -28,8 +28,9 @@ matplotlib.use("Agg")
 from mmb_lite import load  # noqa: E402
 from mmb_lite.compare import compare_backends, summary  # noqa: E402
 from mmb_lite.viz import figures  # noqa: E402
+from mmb_lite.course import save_figure, scenario_path, show_file  # noqa: E402
 
-SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper_exp1.toml"
+SCENARIO = scenario_path("paper_exp1.toml", globals().get("__file__"))   # beside the lesson or the notebook
 
 
 # %%
@@ -44,7 +45,7 @@ def main(argv=None) -> dict:
     s = summary(result)
     (out / "compare.json").write_text(json.dumps(s, indent=2) + "\n")
     print(json.dumps(s, indent=2))
-    print(f"wrote {figures.comparison(result, out / 'compare.png')}")
+    print(f"wrote {show_file(figures.comparison(result, out / 'compare.png'))}")
     return {"out": out}
 
 

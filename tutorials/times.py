@@ -117,10 +117,11 @@ def table(results: dict, info: dict) -> str:
     done = [r for r in results.values() if not r.get("skipped")]
     rows.append(f"| **all** | | **{sum(r['wall_s'] for r in done):.1f} s** | **{sum(r['cpu_s'] for r in done):.1f} s** | | |")
     m = info["machine"]
-    note = (f"\nMeasured by `python tutorials/times.py --write` on {info['date']}: {m['cpu']}, {m['cores']} cores, "
-            f"Python {m['python']}; {info['quiet']}. "
-            f"Bare pymunk step on this machine: {info['bare_pymunk_step_us']:.1f} µs — to estimate another "
-            f"machine, scale by the ratio of its bare step (`python benchmarks/engine_overhead.py`).")
+    note = (f"\nMeasured<!-- repo:begin --> by `python tutorials/times.py --write`<!-- repo:end --> on {info['date']}: "
+            f"{m['cpu']}, {m['cores']} cores, Python {m['python']}; {info['quiet']}. "
+            f"Bare pymunk step on this machine: {info['bare_pymunk_step_us']:.1f} µs<!-- repo:begin --> — to estimate "
+            f"another machine, scale by the ratio of its bare step (`python benchmarks/engine_overhead.py`)"
+            f"<!-- repo:end -->.")
     return "\n".join(rows) + "\n" + note
 
 

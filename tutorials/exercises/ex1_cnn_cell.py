@@ -7,7 +7,8 @@ Write the cell's output function and its time derivative (lesson 1):
     x2' = -x2 + s y1 + (1 + mu - eps) y2 + i2
 
 Both must work on numpy arrays; ``derivative`` takes x of shape (2,) and returns shape (2,).
-Grade: python tutorials/exercises/grade.py ex1 tutorials/exercises/ex1_cnn_cell.py
+Check your work: python tutorials/exercises/check.py ex1 tutorials/exercises/ex1_cnn_cell.py
+(public test vectors and property checks; the teacher's grader adds hidden random cases).
 """
 
 import numpy as np

@@ -6,7 +6,8 @@ and on failure:
     p_k <- (1 - gamma) p_k,               p_l <- gamma/(M-1) + (1 - gamma) p_l
 
 Return a *new* array; do not change ``p``.
-Grade: python tutorials/exercises/grade.py ex2 tutorials/exercises/ex2_lrp.py
+Check your work: python tutorials/exercises/check.py ex2 tutorials/exercises/ex2_lrp.py
+(public test vectors and property checks; the teacher's grader adds hidden random cases).
 """
 
 import numpy as np

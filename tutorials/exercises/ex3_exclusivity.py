@@ -7,7 +7,8 @@ Given basic reward units such as ["I1", "I2", "1/I1", "1/I2"], list every instan
 * never contains a unit together with its inverse ("I1" with "1/I1").
 
 Any order. For the paper's four units there are 8; for three chemicals with both units 26.
-Grade: python tutorials/exercises/grade.py ex3 tutorials/exercises/ex3_exclusivity.py
+Check your work: python tutorials/exercises/check.py ex3 tutorials/exercises/ex3_exclusivity.py
+(public test vectors and property checks; the teacher's grader adds hidden random cases).
 """
 
 import itertools

@@ -19,7 +19,8 @@ weight with the wrap, amplitude, running average, acceptance), then trains a Mot
 that uses your rule on the kinematic pursuit task and checks that the robot reaches the
 target from several bearings. ``mm`` may be a bare object holding only the arrays and
 parameters above: use nothing else of it.
-Grade: python tutorials/exercises/grade.py ex4 tutorials/exercises/ex4_motor_map.py
+Check your work: python tutorials/exercises/check.py ex4 tutorials/exercises/ex4_motor_map.py
+(public test vectors and property checks; the teacher's grader adds hidden random cases).
 """
 
 import math

@@ -11,7 +11,8 @@ d the distance to the target). There is no useful chemical.
 The grader checks the set is valid (exclusivity rule, no all-zero vector), that CHOICE is
 one of its instantiations, and trains a Motor Map with your reward: the robot must then
 reach the target from several bearings.
-Grade: python tutorials/exercises/grade.py ex5 tutorials/exercises/ex5_reward_design.py
+Check your work: python tutorials/exercises/check.py ex5 tutorials/exercises/ex5_reward_design.py
+(property checks; the teacher's grader runs the same).
 """
 
 from _gap import gap
