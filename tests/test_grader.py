@@ -242,7 +242,8 @@ EX4_WRONG = {
 }
 
 
-@pytest.mark.parametrize("wrong", sorted(EX4_WRONG))
+@pytest.mark.parametrize("wrong", [w if w == "every neuron" else pytest.param(w, marks=pytest.mark.slow)
+                                   for w in sorted(EX4_WRONG)])
 def test_ex4_wrong_parts_fail_with_a_case_that_differs(tmp_path, wrong):
     old, new, part, who = EX4_WRONG[wrong]
     text = (SOLUTIONS / "ex4_motor_map.py").read_text()
@@ -262,6 +263,7 @@ def test_ex4_wrong_parts_fail_with_a_case_that_differs(tmp_path, wrong):
         assert _differing(message), (name, message)
 
 
+@pytest.mark.slow
 def test_ex4_rewrites_pass_the_parts(tmp_path):
     text = (SOLUTIONS / "ex4_motor_map.py").read_text()
     text = text.replace("mm.reward_averages[c] += mm.reward_average_rate * (delta_reward - mm.reward_averages[c])",

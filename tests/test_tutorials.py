@@ -161,7 +161,8 @@ SLOW_TO_GRADE = ("ex4_motor_map",)          # its training check calls the stude
 def test_grader_passes_the_solution(path):
     res = _grade("auto", EXERCISES / "solutions" / path.name)
     assert res.returncode == 0, res.stdout + res.stderr
-    assert res.stdout.strip().splitlines()[-1].endswith(" 0 failed")
+    assert any(line.startswith(path.name[:3] + ":") and line.endswith(" passed, 0 failed")
+               for line in res.stdout.splitlines()), res.stdout
 
 
 @pytest.mark.parametrize("path", EXERCISE_FILES, ids=[p.stem for p in EXERCISE_FILES])
