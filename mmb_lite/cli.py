@@ -66,7 +66,7 @@ def _parser() -> argparse.ArgumentParser:
     an = sub.add_parser("animate", help="animate a run's learning: per cycle the evaluation path and the probability vector")
     an.add_argument("rundir", help="a run directory (planar or dart, finished or interrupted)")
     an.add_argument("--out", help="output file, .gif (default RUNDIR/learning.gif) or .mp4 (needs ffmpeg: on PATH or the [course] extra)")
-    an.add_argument("--fps", type=float, default=2.0, help="frames (cycles) per second (default 2)")
+    an.add_argument("--fps", type=float, default=2.0, help="frames (cycles) per second, 0.01 to 100 (default 2)")
 
     co = sub.add_parser("course", help="the course: write the lessons as Jupyter notebooks")
     co_sub = co.add_subparsers(dest="course_command", metavar="WHAT", required=True)
@@ -102,9 +102,30 @@ def main(argv: list[str] | None = None) -> int:
         print("interrupted" + (f"; continue with: mmb-lite run --resume {where}" if where else ""),
               file=sys.stderr)
         return 128 + getattr(exc, "signum", 2)
+    except (OSError, UnicodeError, RecursionError, MemoryError) as exc:
+        # the last net under the edges (which turn these into ScenarioError themselves):
+        # what the operating system or the input refused is bad input, one line, exit 2
+        print(f"error: {_os_error(exc)}", file=sys.stderr)
+        return 2
     except Exception:
         traceback.print_exc()
         return 1
+
+
+def _os_error(exc: BaseException) -> str:
+    """One line for an OS error (naming its paths and the system's reason) or for input the
+    interpreter could not take (undecodable text, nesting too deep, too large)."""
+    from .errors import _oneline
+
+    if isinstance(exc, OSError):
+        paths = [str(p) for p in (exc.filename, exc.filename2) if p is not None]
+        where = " -> ".join(p if len(p) <= 200 else p[:200] + "..." for p in paths)
+        return _oneline(f"{where}: {exc.strerror or exc}" if where else f"{exc.strerror or exc}")
+    if isinstance(exc, UnicodeError):
+        return _oneline(f"input that is not valid text ({type(exc).__name__}: {str(exc)[:120]})")
+    if isinstance(exc, RecursionError):
+        return "input nested too deeply to be read"
+    return "input too large to be read (out of memory)"
 
 
 def _load(args):
@@ -151,6 +172,12 @@ def cmd_run(args) -> int:
     if args.resume is not None:
         if args.out is not None:
             raise ScenarioError("--out", "", "not with --resume (a resumed run stays in its directory)")
+        if not args.scenario and (args.overrides or args.seed is not None or args.backend):
+            flag = "--seed" if args.seed is not None else "--backend" if args.backend else "--set"
+            raise ScenarioError(flag, "", "not with --resume alone: a resumed run keeps the scenario, seed and "
+                                "backend it was started with (resume without it, or name the scenario to check them)")
+        if not args.resume.strip():
+            raise ScenarioError("--resume", "", "expected a run directory, got an empty string")
         out = Path(args.resume)
         rec = read_run(out, load_arrays=False)
         if rec.status == "finished":
@@ -277,8 +304,10 @@ def cmd_plot(args) -> int:
 
     rundir = Path(args.rundir)
     rec = read_run(rundir)                   # refuses a corrupt, truncated or mixed directory
-    if rec.status != "finished":
-        print(f"{rundir}: {rec.status} after cycle {rec.cycles}; drawing what exists", file=sys.stderr)
+    if rec.status != "finished" and rec.events:
+        from .errors import _oneline
+
+        print(f"note: {_oneline(rundir)}: {rec.status} after cycle {rec.cycles}; drawing what exists", file=sys.stderr)
     for path in figures.draw_run(rundir, record=rec):
         print(f"wrote {path}")
     return 0
@@ -356,6 +385,8 @@ def cmd_walk(args) -> int:
 def cmd_animate(args) -> int:
     from .viz import animate
 
+    if args.out is not None and args.out.strip():        # a user's file there: refused before any frame
+        _check_outputs(Path(args.out).parent, [Path(args.out).name])
     print(f"wrote {animate.write(args.rundir, args.out, args.fps)}")
     return 0
 
@@ -426,7 +457,8 @@ def cmd_sweep(args) -> int:
     tls = (args.tls_ca_file, args.tls_cert, args.tls_key)
     if any(tls) and not args.scheduler:
         flag = next(f for f, v in zip(("--tls-ca-file", "--tls-cert", "--tls-key"), tls) if v)
-        raise ScenarioError(flag, "", "TLS credentials are for a running Dask scheduler: give --scheduler tls://HOST:PORT")
+        raise ScenarioError(flag, "", "TLS credentials are for a running Dask scheduler: "
+                            "give --scheduler tls://HOST:PORT")
     from .study.sweep import MAX_RUNS, check_runs
 
     if args.jobs is not None and args.jobs < 1:
@@ -512,7 +544,8 @@ def _sweep_command(args) -> list[str]:
         cmd += ["--max-runs", str(args.max_runs)]
     if args.scheduler is not None:
         cmd += ["--scheduler", args.scheduler]
-    for flag, value in (("--tls-ca-file", args.tls_ca_file), ("--tls-cert", args.tls_cert), ("--tls-key", args.tls_key)):
+    for flag, value in (("--tls-ca-file", args.tls_ca_file), ("--tls-cert", args.tls_cert),
+                        ("--tls-key", args.tls_key)):
         if value is not None:
             cmd += [flag, value]
     cmd += [a for src in args.merge for a in ("--merge", src)]

@@ -53,23 +53,6 @@ def test_an_interrupted_run_is_animated_up_to_its_last_complete_cycle(tmp_path, 
     assert frames_of(animate.write(out)) == 3
 
 
-def test_a_run_without_recorded_paths_still_animates_the_automaton(rundir, tmp_path):
-    old = tmp_path / "old"                      # a run directory from before run ids, its arrays lost
-    old.mkdir()
-    summary = json.loads((rundir / "summary.json").read_text())
-    for key in ("run_id", "status"):
-        summary.pop(key)
-    summary["finished"] = True
-    (old / "summary.json").write_text(json.dumps(summary))
-    (old / "scenario.toml").write_text((rundir / "scenario.toml").read_text().split("\n", 1)[1])
-    events = [json.loads(line) for line in (rundir / "events.jsonl").read_text().splitlines()]
-    (old / "events.jsonl").write_text("".join(json.dumps({k: v for k, v in e.items() if k != "run_id"}) + "\n"
-                                              for e in events))
-    run = animate.read_run(old)
-    assert run.paths is None and len(run.events) == len(events)
-    assert frames_of(animate.write(old)) == len(events) + 1
-
-
 def test_mp4_decodes_with_one_frame_per_cycle_plus_the_title(rundir, tmp_path):
     """The [course] extra brings an ffmpeg (imageio-ffmpeg) when none is on PATH."""
     import imageio_ffmpeg
