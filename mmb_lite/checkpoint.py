@@ -47,14 +47,50 @@ def capture(component: Any) -> dict | None:
 
 
 def restore(component: Any, state: dict | None) -> None:
-    """Put back what :func:`capture` took."""
+    """Put back what :func:`capture` took. A saved value that does not fit the component
+    (an array of another shape or dtype, a non-finite number, a string for a number: a
+    damaged or edited file) is ValueError before the component is changed."""
     if state is None:
         return
     if "checkpoint" in state:
-        component.restore(_decode(state["checkpoint"]))
+        saved = _decode(state["checkpoint"])
+        _check_like(component.checkpoint(), saved, type(component).__name__)
+        component.restore(saved)
     else:
-        for name, value in state["attributes"].items():
-            setattr(component, name, _decode(value))
+        values = {name: _decode(value) for name, value in state["attributes"].items()}
+        for name, value in values.items():
+            _check_like(getattr(component, name, None), value, f"{type(component).__name__}.{name}")
+        for name, value in values.items():
+            setattr(component, name, value)
+
+
+def _check_like(fresh: Any, saved: Any, where: str) -> None:
+    """ValueError unless ``saved`` has the kind of ``fresh`` (the component's value now):
+    arrays of its shape and dtype kind (finite if it is), numbers for numbers, booleans
+    for booleans, strings for strings; dictionaries key by key (None: anything)."""
+    import math
+
+    if isinstance(fresh, np.ndarray):
+        if (not isinstance(saved, np.ndarray) or saved.shape != fresh.shape
+                or saved.dtype.kind != fresh.dtype.kind):
+            raise ValueError(f"{where}: expected an array {fresh.dtype}{list(fresh.shape)}")
+        if saved.dtype.kind in "fc" and np.isfinite(fresh).all() and not np.isfinite(saved).all():
+            raise ValueError(f"{where}: not finite")
+    elif isinstance(fresh, (bool, np.bool_)):
+        if not isinstance(saved, (bool, np.bool_)):
+            raise ValueError(f"{where}: expected a boolean")
+    elif isinstance(fresh, (int, float, np.integer, np.floating)):
+        if (isinstance(saved, (bool, np.bool_)) or not isinstance(saved, (int, float, np.integer, np.floating))
+                or (math.isfinite(fresh) and not math.isfinite(saved))):
+            raise ValueError(f"{where}: expected a finite number")
+    elif isinstance(fresh, str):
+        if not isinstance(saved, str):
+            raise ValueError(f"{where}: expected a string")
+    elif isinstance(fresh, dict):
+        if not isinstance(saved, dict):
+            raise ValueError(f"{where}: expected a dictionary")
+        for k in fresh.keys() & saved.keys():
+            _check_like(fresh[k], saved[k], f"{where}.{k}")
 
 
 def dumps(state: dict) -> str:
@@ -96,7 +132,10 @@ def _decode(v: Any) -> Any:
         return [_decode(x) for x in v]
     if isinstance(v, dict):
         if "__ndarray__" in v:
-            return np.array(v["data"], dtype=np.dtype(v["__ndarray__"])).reshape(v["shape"])
+            dtype = np.dtype(v["__ndarray__"])
+            if dtype.kind not in "biufcU":             # never an object array from a file
+                raise ValueError(f"a saved array of dtype {dtype}")
+            return np.array(v["data"], dtype=dtype).reshape(v["shape"])
         if "__tuple__" in v:
             return tuple(_decode(x) for x in v["__tuple__"])
         if "__dict__" in v:

@@ -201,6 +201,9 @@ def cmd_run(args) -> int:
         backend = args.backend or sc.meta.backend
         seed = sc.meta.seed if args.seed is None else args.seed
         out = Path(args.out) if args.out is not None else Path("runs") / f"{sc.name}-{backend}-{seed}"
+        from .runlog import check_replaceable
+
+        check_replaceable(out, "--out" if args.out is not None else "run directory")   # before any work
         exp = Experiment(sc, backend=backend, seed=seed)
         units = sc.reward.units
         _warn_if_long(sc, backend)

@@ -78,11 +78,18 @@ def lesson_notebook(path: Path):
     import jupytext
     import nbformat
 
+    from .files import read_text
+
     path = Path(path)
-    nb = jupytext.read(path, fmt="py:percent")
+    text = read_text(path).replace("\r\n", "\n").replace("\r", "\n")     # as open() reads it
+    nb = jupytext.reads(text, fmt="py:percent")      # a regular file only: a FIFO is refused, not waited on
     cells = nb.cells
     if cells and cells[0].cell_type == "code":
-        tree = ast.parse(cells[0].source or "\n")
+        try:
+            tree = ast.parse(cells[0].source or "\n")
+        except (SyntaxError, ValueError) as exc:            # ValueError: a NUL byte
+            raise ScenarioError(str(path), "", f"is not a Python lesson script ({type(exc).__name__}: "
+                                f"{str(exc)[:80]})") from None
         doc = ast.get_docstring(tree, clean=True) if tree.body else None
         if doc:
             rest = cells[0].source.split('"""', 2)[2].lstrip("\n") if cells[0].source.count('"""') >= 2 else ""
@@ -111,15 +118,17 @@ def write_notebooks(out: str | Path, lessons: str | Path | None = None, force: b
         import nbformat
     except ImportError:
         raise ScenarioError("course notebooks", "", 'needs the [course] extra: pip install "mmb-lite[course]"') from None
-    from .files import Folder
+    from .files import Folder, read_file
 
+    if not str(out).strip():
+        raise ScenarioError("OUT", "", "expected a folder path, got an empty string")
     src = Path(lessons) if lessons else default_lessons()
     scripts = sorted(src.glob(LESSON_GLOB))
     if not scripts:
         raise ScenarioError("--lessons", "", f"expected a folder with lesson scripts NN_topic.py, got {src}")
     scenarios = sorted((src.resolve().parent / "scenarios").glob(SCENARIO_GLOB))
     books = {f"{s.stem}.ipynb": nbformat.writes(lesson_notebook(s)).encode("utf-8") for s in scripts}
-    data = {f"scenarios/{s.name}": s.read_bytes() for s in scenarios}
+    data = {f"scenarios/{s.name}": read_file(s) for s in scenarios}
     with Folder.open(out, create=True, label=str(out), follow=True) as top:
         sub = top.sub("scenarios", create=True) if data else None
         try:

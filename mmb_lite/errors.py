@@ -30,7 +30,7 @@ class ScenarioError(MMBError, ValueError):
 
     def __init__(self, source: str, key: str, expected: str):
         self.source, self.key, self.expected = source, key, expected
-        where = f"{source}: {_oneline(key)}" if key else source
+        where = f"{_oneline(source)}: {_oneline(key)}" if key else _oneline(source)
         super().__init__(f"{where}: {_oneline(expected)}")
 
 

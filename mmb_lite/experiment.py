@@ -230,6 +230,8 @@ class Experiment:
         comps = self.components()
         if set(s["components"]) != set(comps):
             raise ValueError(f"saved components {sorted(s['components'])} are not this run's {sorted(comps)}")
+        if s["mode"] not in ("learning", "converged") or not isinstance(s["stopped"], bool):
+            raise ValueError(f"saved mode {s['mode']!r} and stopped {s['stopped']!r} are not a run's")
         for name, c in comps.items():
             checkpoint.restore(c, s["components"][name])
         self.mode, self.stopped = s["mode"], s["stopped"]

@@ -48,7 +48,7 @@ import stat
 import time
 import zipfile
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 from .errors import ScenarioError
 

@@ -42,6 +42,7 @@ through :func:`read_run`, which checks every field it returns.
 from __future__ import annotations
 
 import math
+import os
 import re
 import secrets
 import time
@@ -230,8 +231,6 @@ def check_replaceable(path: str | Path, flag: str = "--out") -> None:
 
 def _lstat(path: Path):
     try:
-        import os
-
         return os.lstat(path)
     except FileNotFoundError:
         return None
@@ -266,7 +265,7 @@ class RunWriter:
         self.folder, self.path, self.run_id, self._lock = folder, folder.path, run_id, lock
         self.digest = digest
         prev = lock.previous
-        self.took_over = prev if prev.get("pid") not in (None, __import__("os").getpid()) else {}
+        self.took_over = prev if prev.get("pid") not in (None, os.getpid()) else {}
         self._events = None
         self._cycles_dir: Folder | None = None
         self.cycles = 0
@@ -351,8 +350,6 @@ class RunWriter:
     # -- per cycle ------------------------------------------------------------------
     def commit_cycle(self, event: dict, arrays: dict[str, np.ndarray], state: str, summary: dict) -> None:
         """Write one complete cycle: its arrays and end state, its event, then the summary."""
-        import os
-
         cycle = int(event["cycle"])
         data = dict(arrays, run_id=np.array(self.run_id), state=np.array(state))
         self._cycles_dir.write_atomic(_cycle_name(cycle), npz_bytes(data))
@@ -587,6 +584,12 @@ def _check_cycle_arrays(d: dict) -> None:
     for key in ("input_weights", "output_weights"):
         if key in d and d[key].dtype.kind not in "fiu":
             raise ValueError(f"{key} has dtype {d[key].dtype}")
+    if ("input_weights" in d) != ("output_weights" in d) or ("input_weights" in d and not (
+            d["input_weights"].ndim == 2 and d["output_weights"].shape == d["input_weights"].shape[:1])):
+        raise ValueError("input_weights and output_weights are not a Motor Map's (neurons x inputs, neurons)")
+    for key in ("start", "sim_time", "path", "input_weights", "output_weights"):
+        if key in d and not np.isfinite(d[key]).all():
+            raise ValueError(f"{key} holds a value that is not finite")
 
 
 def read_run(path: str | Path, load_arrays: bool = True) -> RunRecord:
@@ -643,7 +646,7 @@ def _read(folder: Folder, load_arrays: bool, raw: dict[str, bytes] | None = None
         _check_summary(summary, where)
     live = False
     if status == "running":
-        live = folder.held() and folder.lock_record().get("pid") != __import__("os").getpid()
+        live = folder.held() and folder.lock_record().get("pid") != os.getpid()
         if not live:
             status = "killed"
 
@@ -798,8 +801,15 @@ def _load_merged(folder: Folder, raw: bytes, run_id: str) -> dict[str, np.ndarra
     if (arrays["path_lengths"] < 0).any() or int(arrays["path_lengths"].sum()) != len(p):
         raise _bad(where, "arrays.npz: paths and path_lengths disagree")
     for k in ("input_weights", "output_weights"):
-        if k in arrays and (arrays[k].dtype.kind not in "fiu" or arrays[k].ndim < 1 or len(arrays[k]) != n):
+        if k in arrays and (arrays[k].dtype.kind not in "fiu" or arrays[k].ndim != (3 if k[0] == "i" else 2)
+                            or len(arrays[k]) != n):
             raise _bad(where, f"arrays.npz: {k} has dtype {arrays[k].dtype} and shape {arrays[k].shape}")
+    if ("input_weights" in arrays) != ("output_weights" in arrays) or ("input_weights" in arrays and (
+            arrays["output_weights"].shape != arrays["input_weights"].shape[:2])):
+        raise _bad(where, "arrays.npz: input_weights and output_weights are not a Motor Map's")
+    for k in ("start", "sim_time", "paths", "input_weights", "output_weights"):
+        if k in arrays and not np.isfinite(arrays[k]).all():
+            raise _bad(where, f"arrays.npz: {k} holds a value that is not finite")
     return arrays
 
 

@@ -233,16 +233,19 @@ class Scenario:
 
 def load(path: str | Path, overrides: Sequence[str] = (), reg: Registry | None = None) -> Scenario:
     """Read and validate a scenario file; ``overrides`` are ``key.path=value`` strings."""
+    from .files import FileError, MissingFile, read_text
+
     path = Path(path)
     source = str(path)
     try:
-        if path.exists() and not path.is_file():     # a FIFO would block, a directory fails late
-            raise ScenarioError(source, "", "not a regular file")
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
+        text = read_text(path)           # a regular file only: a FIFO is refused, never waited on
+    except MissingFile:
         raise ScenarioError(source, "", "no such scenario file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(source, "", f"cannot read the file ({exc.__class__.__name__}: {exc})") from None
+    except FileError as exc:
+        why = exc.expected
+        if why.endswith(", not a file"):                # "is a folder, not a file"
+            why = f"not a regular file ({why[3:-len(', not a file')]})"
+        raise ScenarioError(source, "", why) from None
     return loads(text, source=source, overrides=overrides, reg=reg)
 
 

@@ -416,7 +416,7 @@ class Study:
         for part in self.parts:
             if part.scenario not in texts:
                 try:
-                    texts[part.scenario] = Path(part.scenario).read_text(encoding="utf-8")
+                    texts[part.scenario] = _read_text(part.scenario)
                 except FileNotFoundError:
                     raise ScenarioError(self.source, f"part {part.name}: scenario",
                                         f"no such scenario file {part.scenario}") from None
@@ -604,11 +604,27 @@ def study_from_scenario(scenario: str | Path, seeds: Sequence[int] | None = None
     return Study(label, (part,), source=str(scenario))
 
 
+def _read_text(path: str | Path) -> str:
+    """A file the user names (a study file, a part's scenario) through
+    :func:`mmb_lite.files.read_text`: a regular file, bounded; a FIFO or a folder is refused,
+    never waited on. FileNotFoundError if it is missing, OSError saying why otherwise."""
+    from ..files import FileError, MissingFile, read_text
+
+    try:
+        return read_text(path)
+    except MissingFile:
+        raise FileNotFoundError(2, "no such file", str(path)) from None
+    except FileError as exc:
+        raise OSError(exc.expected) from None
+
+
 def is_study_file(path: str | Path) -> bool:
     """Whether ``path`` is a study file (a TOML file with a ``[study]`` table)."""
-    try:
-        raw = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+    from ..files import FileError, read_text
+
+    try:                                # a FIFO or a folder is no study file (and is not waited on)
+        raw = tomllib.loads(read_text(path))
+    except (FileError, ValueError, RecursionError):      # ValueError: TOMLDecodeError, a huge integer
         return False
     return isinstance(raw.get("study"), dict)
 
@@ -618,13 +634,17 @@ def load_study(path: str | Path) -> Study:
     path = Path(path)
     src = str(path)
     try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+        raw = tomllib.loads(_read_text(path))
     except FileNotFoundError:
         raise ScenarioError(src, "", "no such study file") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError(src, "", f"cannot read the file ({exc})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(src, "", f"not valid TOML ({exc})") from None
+    except (RecursionError, ValueError) as exc:         # nested thousands deep; a 5000-digit integer
+        from ..overrides import toml_limit
+
+        raise ScenarioError(src, "", f"not a usable TOML file ({toml_limit(exc)})") from None
     for key in raw:
         if key != "study":
             raise ScenarioError(src, key, "unknown table (a study file has one [study] table)")

@@ -361,7 +361,7 @@ def study_path(out: str | Path, flag: str = "--out") -> Path:
     if path.is_symlink():
         raise FileError(f"{flag} {out}", "is a symbolic link where the study folder belongs; name the folder itself")
     if path.exists() and not path.is_dir():
-        raise FileError(f"{flag} {out}", f"exists and is not a folder")
+        raise FileError(f"{flag} {out}", "exists and is not a folder")
     return Path(os.path.abspath(path))
 
 

@@ -106,13 +106,24 @@ def write_csv(path: Path, columns: Sequence[str], rows: Iterable[dict]) -> Path:
 
 def read_table(path: str | Path) -> list[dict[str, Any]]:
     """A table written by :func:`write_csv`, values typed back (bool, int, float, str, None)."""
-    text = read_text(path)
-    try:
-        return [{k: _typed(v) for k, v in row.items()} for row in csv.DictReader(io.StringIO(text, newline=""))]
-    except csv.Error as exc:
-        from ..files import FileError
+    from ..files import FileError
 
+    text = read_text(path)
+    if "\x00" in text:
+        raise FileError(path, "is not a table mmb-lite wrote (it holds a NUL character)")
+    rows = []
+    try:
+        reader = csv.DictReader(io.StringIO(text, newline=""))
+        for row in reader:
+            if None in row or None in row.values():        # more, or fewer, cells than columns
+                raise FileError(path, f"line {reader.line_num}: not as many cells as the header has columns: "
+                                      "not a table mmb-lite wrote")
+            rows.append({k: _typed(v) for k, v in row.items()})
+    except csv.Error as exc:
         raise FileError(path, f"is not a table mmb-lite wrote ({exc})") from None
+    if len(set(reader.fieldnames or ())) != len(reader.fieldnames or ()):
+        raise FileError(path, "names a column twice: not a table mmb-lite wrote")
+    return rows
 
 
 def _typed(v: str) -> Any:

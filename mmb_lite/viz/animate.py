@@ -45,6 +45,10 @@ from ..runlog import split_paths
 from .canvas import new_figure
 from .figures import FAIL, GREY, OK, VIOLET
 
+#: the --fps range: a GIF frame's duration is a 16-bit count of 10 ms (at most 655 s), and
+#: below 10 ms a frame is not shown by most viewers
+MIN_FPS, MAX_FPS = 0.01, 100.0
+
 
 @dataclass
 class RunData:
@@ -192,10 +196,12 @@ def write(rundir: str | Path, out: str | Path | None = None, fps: float = 2.0) -
     """Write the learning animation of ``rundir`` to ``out`` (default RUNDIR/learning.gif)."""
     from ..files import write_output
 
+    if out is not None and not str(out).strip():
+        raise ScenarioError("--out", "", "expected a file path, got an empty string")
     rundir = Path(rundir)
     out = Path(out) if out is not None else rundir / "learning.gif"
-    if not fps > 0 or not math.isfinite(fps):
-        raise ScenarioError("--fps", "", f"expected a positive number of frames per second, got {fps}")
+    if not MIN_FPS <= fps <= MAX_FPS:              # (nan too) a GIF frame lasts 10 ms .. 100 s
+        raise ScenarioError("--fps", "", f"expected frames per second in [{MIN_FPS:g}, {MAX_FPS:g}], got {fps}")
     suffix = out.suffix.lower()
     if suffix not in (".gif", ".mp4"):
         raise ScenarioError("--out", "", f"expected a file ending in .gif or .mp4, got {out.name}")

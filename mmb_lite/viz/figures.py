@@ -185,6 +185,10 @@ def draw_run(rundir, record=None) -> list[Path]:
     rundir = Path(rundir)
     rec = record if record is not None else read_run(rundir)
     events, summary = rec.events, rec.summary
+    if not events and "instantiations" not in summary:     # killed before its first cycle
+        from ..errors import ScenarioError
+
+        raise ScenarioError(str(rundir), "", f"the run is {rec.status} before its first cycle: nothing to draw yet")
     scenario = loads(rec.scenario_text, source=str(rundir / "scenario.toml"))
     out = [probabilities(events, summary, rundir / "probabilities.png")]
     arrays = rec.arrays
