@@ -117,6 +117,7 @@ def pack_names_only_its_files(root):
     return missing
 
 
+@pytest.mark.xdist_group("grading")     # one worker grades at a time: the tests count sandbox processes
 def test_student_pack_has_no_solution_names_only_its_files_and_checks_work(tmp_path):
     res = pack("student", tmp_path / "student", "--no-wheel")
     assert res.returncode == 0, res.stderr
@@ -145,6 +146,7 @@ def test_student_pack_has_no_solution_names_only_its_files_and_checks_work(tmp_p
     assert run.returncode == 1 and "not written yet: lrp_update" in run.stdout
 
 
+@pytest.mark.xdist_group("grading")     # one worker grades at a time: the tests count sandbox processes
 def test_teacher_pack_grades_and_names_only_its_files(tmp_path):
     res = pack("teacher", tmp_path / "teacher", "--no-wheel")
     assert res.returncode == 0, res.stderr

@@ -31,6 +31,9 @@ EX2_CHECKS = [name for name, _ in grading.CHECKS["ex2"]]
 WRONG_EX2 = "def lrp_update(p, k, success, beta=0.5, gamma=0.6):\n    return p\n"
 
 
+
+pytestmark = pytest.mark.xdist_group("grading")   # one worker grades at a time: tests count sandbox processes
+
 def grade(*args, timeout=300):
     return subprocess.run([sys.executable, str(GRADE), *map(str, args)], capture_output=True, text=True,
                           timeout=timeout)

@@ -352,6 +352,7 @@ class Case:
     check: Callable[[World, Path], None] | None = None
     skip: str = ""
     slow: bool = False                        # the same input through a second path: -m slow
+    notes_only: bool = False                  # whatever the exit, stderr holds only one-line notes
 
     @property
     def id(self) -> str:
@@ -361,9 +362,9 @@ class Case:
 CASES: list[Case] = []
 
 
-def case(cls, name, code=2, fork=False, check=None, skip="", slow=False):
+def case(cls, name, code=2, fork=False, check=None, skip="", slow=False, notes_only=False):
     def deco(make):
-        CASES.append(Case(cls, name, make, code, fork, check, skip, slow))
+        CASES.append(Case(cls, name, make, code, fork, check, skip, slow, notes_only))
         return make
     return deco
 
@@ -396,7 +397,8 @@ def _(w, d):
     return ["sweep", w.scen, "--seeds", "1", "--out", _user_folder(d / "mine"), "--jobs", "1", "--quiet"]
 
 
-@case("foreign-out", "sweep cell folder holding a user's files", check=lambda w, d: _user_files_intact(d / "st" / "runs" / CELL))
+@case("foreign-out", "sweep cell folder holding a user's files",
+      check=lambda w, d: _user_files_intact(d / "st" / "runs" / CELL))
 def _(w, d):
     st_ = w.copy(w.study, d, "st")
     shutil.rmtree(st_ / "runs" / CELL)
@@ -449,6 +451,66 @@ for _cmd in (["run", "{scen}", "--quiet"], ["sweep", "{scen}", "--seeds", "1", "
 @case("empty-out", "course notebooks ''")
 def _(w, d):
     return (["course", "notebooks", ""], d)
+
+
+for _cmd in (["plot"], ["animate"], ["validate"], ["report"], ["walk", "--seconds", "0.1", "--out", "w"],
+             ["compare", "--seconds", "0.1", "--out", "c"]):
+    @case("empty-out", f"{_cmd[0]} ''")
+    def _(w, d, _cmd=_cmd):
+        return ([_cmd[0], "", *_cmd[1:]], d)
+
+
+# -- what a .lock says is echoed, escaped ------------------------------------------------
+
+_HELD: list[int] = []
+
+
+def _release_locks(w, d) -> None:
+    while _HELD:
+        os.close(_HELD.pop())
+
+
+def _hostile_lock(run: Path, hold: bool) -> None:
+    import fcntl
+
+    (run / ".lock").write_text(json.dumps({"pid": 2**80 if not hold else os.getpid(), "host": "evil\nhost\x1b[2J",
+                                           "doing": "a\nrun", "run_id": "x\ny"}))
+    if hold:
+        fd = os.open(run / ".lock", os.O_RDWR)
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        _HELD.append(fd)
+
+
+@case("control-chars", "run --out over a run whose held .lock names a host with a newline", check=_release_locks)
+def _(w, d):
+    run = w.copy(w.finished, d)
+    _hostile_lock(run, hold=True)
+    return ["run", w.scen, "--out", run, "--quiet"]
+
+
+@case("control-chars", "run --resume of a run whose held .lock names a host with a newline", check=_release_locks)
+def _(w, d):
+    run = w.copy(w.interrupted, d)
+    _hostile_lock(run, hold=True)
+    return ["run", "--resume", run, "--quiet"]
+
+
+@case("control-chars", "sweep --out whose held .lock names a host with a newline", check=_release_locks)
+def _(w, d):
+    st_ = w.copy(w.study, d, "st")
+    _hostile_lock(st_, hold=True)
+    return ["sweep", w.scen, "--seeds", "1", "--out", st_, "--tables-only"]
+
+
+@case("control-chars", "run --out over a run left by a dead process whose .lock names a host with a newline",
+      code=0, notes_only=True)
+def _(w, d):
+    run = w.copy(w.finished, d)
+    _hostile_lock(run, hold=False)
+    s = json.loads((run / "summary.json").read_text())
+    s["status"] = "running"                 # killed: its lock is held by nobody, so it is taken over
+    (run / "summary.json").write_text(json.dumps(s))
+    return ["run", w.scen, "--out", run, "--quiet"]
 
 
 # -- 2. symbolic links where a run's or a study's file or folder belongs -----------------
@@ -508,9 +570,10 @@ def _(w, d):
     return ["run", "--resume", run, "--quiet"]
 
 
-for _argv in (["plot", "{link}"], ["animate", "{link}", "--out", "{d}/a.gif"], ["run", "{scen}", "--out", "{link}", "--quiet"],
-              ["run", "--resume", "{link}", "--quiet"]):
-    @case("symlink", f"{' '.join(_argv[:2])}: the run directory itself -> canary/dir")
+for _label, _argv in (("plot", ["plot", "{link}"]), ("animate", ["animate", "{link}", "--out", "{d}/a.gif"]),
+                      ("run --out", ["run", "{scen}", "--out", "{link}", "--quiet"]),
+                      ("run --resume", ["run", "--resume", "{link}", "--quiet"])):
+    @case("symlink", f"{_label}: the run directory itself -> canary/dir")
     def _(w, d, _argv=_argv):
         (d / "link").symlink_to(w.cdir)
         sub = {"{link}": d / "link", "{scen}": w.scen}
@@ -525,7 +588,9 @@ def _(w, d):
 
 for _target in ("runs", f"runs/{CELL}"):
     for _extra in (["--tables-only"], ["--jobs", "1", "--quiet"]):
-        @case("symlink", f"sweep {_extra[0]}: {_target} -> canary/dir", code={0, 2})
+        # a cell folder that is a link holds no run of the study: not tabulated; never run into
+        @case("symlink", f"sweep {_extra[0]}: {_target} -> canary/dir",
+              code=0 if _target != "runs" and _extra[0] == "--tables-only" else 2)
         def _(w, d, _target=_target, _extra=_extra):
             st_ = w.copy(w.study, d, "st")
             shutil.rmtree(st_ / _target)
@@ -550,7 +615,7 @@ def _no_copy_of_canaries(w: World, d: Path) -> None:
         assert not (p.is_file() and p.read_bytes() in canaries), f"{p} is a copy of a canary"
 
 
-@case("symlink", "sweep --merge: a source run's summary.json -> canary (not merged)", code={0, 2},
+@case("symlink", "sweep --merge: a source run's summary.json -> canary (not merged)", code=0,
       check=_no_copy_of_canaries)
 def _(w, d):
     src = w.copy(w.study, d, "src")
@@ -560,7 +625,8 @@ def _(w, d):
     return ["sweep", w.scen, "--seeds", "1", "--out", d / "dst", "--merge", src, "--tables-only"]
 
 
-@case("symlink", "sweep --merge: the source's runs/<cell> -> canary/dir", code={0, 2}, check=_no_copy_of_canaries)
+@case("symlink", "sweep --merge: the source's runs/<cell> -> canary/dir (not merged)", code=0,
+      check=_no_copy_of_canaries)
 def _(w, d):
     src = w.copy(w.study, d, "src")
     shutil.rmtree(src / "runs" / CELL)
@@ -691,14 +757,14 @@ def _(w, d):
 
 for _name in ("study.json", ".lock", f"runs/{CELL}/summary.json"):
     # a cell whose run cannot be read is not tabulated (exit 0); the study's own files are refused
-    @case("fifo", f"sweep --tables-only: {_name} is a FIFO", fork=True, code={0, 2} if "/" in _name else 2)
+    @case("fifo", f"sweep --tables-only: {_name} is a FIFO", fork=True, code=0 if "/" in _name else 2)
     def _(w, d, _name=_name):
         st_ = w.copy(w.study, d, "st")
         _fifo(st_ / _name)
         return ["sweep", w.scen, "--seeds", "1", "--out", st_, "--tables-only"]
 
 
-@case("fifo", "sweep --merge: the source's summary.json is a FIFO (not merged)", fork=True, code={0, 2},
+@case("fifo", "sweep --merge: the source's summary.json is a FIFO (not merged)", fork=True, code=0,
       check=_no_copy_of_canaries)
 def _(w, d):
     src = w.copy(w.study, d, "src")
@@ -736,7 +802,7 @@ def _(w, d):
     return ["run", "--resume", run, "--quiet"]
 
 
-@case("npz-bomb", "sweep --merge: the source's arrays.npz declares 4 GB (not merged)", code={0, 2},
+@case("npz-bomb", "sweep --merge: the source's arrays.npz declares 4 GB (not merged)", code=0, notes_only=True,
       check=_no_copy_of_canaries)
 def _(w, d):
     src = w.copy(w.study, d, "src")
@@ -807,7 +873,8 @@ def _(w, d):
     return ["sweep", w.scen, "--seeds", "1", "--out", st_, "--tables-only"]
 
 
-@case("deep-json", "sweep --tables-only: a cell's summary.json 100000 levels deep", code={0, 2}, slow=True)
+@case("deep-json", "sweep --tables-only: a cell's summary.json 100000 levels deep (not tabulated)", code=0,
+      slow=True)
 def _(w, d):
     st_ = w.copy(w.study, d, "st")
     (st_ / "runs" / CELL / "summary.json").write_text(_deep())
@@ -994,14 +1061,16 @@ _STATE_EDITS = {
     "learner p NaN": lambda s: _state_set(s, ["components", "learner", "attributes", "p", "data"], float("nan")),
     "learner p of another length": lambda s: _state_set(s, ["components", "learner", "attributes", "p"],
                                                          {"__ndarray__": "<f8", "shape": [2], "data": [0.5, 0.5]}),
-    "learner p of integers": lambda s: _state_set(s, ["components", "learner", "attributes", "p", "__ndarray__"], "<i8"),
+    "learner p of integers": lambda s: _state_set(s, ["components", "learner", "attributes", "p", "__ndarray__"],
+                                                   "<i8"),
     "cosimulation time a string": lambda s: _state_set(s, ["components", "cosimulation", "attributes", "time"], "x"),
     "cosimulation time infinite": lambda s: _state_set(s, ["components", "cosimulation", "attributes", "time"],
                                                         float("inf")),
     "mode unknown": lambda s: _state_set(s, ["mode"], "dreaming"),
     "stopped a string": lambda s: _state_set(s, ["stopped"], "no"),
     "streams a number": lambda s: _state_set(s, ["streams"], 5),
-    "a stream's state of strings": lambda s: json.dumps(s).replace('"state": {"state": ', '"state": {"state": "x", "y": '),
+    "a stream's state of strings": lambda s: json.dumps(s).replace('"state": {"state": ',
+                                                                   '"state": {"state": "x", "y": '),
     "a component missing": lambda s: json.dumps({**s, "components": {k: v for k, v in s["components"].items()
                                                                       if k != "learner"}}),
 }
@@ -1050,6 +1119,13 @@ def _(w, d):
     p = run / "scenario.toml"
     p.write_text(p.read_text().replace("max_cycles = 3", "max_cycles = 4"))
     return ["run", "--resume", run, "--quiet"]
+
+
+for _seed in ("-1", str(2**70)):
+    @case("numbers", f"compare --seed {_seed[:12]}")
+    def _(w, d, _seed=_seed):
+        return ["compare", w.scen, "--seed", _seed, "--seconds", "0.1", "--backends", "planar", "planar",
+                "--out", d / "c"]
 
 
 @case("resume-misuse", "run --resume DIR --seed 3")
@@ -1425,16 +1501,50 @@ _CSV_EDITS = {
     "run_dir absolute": dict(run_dir="/etc"),
     "error a number": dict(status="failed", error="3"),
 }
+_CSV_FINE = {"wall_time_s empty", "backend a number", "cell a number", "error a number",   # still a table
+             "no trials columns but a winner", "12 parts"}
 for _label, _fields in _CSV_EDITS.items():
-    @case("report-csv", f"results.csv: {_label}", code={0, 2})
+    @case("report-csv", f"results.csv: {_label}", code=0 if _label in _CSV_FINE else 2)
     def _(w, d, _fields=_fields):
         st_ = w.copy(w.study, d, "st")
         _results_edit(st_, **_fields)
         return ["report", st_, "--out", d / "r.md"]
 
+_CSV_COLUMNS = {
+    "a column trials_k123456": lambda rows: [dict(r, trials_k123456="1") for r in rows],
+    "a column trials_k1x": lambda rows: [dict(r, trials_k1x="1") for r in rows],
+    "a column successes_k9 without trials_k9": lambda rows: [dict(r, successes_k9="0") for r in rows],
+    "no trials columns but a winner": lambda rows: [{k: v for k, v in dict(r, winner="1", converged="True").items()
+                                                      if not k.startswith(("trials", "successes"))} for r in rows],
+    "a grid column of NaN": lambda rows: [dict(r, **{"learner.beta": "nan"}) for r in rows],
+    "12 parts": lambda rows: [dict(rows[0], part=f"p{i}", cell=f"c{i}") for i in range(12)],
+}
+for _label, _rows in _CSV_COLUMNS.items():
+    @case("report-csv", f"results.csv: {_label}", code=0 if _label in _CSV_FINE else 2)
+    def _(w, d, _rows=_rows):
+        st_ = w.copy(w.study, d, "st")
+        rows = _rows(_results(st_))
+        _write_results(st_, rows, list(dict.fromkeys(k for r in rows for k in r)))
+        return ["report", st_, "--out", d / "r.md"]
+
+
+@case("fifo", "report: a run's scenario.toml is a FIFO (its epochs unknown)", fork=True, code=0)
+def _(w, d):
+    st_ = w.copy(w.study, d, "st")
+    _fifo(st_ / "runs" / CELL / "scenario.toml")
+    return ["report", st_, "--out", d / "r.md"]
+
+
+@case("report-csv", "a run's scenario.toml nested 100000 levels deep (its epochs unknown)", code=0)
+def _(w, d):
+    st_ = w.copy(w.study, d, "st")
+    (st_ / "runs" / CELL / "scenario.toml").write_text("a = " + _deep() + "\n")
+    return ["report", st_, "--out", d / "r.md"]
+
+
 for _col in ("status", "part", "cell", "backend", "converged", "winner", "cycles", "trials_k1", "wall_time_s",
              "sim_time_s", "scenario", "study", "seed", "run_dir"):
-    @case("report-csv", f"results.csv without the column {_col}", code={0, 2})
+    @case("report-csv", f"results.csv without the column {_col}")
     def _(w, d, _col=_col):
         st_ = w.copy(w.study, d, "st")
         _results_drop(st_, _col)
@@ -1452,7 +1562,7 @@ for _label, _raw in _CSV_FILES.items():
         return ["report", st_, "--out", d / "r.md"]
 
 
-@case("report-csv", "cycles.csv: sim_time_s not a number", code={0, 2})
+@case("report-csv", "cycles.csv: sim_time_s not a number")
 def _(w, d):
     st_ = w.copy(w.study, d, "st")
     p = st_ / "cycles.csv"
@@ -1504,21 +1614,21 @@ _META_EDITS = {
     "study a number": dict(study=5),
 }
 for _label, _fields in _META_EDITS.items():
-    @case("report-json", f"study.json: {_label}", code={0, 2})
+    @case("report-json", f"study.json: {_label}")
     def _(w, d, _fields=_fields):
         st_ = w.copy(w.study, d, "st")
         _study_json_edit(st_, **_fields)
         return ["report", st_, "--out", d / "r.md"]
 
 
-@case("report-json", "study.json a list", code={0, 2})
+@case("report-json", "study.json a list")
 def _(w, d):
     st_ = w.copy(w.study, d, "st")
     (st_ / "study.json").write_text("[1, 2]")
     return ["report", st_, "--out", d / "r.md"]
 
 
-@case("report-json", "study.json not JSON", code={0, 2})
+@case("report-json", "study.json not JSON")
 def _(w, d):
     st_ = w.copy(w.study, d, "st")
     (st_ / "study.json").write_bytes(b"\xff{")
@@ -1528,12 +1638,12 @@ def _(w, d):
 # -- 9. numbers out of range --------------------------------------------------------------
 
 for _fps in ("1e-9", "0.001", "0", "-1", "nan", "inf", "1e9", "1e308"):
-    @case("fps", f"animate --fps {_fps}")
+    @case("numbers", f"animate --fps {_fps}")
     def _(w, d, _fps=_fps):
         return ["animate", w.finished, "--out", d / "a.gif", "--fps", _fps]
 
 
-@case("fps", "animate --fps 0.01 (the lowest allowed)", code=0, slow=True)
+@case("numbers", "animate --fps 0.01 (the lowest allowed)", code=0, slow=True)
 def _(w, d):
     return ["animate", w.copy(w.finished, d), "--out", d / "a.gif", "--fps", "0.01"]
 
@@ -1552,7 +1662,11 @@ def test_hostile_case(world: World, c: Case):
     for p in d.rglob("*"):                   # let the tree be removed (read-only cases)
         if p.is_dir() and not p.is_symlink():
             p.chmod(0o755)
+    if c.check is not None and c.check is _release_locks:
+        _release_locks(world, d)
     assert_handled(code, err, c.code, c.id)
+    if c.notes_only:
+        assert all(ln.startswith(_NOTES) for ln in err.splitlines()), f"{c.id}: not one-line notes\n{err!r}"
     after = _snapshot(world.canary, world.finished, world.interrupted, world.study)
     changed = sorted(set(before) ^ set(after)) + sorted(p for p in before if p in after and before[p] != after[p])
     assert not changed, f"{c.id}: canaries changed: {changed[:5]}"
@@ -1563,7 +1677,8 @@ def test_hostile_case(world: World, c: Case):
 def test_the_corpus_covers_every_class_and_command():
     classes = {c.cls for c in CASES}
     assert {"foreign-out", "symlink", "fifo", "npz-bomb", "deep-json", "bad-summary", "bad-state",
-            "control-chars", "long-name", "wrong-kind", "read-only", "report-csv", "report-json", "fps",
+            "control-chars", "long-name", "wrong-kind", "read-only", "report-csv", "report-json", "numbers",
+            "bad-arrays", "bad-events",
             "empty-out", "resume-misuse"} <= classes
     assert len(CASES) >= 150
 

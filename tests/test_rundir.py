@@ -106,18 +106,27 @@ def test_an_earlier_run_is_replaced_as_a_whole(exp1_path, tmp_path):
     assert not (out / "cycles").exists()
 
 
+@pytest.fixture(scope="module")
+def plotted_run(tmp_path_factory):
+    from conftest import SCENARIOS
+
+    out = tmp_path_factory.mktemp("plotted") / "run"
+    assert _run(SCENARIOS / "paper_exp1.toml", out, "--plots") == 0
+    return out
+
+
 @pytest.mark.parametrize("name", ["probabilities.png", "paper.pdf", "talk.gif", "draft.tmp", "cycles"])
-def test_a_file_mmb_lite_did_not_write_is_never_deleted(exp1_path, tmp_path, capsys, name):
+def test_a_file_mmb_lite_did_not_write_is_never_deleted(plotted_run, exp1_path, tmp_path, capsys, name):
     """A run's own figure that the user has changed, or any file beside a run, is the user's:
     the run there is not replaced and every file stays as it was."""
     out = tmp_path / "run"
-    assert _run(exp1_path, out, "--plots") == 0
-    capsys.readouterr()
+    shutil.copytree(plotted_run, out)
     if name == "cycles":
         (out / "cycles").mkdir()
         (out / "cycles" / "notes.txt").write_text("mine")
     else:
         (out / name).write_bytes(b"the user's own file")
+    capsys.readouterr()
     before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
     assert _run(exp1_path, out, "--seed", "2") == 2
     lines = _err_lines(capsys)

@@ -158,6 +158,7 @@ SLOW_TO_GRADE = ("ex4_motor_map",)          # its training check calls the stude
 
 @pytest.mark.parametrize("path", [pytest.param(p, marks=pytest.mark.slow) if p.stem in SLOW_TO_GRADE else p
                                   for p in EXERCISE_FILES], ids=[p.stem for p in EXERCISE_FILES])
+@pytest.mark.xdist_group("grading")     # one worker grades at a time: the tests count sandbox processes
 def test_grader_passes_the_solution(path):
     res = _grade("auto", EXERCISES / "solutions" / path.name)
     assert res.returncode == 0, res.stdout + res.stderr
@@ -165,6 +166,7 @@ def test_grader_passes_the_solution(path):
                for line in res.stdout.splitlines()), res.stdout
 
 
+@pytest.mark.xdist_group("grading")     # one worker grades at a time: the tests count sandbox processes
 @pytest.mark.parametrize("path", EXERCISE_FILES, ids=[p.stem for p in EXERCISE_FILES])
 def test_grader_fails_the_untouched_exercise(path):
     res = _grade("auto", path)
@@ -172,6 +174,7 @@ def test_grader_fails_the_untouched_exercise(path):
     assert "FAIL" in res.stdout and "passed, 0 failed" not in res.stdout
 
 
+@pytest.mark.xdist_group("grading")     # one worker grades at a time: the tests count sandbox processes
 def test_grader_rejects_a_wrong_reward_design(tmp_path):
     wrong = tmp_path / "wrong.py"
     wrong.write_text('UNITS = ["L", "1/L"]\nCHOICE = (0, 1)\n')     # maximises L: away from the shade
