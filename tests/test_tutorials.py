@@ -39,6 +39,16 @@ def run_lesson(name, tmp_path, *args):
     return load_lesson(name).main(["--out", str(tmp_path / name), *args])
 
 
+_FAST: dict = {}
+
+
+def fast_run(name, tmp_path_factory):
+    """The lesson's ``--fast`` run, once per test process (the smoke test and the claim tests share it)."""
+    if name not in _FAST:
+        _FAST[name] = run_lesson(name, tmp_path_factory.mktemp(name[:2]), "--fast")
+    return _FAST[name]
+
+
 def test_every_lesson_is_listed_teaches_and_is_a_percent_notebook():
     assert sorted(p.stem for p in TUTORIALS.glob("[0-9][0-9]_*.py")) == sorted(LESSONS)
     for name in LESSONS:
@@ -52,10 +62,10 @@ def test_every_lesson_is_listed_teaches_and_is_a_percent_notebook():
 
 
 @pytest.mark.parametrize("lesson", sorted(LESSONS))
-def test_lesson_runs_headless_and_writes_its_figures(lesson, tmp_path):
+def test_lesson_runs_headless_and_writes_its_figures(lesson, tmp_path_factory):
     if lesson in ("08_dart_backend", "09_backend_comparison"):
         pytest.importorskip("dartpy")
-    res = run_lesson(lesson, tmp_path, "--fast")
+    res = fast_run(lesson, tmp_path_factory)
     for name in LESSONS[lesson]:
         f = Path(res["out"]) / name
         assert f.is_file() and f.stat().st_size > 0, name
@@ -110,10 +120,41 @@ def test_lesson04_heading_error_to_each_bearing_ends_small_and_amplitude_stays_h
         assert b["reached"] >= res["seeds"] // 2, bearing
 
 
-def test_lesson05_lrp_picks_a_good_instantiation(tmp_path):
-    res = run_lesson("05_learning_automaton", tmp_path, "--fast")
+def test_lesson05_lrp_picks_a_good_instantiation_and_fig2_is_one_run(tmp_path_factory):
+    res = fast_run("05_learning_automaton", tmp_path_factory)
     won = res["L_R-P (0.5, 0.6)"]["winners"]
     assert won[[1, 4, 5]].sum() > 0.9                          # k = 2, 5, 6: success .74 .75 .81
+    fig2 = res["fig2"]                                         # the one-panel Fig. 2: p before each cycle
+    before, events = fig2["before"], fig2["events"]
+    assert before.shape == (8, len(events))
+    np.testing.assert_allclose(before.sum(axis=0), 1.0)
+    np.testing.assert_allclose(before[:, 0], 1 / 8)            # uniform at cycle 1
+    assert all(max(e["probabilities"]) <= 0.9 for e in events[:-1])     # "until some p_k > 0.9"
+    last = events[-1]["probabilities"]
+    assert max(last) > 0.9 and fig2["winner"] == int(np.argmax(last)) + 1
+
+
+def test_lesson05_text_states_the_critic_and_the_four_successes():
+    import re
+
+    from mmb_lite.learning.automata import LinearRewardPenalty
+
+    mod = load_lesson("05_learning_automaton")
+    rates = re.search(r"showed in experiment 1.*?:\s*([0-9., ]+)\.", mod.__doc__, re.S).group(1)
+    assert [float(v) for v in rates.replace(" ", "").split(",")] == list(np.round(mod.SUCCESS, 2))
+    la = LinearRewardPenalty(8, np.random.default_rng(0), beta=0.5, gamma=0.6)
+    for n in range(1, 5):                                      # "four successes in a row pass 0.9"
+        la.update(3, True)
+        assert (la.p[3] > 0.9) == (n == 4), (n, la.p[3])
+
+
+def test_lesson05_pursuit_wins_a_zero_rate_instantiation_only_by_a_tie():
+    mod = load_lesson("05_learning_automaton")
+    winners, cycles, zero = mod.tournament(mod.automata(8)["pursuit (0.3)"], 300)    # the lesson's default runs
+    assert zero                                                # the figure's annotated bar is there
+    for w in zero:                                             # every instantiation tried, every trial failed:
+        assert np.all(w["trials"] > 0) and np.all(w["estimates"] == 0), w
+        assert w["k"] == 1                                     # the tie goes to the first index
 
 
 def fault_run(seed, out):

@@ -12,9 +12,18 @@ showed in experiment 1 (docs/reproduction.md, every evaluation of 20 seeds poole
 0, .74, .04, 0, .75, .81, 0, 0. That isolates the automaton: L_R-P (the paper's), L_R-I (ignore failures) and a
 pursuit automaton, each run 300 times.
 
-What to look at. ``fig2_lrp.png``: one L_R-P run in the style of the paper's Fig. 2
-(violet = selected; green edge = success). ``automata.png``: which instantiation wins,
-and after how many cycles, for each automaton.
+What to look at. ``fig2_lrp.png``: one L_R-P run, the paper's Fig. 2 folded into one
+panel: a column per cycle, the shade of each cell is p_k before that cycle's selection,
+the selected k is marked (o = success, x = failure), the star is the final winner.
+``automata.png``: which instantiation wins, and after how many cycles, for each automaton.
+
+The pursuit automaton moves p toward the instantiation with the best estimated success
+rate, argmax_k d_k, and a tie goes to the *first* index. Untried instantiations count as
+1.0, so once every instantiation has been tried and every trial so far has failed, all
+estimates tie at 0 and p is pushed toward k = 1 — whose success rate is 0 — until it
+passes 0.9. The lesson prints how many pursuit runs won that way and what each had
+tried; every win of an instantiation with success rate 0 is such a tie (the test checks
+it).
 
 Question. With beta = 0.5, four successes in a row of any instantiation pass 0.9. Is the
 paper's automaton choosing the *best* instantiation, or the first good one?
@@ -61,6 +70,72 @@ def run(automaton, critic_rng, max_cycles=150):
     return events
 
 
+# %% [markdown]
+# The paper's Fig. 2 draws one panel per cycle; here the whole run is one panel: a column
+# per cycle, the shade is p_k before that cycle's selection.
+
+# %%
+def fig2_panel(events, M, winner, path):
+    cycles = len(events)
+    before = np.array([np.full(M, 1.0 / M)] + [e["probabilities"] for e in events[:-1]]).T     # (M, cycles)
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.16 * cycles + 2.5), 3.4), layout="constrained")
+    im = ax.imshow(before, aspect="auto", origin="lower", cmap="Purples", vmin=0, vmax=1,
+                   extent=(0.5, cycles + 0.5, 0.5, M + 0.5))
+    fig.colorbar(im, ax=ax, label="p_k before the cycle", pad=0.01)
+    for ok, marker, color in ((True, "o", figures.OK), (False, "x", figures.FAIL)):
+        sel = [e for e in events if e["success"] == ok]
+        ax.plot([e["cycle"] for e in sel], [e["k"] for e in sel], marker, ls="none", color=color, ms=5, mew=1.5,
+                mfc="none", label="selected, " + ("success" if ok else "failure"))
+    if winner is not None:
+        ax.plot([cycles + 0.5], [winner], "*", color="k", ms=12, clip_on=False, label=f"winner k = {winner}")
+    ax.set(xlabel="learning cycle", ylabel="instantiation k", yticks=range(1, M + 1))
+    ax.set_title(f"one L_R-P run (beta 0.5, gamma 0.6): {cycles} cycles until some p_k > 0.9", fontsize=9)
+    fig.legend(fontsize=7, loc="outside lower center", ncols=3)
+    save_figure(fig, path, dpi=100)
+    plt.close(fig)
+    return before
+
+
+# %% [markdown]
+# Many runs of one automaton: who wins, after how many cycles, and the runs won by an
+# instantiation that never succeeds (with what the automaton knew when it converged).
+
+# %%
+def automata(M):
+    """Each automaton of the comparison, made from a seed."""
+    return {
+        "L_R-P (0.5, 0.6)": lambda s: LinearRewardPenalty(M, np.random.default_rng(s), beta=0.5, gamma=0.6),
+        "L_R-I (0.5)": lambda s: LinearRewardInaction(M, np.random.default_rng(s), beta=0.5),
+        "pursuit (0.3)": lambda s: Pursuit(M, np.random.default_rng(s), beta=0.3),
+    }
+
+
+def tournament(make, runs):
+    winners, cycles, zero_rate_wins = [], [], []
+    for s in range(runs):
+        la = make(s)
+        ev = run(la, np.random.default_rng(10_000 + s))
+        winners.append(0 if la.winner is None else la.winner + 1)
+        cycles.append(len(ev))
+        if la.winner is not None and SUCCESS[la.winner] == 0:
+            d = getattr(la, "estimates", None)          # pursuit's success estimates d_k
+            zero_rate_wins.append({"run": s, "k": la.winner + 1, "cycles": len(ev),
+                                   "trials": getattr(la, "trials", None),
+                                   "estimates": None if d is None else d.copy()})
+    return winners, cycles, zero_rate_wins
+
+
+def tie(win) -> str:
+    """What the estimates were when a zero-rate instantiation won."""
+    d = win["estimates"]
+    if d is None:
+        return "no estimates"
+    top = np.flatnonzero(d == d.max())
+    if len(top) == len(d):
+        return f"all {len(d)} estimates tied at {d.max():g}, the tie went to k = {top[0] + 1}"
+    return f"estimates {d.max():g} at k = {(top + 1).tolist()}"
+
+
 # %%
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description="Lesson 5: learning automata")
@@ -73,32 +148,34 @@ def main(argv=None) -> dict:
 
     lrp = LinearRewardPenalty(rs.M, np.random.default_rng(3), beta=0.5, gamma=0.6)
     events = run(lrp, np.random.default_rng(4))
-    summary = {"scenario": "synthetic critic", "backend": "none", "seed": 3,
-               "instantiations": rs.instantiations.tolist(), "probabilities": lrp.p.tolist(),
-               "winner": None if lrp.winner is None else lrp.winner + 1}
-    show_file(figures.probabilities(events, summary, out / "fig2_lrp.png"))
+    winner = None if lrp.winner is None else lrp.winner + 1
+    before = fig2_panel(events, rs.M, winner, out / "fig2_lrp.png")
+    print(f"one L_R-P run: {len(events)} cycles, winner k = {winner}")
 
     runs = 100 if args.fast else 300
-    makers = {
-        "L_R-P (0.5, 0.6)": lambda s: LinearRewardPenalty(rs.M, np.random.default_rng(s), beta=0.5, gamma=0.6),
-        "L_R-I (0.5)": lambda s: LinearRewardInaction(rs.M, np.random.default_rng(s), beta=0.5),
-        "pursuit (0.3)": lambda s: Pursuit(rs.M, np.random.default_rng(s), beta=0.3),
-    }
+    makers = automata(rs.M)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4), layout="constrained")
     width = 0.27
-    result = {"runs": runs}
+    result = {"runs": runs, "fig2": {"events": events, "before": before, "winner": winner}}
     for i, (name, make) in enumerate(makers.items()):
-        winners, cycles = [], []
-        for s in range(runs):
-            la = make(s)
-            ev = run(la, np.random.default_rng(10_000 + s))
-            winners.append(0 if la.winner is None else la.winner + 1)
-            cycles.append(len(ev))
+        winners, cycles, zero_rate_wins = tournament(make, runs)
         counts = np.bincount(winners, minlength=rs.M + 1)[1:] / runs
-        result[name] = {"winners": counts, "median_cycles": float(np.median(cycles))}
-        a1.bar(np.arange(1, rs.M + 1) + (i - 1) * width, counts, width, label=name)
-        a2.hist(cycles, bins=np.arange(0, 60, 2), histtype="step", label=f"{name}: median {np.median(cycles):.0f}")
+        result[name] = {"winners": counts, "median_cycles": float(np.median(cycles)),
+                        "zero_rate_wins": zero_rate_wins}
+        x = np.arange(1, rs.M + 1) + (i - 1) * width
+        a1.bar(x, counts, width, label=name)
+        for k in sorted({w["k"] for w in zero_rate_wins}):
+            n = sum(w["k"] == k for w in zero_rate_wins)
+            a1.annotate(f"{name.split()[0]}: {n} run{'s' if n > 1 else ''}\n"
+                        + "\n".join(sorted({tie(w).replace(", ", ",\n") for w in zero_rate_wins if w["k"] == k})),
+                        (x[k - 1], counts[k - 1]), (2.55, 0.12), fontsize=7,
+                        arrowprops={"arrowstyle": "->", "lw": 0.6})
+        a2.hist(cycles, bins=np.arange(0, max(cycles) + 3, 2), histtype="step", label=f"{name}: median {np.median(cycles):.0f}")
         print(f"{name:18s} winners {np.round(counts, 2)}  median cycles {np.median(cycles):.0f}")
+        for w in zero_rate_wins:
+            tried = "" if w["trials"] is None else f", trials per k {w['trials'].astype(int).tolist()}"
+            est = "" if w["estimates"] is None else f", estimates {np.round(w['estimates'], 2).tolist()}"
+            print(f"  run {w['run']} won k = {w['k']} (success rate 0) after {w['cycles']} cycles{tried}{est}: {tie(w)}")
     a1.set(xlabel="instantiation k", ylabel="fraction of runs won")
     a1.set_title(f"who wins (n = {runs} runs each); true success rates:\n" + " ".join(f"{v:.2f}" for v in SUCCESS),
                  fontsize=10)
