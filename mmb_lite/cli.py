@@ -15,8 +15,18 @@ from . import __version__
 from .errors import ScenarioError, SimulationError
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with the CLI's one ``error:`` line (its control characters escaped) for a
+    bad flag or value, instead of a usage block and a second line."""
+
+    def error(self, message: str):
+        from .errors import _oneline
+
+        self.exit(2, f"error: {_oneline(self.prog)}: {_oneline(message)} (see {_oneline(self.prog)} --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="mmb-lite",
         description="Motor Map Behaviors with an adaptive reward function on a CNN-CPG hexapod.",
         epilog="Start with: mmb-lite run scenarios/paper_exp1.toml --plots",
@@ -128,10 +138,17 @@ def _os_error(exc: BaseException) -> str:
     return "input too large to be read (out of memory)"
 
 
+def _nonempty(value: str, what: str, expected: str) -> str:
+    """A path argument; ``''`` (which ``Path`` would read as the current folder) is an error."""
+    if not value.strip():
+        raise ScenarioError(what, "", f"expected {expected}, got an empty string")
+    return value
+
+
 def _load(args):
     from .scenario import load
 
-    sc = load(args.scenario, overrides=args.overrides)
+    sc = load(_nonempty(args.scenario, "SCENARIO", "a scenario file"), overrides=args.overrides)
     if getattr(args, "backend", None):
         from .plugins import registry
 
@@ -189,7 +206,9 @@ def cmd_run(args) -> int:
             if _resolved_text(args) != rec.scenario_body:
                 raise ScenarioError(f"--resume {out}", "", "this scenario (with the given --seed/--backend/--set) "
                                     "is not the one the run was started with; resume without them")
-        print(f"resuming {out} after cycle {rec.cycles} ({rec.status})", file=sys.stderr)
+        from .errors import _oneline
+
+        print(f"resuming {_oneline(out)} after cycle {rec.cycles} ({rec.status})", file=sys.stderr)
         from .scenario import loads
 
         units = loads(rec.scenario_text, source=str(out / "scenario.toml")).reward.units
@@ -210,8 +229,10 @@ def cmd_run(args) -> int:
         writer = RunWriter.create(out, exp.resolved_scenario().to_toml(),
                                   flag="--out" if args.out is not None else "run directory")
         if writer.took_over:
-            print(f"note: {out} was left by process {writer.took_over.get('pid')} on "
-                  f"{writer.took_over.get('host')}, which is gone; its run is replaced", file=sys.stderr)
+            from .errors import _oneline
+
+            print(_oneline(f"note: {out} was left by process {writer.took_over.get('pid')} on "     # read from .lock
+                           f"{writer.took_over.get('host')}, which is gone; its run is replaced"), file=sys.stderr)
         run = lambda: exp.run(writer=writer, quiet=args.quiet)   # noqa: E731
     old = signal.signal(signal.SIGTERM, _on_sigterm) if _main_thread() else None
     try:
@@ -305,7 +326,7 @@ def cmd_plot(args) -> int:
     from .runlog import read_run
     from .viz import figures
 
-    rundir = Path(args.rundir)
+    rundir = Path(_nonempty(args.rundir, "RUNDIR", "a run directory"))
     rec = read_run(rundir)                   # refuses a corrupt, truncated or mixed directory
     if rec.status != "finished" and rec.events:
         from .errors import _oneline
@@ -321,40 +342,26 @@ def _seconds(value: float, flag: str, high: float) -> None:
         raise ScenarioError(flag, "", f"expected seconds of simulated time in [0.1, {high:g}], got {value}")
 
 
-def _check_outputs(folder: Path, names: list[str]) -> None:
-    """Refuse, before any work, outputs that would land on files mmb-lite did not write."""
-    from .files import FileError, Folder
-
-    try:
-        f = Folder.open(folder, follow=True, label=f"--out {folder}")
-    except FileError:
-        if not folder.exists() and not folder.is_symlink():
-            return                          # created when the first output is written
-        raise
-    with f:
-        m = f.manifest()
-        for n in names:
-            if f.lstat(n) is not None and not f.owns(n, m):
-                raise FileError(f.where(n), "exists and is not a file mmb-lite wrote (or was changed since): "
-                                            "it is left alone; move it or choose another --out")
-
-
 def cmd_compare(args) -> int:
     import json
 
     from .compare import compare_backends, summary
     from .plugins import registry
-    from .files import write_output
+    from .files import check_outputs, write_output
     from .viz import figures
 
     sc = _load(args)
     _seconds(args.seconds, "--seconds", 3600.0)
+    if args.seed is not None:
+        from .scenario import check_seed
+
+        check_seed(args.seed, "--seed")
     for name in args.backends:
         registry().load("backends", name, "--backends", "")
     if not args.out.strip():
         raise ScenarioError("--out", "", "expected a directory path, got an empty string")
     out = Path(args.out)
-    _check_outputs(out, ["compare.json", "compare.png"])
+    check_outputs(out, {"compare.json": "a comparison", "compare.png": "a figure"})
     result = compare_backends(sc, tuple(args.backends), args.seconds, args.seed)
     s = summary(result)
     write_output(out / "compare.json", (json.dumps(s, indent=2) + "\n").encode(), "a comparison")
@@ -365,6 +372,7 @@ def cmd_compare(args) -> int:
 
 
 def cmd_walk(args) -> int:
+    from .files import check_outputs
     from .viz import walk
 
     sc = _load(args)
@@ -375,7 +383,7 @@ def cmd_walk(args) -> int:
         raise ScenarioError("--out", "", "expected a directory path, got an empty string")
     out = Path(args.out)
     backend = args.backend or sc.meta.backend
-    _check_outputs(out, [f"walk-{backend}.png"] + ([f"walk-{backend}.gif"] if args.gif else []))
+    check_outputs(out, {f"walk-{backend}.png": "a figure", **({f"walk-{backend}.gif": "an animation"} if args.gif else {})})
     rec = walk.record_walk(sc, backend, args.seconds, args.steer)
     print(f"wrote {walk.walk_figure(rec, out / f'walk-{backend}.png')}")
     if args.gif:
@@ -386,10 +394,12 @@ def cmd_walk(args) -> int:
 
 
 def cmd_animate(args) -> int:
+    from .files import check_outputs
     from .viz import animate
 
+    _nonempty(args.rundir, "RUNDIR", "a run directory")
     if args.out is not None and args.out.strip():        # a user's file there: refused before any frame
-        _check_outputs(Path(args.out).parent, [Path(args.out).name])
+        check_outputs(Path(args.out).parent, {Path(args.out).name: "an animation"})
     print(f"wrote {animate.write(args.rundir, args.out, args.fps)}")
     return 0
 

@@ -431,37 +431,51 @@ class Folder:
                 self.remove(n)
 
     # -- outputs (the manifest) ---------------------------------------------------
-    def manifest(self) -> dict[str, str]:
-        """Name -> SHA-256 of each output mmb-lite wrote here (:meth:`write_output`)."""
+    def manifest(self) -> dict[str, dict[str, str]]:
+        """Name -> ``{"sha256": ..., "what": ...}`` of each output mmb-lite wrote here
+        (:meth:`write_output`); entries of any other shape are ignored."""
         if self.lstat(MANIFEST) is None:
             return {}
         try:
             m = self.read_json(MANIFEST)
         except FileError:
             return {}
-        return {k: v for k, v in m.items() if isinstance(k, str) and isinstance(v, str)} if isinstance(m, dict) else {}
+        if not isinstance(m, dict):
+            return {}
+        return {k: v for k, v in m.items() if isinstance(k, str) and isinstance(v, dict)
+                and isinstance(v.get("sha256"), str) and isinstance(v.get("what"), str)}
 
-    def owns(self, name: str, manifest: dict[str, str] | None = None) -> bool:
-        """True if ``name`` is a regular file with the content mmb-lite last wrote there."""
+    def owns(self, name: str, manifest: dict | None = None, what: str | None = None) -> bool:
+        """True if ``name`` is a regular file with the content mmb-lite last wrote there
+        (and, given ``what``, wrote as that kind of output: a report never replaces a table)."""
         manifest = self.manifest() if manifest is None else manifest
-        if name not in manifest or self.kind(name) != "file":
+        entry = manifest.get(name)
+        if entry is None or (what is not None and entry["what"] != what) or self.kind(name) != "file":
             return False
         try:
-            return sha256(self.read(name, MAX_NPZ_BYTES)) == manifest[name]
+            return sha256(self.read(name, MAX_NPZ_BYTES)) == entry["sha256"]
         except FileError:
             return False
 
-    def write_output(self, name: str, data: bytes, what: str = "") -> Path:
-        """Write the output ``name`` (a figure, a table, a report), replacing only a file
-        mmb-lite wrote there and nobody changed since; records it in the manifest."""
+    def check_outputs(self, outputs: dict[str, str]) -> None:
+        """:class:`FileError` for the first output (name -> what) that :meth:`write_output`
+        would refuse to replace (checked before the work that makes them)."""
+        m = self.manifest()
+        for n, what in outputs.items():
+            if self.lstat(n) is not None and not self.owns(n, m, what):
+                raise FileError(self.where(n), f"exists and is not {what} mmb-lite wrote (or was changed since): "
+                                               "it is left alone; move it or write elsewhere")
+
+    def write_output(self, name: str, data: bytes, what: str) -> Path:
+        """Write the output ``name``, ``what`` kind of output it is ("a figure", "a table",
+        "a report", ...), replacing only a file mmb-lite wrote there as the same kind and
+        nobody changed since; records it in the manifest."""
         if not re.fullmatch(r"[\w][\w.+=-]*", name) or name in (MANIFEST, LOCK):
             raise FileError(self.where(name), "expected a plain file name")
+        self.check_outputs({name: what})
         m = self.manifest()
-        if self.lstat(name) is not None and not self.owns(name, m):
-            raise FileError(self.where(name), f"exists and is not {what or 'a file'} mmb-lite wrote "
-                                              "(or was changed since): it is left alone; move it or write elsewhere")
         self.write_atomic(name, data)
-        m[name] = sha256(data)
+        m[name] = {"sha256": sha256(data), "what": what}
         self.write_atomic(MANIFEST, (json.dumps(m, indent=0, sort_keys=True) + "\n").encode(), fsync=False)
         return self.path / name
 
@@ -488,6 +502,14 @@ class Folder:
             return {}
         return rec if isinstance(rec, dict) else {}
 
+    def holder(self) -> str:
+        """Who holds (or last held) the lock, in words, from ``.lock``'s record."""
+        info = self.lock_record()
+        if not info:
+            return "another process"
+        doing = info.get("doing") or (f"run {info['run_id']}" if info.get("run_id") else "a run")
+        return f"process {info.get('pid')} on host {info.get('host')} ({doing})"
+
     def held(self) -> bool:
         """True if some process holds the flock of ``.lock`` (tried, not taken)."""
         import fcntl
@@ -505,6 +527,11 @@ class Folder:
             return exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN)
         finally:
             os.close(fd)
+
+
+def kind(path: str | Path) -> str:
+    """:func:`kind_of` the entry at ``path``, the link itself if it is one."""
+    return kind_of(_lstat(Path(path), str(path)))
 
 
 def _lstat(path: Path, label: str) -> os.stat_result | None:
@@ -551,11 +578,8 @@ class Lock:
         except OSError as exc:
             os.close(fd)
             if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN):
-                info = folder.lock_record()
-                who = (f"process {info.get('pid')} on host {info.get('host')} ({info.get('doing', 'a run')})"
-                       if info else "another process")
-                raise FileError(folder.label, f"in use: {who} holds its lock; wait for it, or choose another "
-                                              f"{flag or 'folder'}") from None
+                raise FileError(folder.label, f"in use: {folder.holder()} holds its lock; wait for it, or "
+                                              f"choose another {flag or 'folder'}") from None
             raise FileError(folder.label, f"this file system cannot lock files ({_reason(exc)}): "
                                           "choose a folder on a local file system") from None
         self.fd = fd
@@ -597,7 +621,18 @@ def pid_alive(pid: int) -> bool:
 
 # --------------------------------------------------------------------------- single files
 
-def write_output(path: str | Path, data: bytes, what: str = "") -> Path:
+def check_outputs(folder: str | Path, outputs: dict[str, str], flag: str = "--out") -> None:
+    """Refuse, before the work that makes them, the outputs (name -> what) in ``folder`` (the
+    user named it: it may be reached through a link, or not exist yet) that would land on a
+    file mmb-lite did not write as that kind of output."""
+    folder = Path(folder)
+    if kind(folder) == "missing":
+        return                              # created when the first output is written
+    with Folder.open(folder, follow=True, label=f"{flag} {folder}") as f:
+        f.check_outputs(outputs)
+
+
+def write_output(path: str | Path, data: bytes, what: str) -> Path:
     """Write the output file ``path`` the user named (:meth:`Folder.write_output` in its
     folder, which is created if missing and may be reached through a link)."""
     path = Path(path)

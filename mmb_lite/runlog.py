@@ -63,6 +63,13 @@ CYCLE_FILE = re.compile(r"\d{6}\.npz")
 _RUN_ID = re.compile(r"\d{8}T\d{6}Z-[0-9a-f]{6}")
 _ARRAY_KEYS = ("k", "success", "start", "sim_time", "path", "input_weights", "output_weights")
 MAX_CYCLES = 1_000_000
+MAX_EVENT_BYTES = 2**20         # one events.jsonl line (a cycle's event is about 600 bytes)
+#: the figures a run draws into its own directory (``--plots``, ``plot``, ``animate``) and
+#: the sweep's error record: the only outputs a replacement deletes, and only while the
+#: manifest vouches for their content and kind (a forged manifest cannot name a user's file)
+DRAWN = {"probabilities.png": "a figure", "trajectories.png": "a figure", "motor_map.png": "a figure",
+         "learning.gif": "an animation", "learning.mp4": "an animation", ERROR_FILE: "an error record"}
+_DRAWN_KINDS = ("a figure", "an animation")
 
 
 class RunDirError(FileError):
@@ -172,11 +179,11 @@ def _replace_plan(folder: Folder) -> tuple[list[str], list[str]]:
     names = [n for n in folder.names() if n != LOCK]
     manifest = folder.manifest()
     outputs = [n for n in names if n in manifest and n not in (*RUN_FILES, MANIFEST)]
-    rest = [n for n in names if not _own_temporary(n, manifest)]
+    rest = [n for n in names if not _own_temporary(n, DRAWN)]
     if not rest:
         return [n for n in names], []
     layout = {*RUN_FILES, MANIFEST, "cycles"}
-    foreign = [n for n in rest if n not in layout and not folder.owns(n, manifest)]
+    foreign = [n for n in rest if n not in layout and not (n in DRAWN and folder.owns(n, manifest, DRAWN[n]))]
     if foreign:
         raise RunDirError(folder.where(foreign[0]), "is not a file of a run mmb-lite wrote; it is left alone "
                                                    "(choose another --out, or move it)")
@@ -220,28 +227,13 @@ def check_replaceable(path: str | Path, flag: str = "--out") -> None:
     """Raise :class:`RunDirError` unless a run could be written at ``path`` now: it is
     missing, empty, or holds a run that no live process holds and nothing else."""
     path = Path(path)
-    if files.kind_of(_lstat(path)) == "missing":
+    if files.kind(path) == "missing":
         return
     with _open(path, f"{flag} {path}") as folder:
         if folder.held():
-            raise RunDirError(folder.label, f"in use: {_holder(folder)} holds its lock")
+            raise RunDirError(folder.label, f"in use: {folder.holder()} holds its lock")
         folder.expect(LOCK, ("missing", "file"), "the lock file")
         _replace_plan(folder)
-
-
-def _lstat(path: Path):
-    try:
-        return os.lstat(path)
-    except FileNotFoundError:
-        return None
-    except OSError as exc:
-        raise RunDirError(path, f"cannot be examined ({exc.strerror})") from None
-
-
-def _holder(folder: Folder) -> str:
-    info = folder.lock_record()
-    return (f"process {info.get('pid')} on host {info.get('host')} (run {info.get('run_id')})"
-            if info else "another process")
 
 
 def _lock(folder: Folder, run_id: str, flag: str) -> files.Lock:
@@ -330,11 +322,11 @@ class RunWriter:
                     raise RunDirError(w._cycles_dir.where(n), "is not a cycle file of this run; it is left alone")
                 w._cycles_dir.remove(n)
             manifest = folder.manifest()
-            drawn = [n for n in manifest if folder.owns(n, manifest) and n not in (*RUN_FILES, ERROR_FILE)]
+            drawn = [n for n, what in DRAWN.items() if what in _DRAWN_KINDS and folder.owns(n, manifest, what)]
             for n in ["arrays.npz", *drawn]:
                 folder.remove(n)
             folder.forget_outputs(drawn)
-            folder.remove_temporaries({*RUN_FILES, MANIFEST, *manifest})
+            folder.remove_temporaries({*RUN_FILES, MANIFEST, *DRAWN})
             w._open_events()
             return w, rec
         except FileError as exc:
@@ -408,10 +400,10 @@ def write_error(path: str | Path, text: str) -> None:
 
 def clear_error(path: str | Path) -> None:
     """Delete the ``error.txt`` :func:`write_error` left in ``path`` (if it is still ours)."""
-    if files.kind_of(_lstat(Path(path))) != "folder":
+    if files.kind(path) != "folder":
         return
     with _open(path, str(path)) as folder:
-        if folder.owns(ERROR_FILE):
+        if folder.owns(ERROR_FILE, what=DRAWN[ERROR_FILE]):
             folder.remove(ERROR_FILE)
             folder.forget_outputs([ERROR_FILE])
 
@@ -420,7 +412,7 @@ def read_error(path: str | Path) -> str:
     """The last line of ``path/error.txt`` ("" if there is none we wrote)."""
     try:
         with _open(path, str(path)) as folder:
-            if not folder.owns(ERROR_FILE):
+            if not folder.owns(ERROR_FILE, what=DRAWN[ERROR_FILE]):
                 return ""
             lines = folder.read(ERROR_FILE, 2**20).decode("utf-8", "replace").strip().splitlines()
             return lines[-1] if lines else "failed"
@@ -462,11 +454,10 @@ def copy_run(src: str | Path, dst: str | Path, flag: str = "--merge") -> bool:
             pass
         _clear_previous_run(folder)
         for name, raw in data.items():
-            if name in RUN_FILES:
-                if name != "summary.json":
-                    folder.write_atomic(name, raw)
-            else:
-                folder.write_output(name, raw, "a figure")
+            if isinstance(name, tuple):             # a figure: (name, what)
+                folder.write_output(name[0], raw, name[1])
+            elif name != "summary.json":
+                folder.write_atomic(name, raw)
         folder.write_atomic("summary.json", data["summary.json"])
         return True
     except FileError as exc:
@@ -480,11 +471,11 @@ def check_copy(src: str | Path, dst: str | Path) -> bool:
     finished run in ``dst`` would be kept; :class:`RunDirError` if it would refuse."""
     _copyable(src)
     dst = Path(dst)
-    if files.kind_of(_lstat(dst)) == "missing":
+    if files.kind(dst) == "missing":
         return True
     with _open(dst, f"--merge destination {dst}") as folder:
         if folder.held():
-            raise RunDirError(folder.label, f"in use: {_holder(folder)} holds its lock")
+            raise RunDirError(folder.label, f"in use: {folder.holder()} holds its lock")
         try:
             if _read(folder, load_arrays=False).status == "finished":
                 return False
@@ -494,7 +485,7 @@ def check_copy(src: str | Path, dst: str | Path) -> bool:
     return True
 
 
-def _copyable(src: str | Path) -> tuple["RunRecord", dict[str, bytes]]:
+def _copyable(src: str | Path) -> tuple["RunRecord", dict]:
     """The finished run in ``src``, read whole once, and the bytes a copy takes from it:
     its layout files and the figures its manifest vouches for."""
     with _open(src, f"--merge source {src}") as folder:
@@ -504,11 +495,11 @@ def _copyable(src: str | Path) -> tuple["RunRecord", dict[str, bytes]]:
             raise RunDirError(folder.label, f"the run there is {rec.status}, not finished")
         manifest = folder.manifest()
         for n in sorted(manifest):
-            if n in (*RUN_FILES, ERROR_FILE, MANIFEST) or folder.kind(n) != "file":
+            if n not in DRAWN or folder.kind(n) != "file":
                 continue
             b = folder.read(n, files.MAX_NPZ_BYTES)
-            if sha256(b) == manifest[n]:
-                raw[n] = b
+            if sha256(b) == manifest[n]["sha256"] and manifest[n]["what"] in _DRAWN_KINDS:
+                raw[(n, manifest[n]["what"])] = b
         return rec, raw
 
 
@@ -604,7 +595,7 @@ def read_run(path: str | Path, load_arrays: bool = True) -> RunRecord:
     the package's readers use is checked for its type and range.
     """
     path = Path(path)
-    if files.kind_of(_lstat(path)) == "missing":
+    if files.kind(path) == "missing":
         raise RunDirError(path, "no such run directory")
     with _open(path, str(path)) as folder:
         return _read(folder, load_arrays)
@@ -668,6 +659,8 @@ def _read(folder: Folder, load_arrays: bool, raw: dict[str, bytes] | None = None
                                    len(summary.get("instantiations") or []) if full else 0)
     except MissingFile:
         raise _bad(where, "events.jsonl is missing") from None
+    if full:
+        _check_agreement(summary, events, body, where)
 
     arrays: dict[str, np.ndarray] = {}
     last_state = None
@@ -735,6 +728,37 @@ def _check_summary(s: dict, where: str) -> None:
         raise _bad(where, "summary.json: error is not a string")
 
 
+def _check_agreement(s: dict, events: list[dict], scenario_body: str, where: str) -> None:
+    """The summary says what its events and its scenario say (an edited summary is refused)."""
+    import tomllib
+
+    try:
+        meta = tomllib.loads(scenario_body).get("scenario", {})
+    except tomllib.TOMLDecodeError:
+        raise _bad(where, "scenario.toml is not valid TOML") from None
+    for key, field in (("scenario", "name"), ("seed", "seed"), ("backend", "backend")):
+        if meta.get(field) != s[key]:
+            raise _bad(where, f"summary.json: {key} = {_short(s[key])}, but scenario.toml says {_short(meta.get(field))}")
+    m, inst = len(s["instantiations"]), s["instantiations"]
+    trials, successes = [0] * m, [0] * m
+    for e in events:
+        trials[e["k"] - 1] += 1
+        successes[e["k"] - 1] += e["success"]
+        if e["alpha"] != inst[e["k"] - 1]:
+            raise _bad(where, f"events.jsonl cycle {e['cycle']}: alpha is not instantiation k = {e['k']}")
+    derived = {"trials": trials, "successes": successes,
+               "successful": [k + 1 for k in range(m) if successes[k]],
+               "converged": s["winner"] is not None,
+               "winner_alpha": None if s["winner"] is None else inst[s["winner"] - 1]}
+    for key, want in derived.items():
+        if s[key] != want:
+            raise _bad(where, f"summary.json: {key} = {_short(s[key])} does not follow from its events ({_short(want)})")
+    if events and max(abs(a - b) for a, b in zip(s["probabilities"], events[-1]["probabilities"])) > 1e-9:
+        raise _bad(where, "summary.json: probabilities are not those after the last cycle's update")
+    if abs(s["sim_time_s"] - sum(e["sim_time_s"] for e in events)) > 1e-5 * (len(events) + 1):
+        raise _bad(where, "summary.json: sim_time_s is not the sum of its cycles' simulated times")
+
+
 _EVENT_CHECKS = {
     "success": lambda v: isinstance(v, bool),
     "alpha": lambda v: isinstance(v, list) and all(x in (0, 1) and not isinstance(x, float) for x in v),
@@ -752,6 +776,10 @@ _EVENT_CHECKS = {
 def _read_event_lines(raw: bytes, where: str, cycles: int, run_id: str, m: int) -> list[dict]:
     lines = raw.split(b"\n")
     complete = lines[:-1]                           # the part after the last newline is in flight
+    long = next((i for i, line in enumerate(complete[:cycles]) if len(line) > MAX_EVENT_BYTES), None)
+    if long is not None:
+        raise _bad(where, f"events.jsonl line {long + 1} is {len(complete[long])} bytes (an event is at most "
+                          f"{MAX_EVENT_BYTES})")
     if len(complete) < cycles:
         raise _bad(where, f"events.jsonl has {len(complete)} complete lines, summary.json says {cycles} cycles")
     events = []

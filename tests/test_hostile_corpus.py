@@ -715,7 +715,7 @@ for _name in ("summary.json", "events.jsonl", "scenario.toml", "arrays.npz"):
         _fifo(run / _name)
         return ["plot", run]
 
-for _name in ("summary.json", ".lock", "cycles/000001.npz", "events.jsonl"):
+for _name in ("summary.json", ".lock", "cycles/000001.npz", "events.jsonl", "cycles"):
     @case("fifo", f"run --resume: {_name} is a FIFO", fork=True)
     def _(w, d, _name=_name):
         run = w.copy(w.interrupted, d)

@@ -135,7 +135,9 @@ def test_resume_refuses_another_scenario_and_a_finished_run_says_so(reference, t
     for f in ("summary.json", "events.jsonl", "scenario.toml"):
         (out / f).write_bytes((ref / f).read_bytes())
     s = json.loads((out / "summary.json").read_text())
-    s.update(status="interrupted", cycles=0)
+    m = len(s["instantiations"])                   # a run interrupted before its first cycle ended
+    s.update(status="interrupted", cycles=0, trials=[0] * m, successes=[0] * m, successful=[], winner=None,
+             winner_alpha=None, converged=False, sim_time_s=0.0, probabilities=[1 / m] * m)
     (out / "summary.json").write_text(json.dumps(s))
     (out / "events.jsonl").write_text("")
     assert cli.main(["run", str(exp1_path), "--resume", str(out), "--set", "learner.beta=0.3"]) == 2

@@ -131,15 +131,15 @@ def test_an_output_is_never_written_over_a_file_mmb_lite_did_not_write(tmp_path)
     target = tmp_path / "fig.png"
     target.write_bytes(b"mine")
     with pytest.raises(FileError, match="left alone"):
-        write_output(target, b"a figure")
+        write_output(target, b"a figure", "a figure")
     assert target.read_bytes() == b"mine"
     other = tmp_path / "new.png"
-    write_output(other, b"one")
-    write_output(other, b"two")                    # ours, unchanged since: replaced
+    write_output(other, b"one", "a figure")
+    write_output(other, b"two", "a figure")                    # ours, unchanged since: replaced
     assert other.read_bytes() == b"two"
     other.write_bytes(b"edited by the user")
     with pytest.raises(FileError, match="changed since"):
-        write_output(other, b"three")
+        write_output(other, b"three", "a figure")
     assert other.read_bytes() == b"edited by the user"
 
 
@@ -229,3 +229,84 @@ def test_resume_refuses_an_edited_scenario(tmp_path, capsys):
     assert run("run", "--resume", str(out), "--quiet") == 2
     assert "not the scenario the run was started with" in one_error(capsys)
     assert (out / "scenario.toml").read_text().count("max_cycles = 30") == 1
+
+
+# --------------------------------------------------------------------------- found by a red-team pass
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("trust-study") / "s"
+    args = ["sweep", str(EXP1), "--seeds", "1-2", "--quiet", "--jobs", "1", "--out", str(out)]
+    assert run(*args, *[a for s in TINY for a in ("--set", s)]) == 0
+    return out
+
+
+@pytest.mark.parametrize("target", ["results.csv", "study.json"])
+def test_a_report_never_replaces_a_study_table(study, tmp_path, capsys, target):
+    """The manifest records what kind of output a file is: a report never replaces a table."""
+    s = tmp_path / "s"
+    shutil.copytree(study, s)
+    before = (s / target).read_bytes()
+    assert run("report", str(s), "--out", str(s / target)) == 2
+    assert "is not a report mmb-lite wrote" in one_error(capsys)
+    assert (s / target).read_bytes() == before
+
+
+def test_a_results_table_counts_each_cell_once(study, tmp_path, capsys):
+    s = tmp_path / "s"
+    shutil.copytree(study, s)
+    lines = (s / "results.csv").read_text().splitlines()
+    (s / "results.csv").write_text("\n".join([lines[0], lines[1], lines[1], lines[2]]) + "\n")
+    assert run("report", str(s)) == 2
+    assert "already on line 2" in one_error(capsys)
+
+
+def test_a_forged_manifest_cannot_get_a_user_file_deleted(finished, tmp_path, capsys):
+    """Only the figures a run draws under their own names are ever deleted, whatever the
+    manifest claims."""
+    import hashlib
+
+    out = tmp_path / "run"
+    shutil.copytree(finished, out)
+    (out / "paper.pdf").write_bytes(b"thesis")
+    manifest = json.loads((out / ".mmb-lite-written").read_text())
+    manifest["paper.pdf"] = {"sha256": hashlib.sha256(b"thesis").hexdigest(), "what": "a figure"}
+    (out / ".mmb-lite-written").write_text(json.dumps(manifest))
+    assert run_tiny(out, "--seed", "2") == 2
+    assert "paper.pdf: is not a file of a run mmb-lite wrote" in one_error(capsys)
+    assert (out / "paper.pdf").read_bytes() == b"thesis"
+
+
+@pytest.mark.parametrize("edit", [("winner", 3), ("seed", 7), ("trials", "bump"), ("successful", [1])])
+def test_a_summary_that_disagrees_with_its_events_or_scenario_is_refused(finished, tmp_path, edit):
+    out = tmp_path / "run"
+    shutil.copytree(finished, out)
+    s = json.loads((out / "summary.json").read_text())
+    key, value = edit
+    if value == "bump":
+        s[key][0] += 1
+    else:
+        assert s[key] != value                      # the tiny run did not converge, succeed or use seed 7
+        s[key] = value
+    (out / "summary.json").write_text(json.dumps(s))
+    with pytest.raises(RunDirError):
+        read_run(out)
+
+
+@pytest.mark.parametrize("argv", [["run", str(EXP1), "--seed", "1e3"], ["animate", "r", "--fps", "abc"], ["frob"]])
+def test_a_bad_flag_is_one_error_line(argv, capsys):
+    with pytest.raises(SystemExit) as exc:
+        run(*argv)
+    assert exc.value.code == 2
+    one_error(capsys)
+
+
+@pytest.mark.parametrize("content", ["[1]", '{"address": 5}', "null", '{"address": "' + "x" * 2**21 + '"}'])
+def test_a_malformed_scheduler_file_is_one_error_line(tmp_path, capsys, content):
+    pytest.importorskip("distributed")
+    f = tmp_path / "scheduler.json"
+    f.write_text(content)
+    args = ["sweep", str(EXP1), "--seeds", "1", "--quiet", "--out", str(tmp_path / "s"), "--scheduler", str(f)]
+    assert run(*args, *[a for s in TINY for a in ("--set", s)]) == 2
+    assert "is not a Dask scheduler file" in one_error(capsys)
+    assert not (tmp_path / "s").exists()

@@ -22,7 +22,6 @@ the run with that advice if it does not.
 from __future__ import annotations
 
 import contextlib
-import json
 import os
 import socket
 import stat
@@ -168,11 +167,16 @@ def _scheduler_address(address: str) -> str:
     """The address of ``--scheduler``: itself, or the one its scheduler file names ('' if none)."""
     if not address.endswith(".json"):
         return address
+    from ..files import FileError, loads_json, read_file
+
     try:
-        info = json.loads(Path(address).read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        raise ScenarioError("--scheduler", "", f"{address} is not a Dask scheduler file ({exc})") from None
-    return str(info.get("address", "")) if isinstance(info, dict) else ""
+        info = loads_json(read_file(address, 2**20), address)
+    except FileError as exc:
+        raise ScenarioError("--scheduler", "", f"{address} is not a Dask scheduler file ({exc.expected})") from None
+    if not isinstance(info, dict) or not isinstance(info.get("address"), str) or "://" not in info["address"]:
+        raise ScenarioError("--scheduler", "", f"{address} is not a Dask scheduler file (expected a JSON object "
+                                               "with the scheduler's \"address\", like tls://host:8786)")
+    return info["address"]
 
 
 def _security(distributed, tls: tuple[str, str, str | None] | None, address: str):
@@ -260,19 +264,21 @@ class DaskCluster:
             except ImportError:
                 raise ScenarioError("--scheduler", "", "local needs the cryptography package for its TLS "
                                     "credentials: pip install \"mmb-lite[cluster]\"") from None
+            import dask
+
             n = max(1, int(self.jobs or os.cpu_count() or 1))
-            self.cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                                    host="127.0.0.1", protocol="tls", security=self.security,
-                                                    dashboard_address=None, silence_logs=logging.ERROR)
+            # the scheduler always serves HTTP (health, metrics) beside its TLS port: no routes,
+            # on a free loopback port, so it tells nobody anything and two users never collide
+            with dask.config.set({"distributed.scheduler.http.routes": [], "distributed.worker.http.routes": []}):
+                self.cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                                        host="127.0.0.1", protocol="tls", security=self.security,
+                                                        dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
             self.client = distributed.Client(self.cluster, security=self.security)
         else:
-            where = ({"scheduler_file": self.address} if self.address.endswith(".json")
-                     else {"address": self.address})
-            if "scheduler_file" in where and not Path(self.address).is_file():
-                raise ScenarioError("--scheduler", "", f"no such scheduler file {self.address}")
-            self.security = _security(distributed, self.tls, _scheduler_address(self.address))
+            address = _scheduler_address(self.address)      # a scheduler file is read here, bounded
+            self.security = _security(distributed, self.tls, address)
             try:
-                self.client = distributed.Client(**where, timeout=f"{self.timeout}s", security=self.security)
+                self.client = distributed.Client(address=address, timeout=f"{self.timeout}s", security=self.security)
             except (OSError, TimeoutError, ValueError, RuntimeError) as exc:
                 hint = ("; with TLS, check that the certificates are the cluster's (signed by the CA that "
                         "its scheduler trusts)" if self.security is not None and self.security.tls_ca_file else "")

@@ -34,7 +34,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from ..errors import ScenarioError
-from ..files import FileError, MissingFile, read_text, short, write_output
+from ..files import FileError, MissingFile, short, write_output
 from .stats import bootstrap_median, wilson
 from .tables import RUN_COLUMNS, read_table
 
@@ -133,24 +133,13 @@ def _group_cells(g: Group, suit, epoch_s: dict[str, list[float]]) -> list[str]:
 def _epoch_lengths(d: Path, results: list[dict]) -> dict[str, list[float]]:
     """Per cell, the simulated time of one training epoch in each learning cycle:
     (the cycle's simulated time - its evaluation time) / the run's ``protocol.epochs``
-    (from cycles.csv and each run directory's scenario.toml)."""
-    import tomllib
-
+    (from cycles.csv and the ``epochs`` column of results.csv)."""
     try:
         cycles = read_table(d / "cycles.csv")
     except MissingFile:
         return {}
     check_cycles(cycles, d / "cycles.csv")
-    epochs = {}
-    for r in results:
-        if not r.get("run_dir"):
-            continue
-        try:
-            n = tomllib.loads(read_text(d / r["run_dir"] / "scenario.toml", 2**22))["protocol"]["epochs"]
-        except (FileError, KeyError, TypeError, ValueError, RecursionError):   # ValueError: TOMLDecodeError
-            continue
-        if isinstance(n, int) and not isinstance(n, bool) and n >= 1:
-            epochs[r["cell"]] = n
+    epochs = {r["cell"]: r["epochs"] for r in results if r.get("epochs")}
     out: dict[str, list[float]] = {}
     for c in cycles:
         n = epochs.get(c["cell"])
@@ -227,15 +216,29 @@ def check_results(rows: list[dict], where: Path) -> None:
     missing = [c for c in _REQUIRED if c not in columns]
     if missing:
         raise FileError(where, f"has no column {missing[0]!r}: not a results table of mmb-lite sweep")
-    ks = sorted({int(m.group(2)) for c in columns if (m := re.fullmatch(r"(successes|trials)_k(\d{1,5})", c))})
+    from ..scenario import MAX_INSTANTIATIONS
+
+    per_k = [c for c in columns if c.startswith(("successes_k", "trials_k"))]
+    odd = [c for c in per_k if not re.fullmatch(r"(successes|trials)_k[1-9]\d{0,8}", c)]
+    if odd:
+        raise FileError(where, f"has a column {short(odd[0])}: not a results table of mmb-lite sweep")
+    ks = sorted({int(c.rsplit("_k", 1)[1]) for c in per_k})
+    if ks != list(range(1, len(ks) + 1)) or len(ks) > MAX_INSTANTIATIONS:
+        raise FileError(where, f"has per-instantiation columns for k = {short(ks, 40)}: expected k = 1..M "
+                               f"(M <= {MAX_INSTANTIATIONS}), as mmb-lite sweep writes them")
     for k in ks:
         for name in (f"successes_k{k}", f"trials_k{k}"):
             if name not in columns:
                 raise FileError(where, f"has no column {name!r} (but one for k = {k}): not a results table of "
                                        "mmb-lite sweep")
     m = len(ks)
-    grid = [c for c in columns if c not in _REQUIRED and c not in _RESULT_FIELDS and c != "error"
-            and not re.fullmatch(r"(successes|trials)_k\d+", c)]
+    grid = [c for c in columns if c not in _REQUIRED and c not in _RESULT_FIELDS and c != "error" and c not in per_k]
+    seen: dict[str, int] = {}
+    for i, r in enumerate(rows, start=2):            # a run counted twice would inflate n
+        first = seen.setdefault(str(r.get("cell")), i)
+        if first != i:
+            raise FileError(where, f"line {i}: the cell {short(str(r.get('cell')))} is already on line {first}: "
+                                   "a run counts once")
 
     for i, r in enumerate(rows, start=2):
         def bad(col: str, what: str) -> FileError:
@@ -245,8 +248,10 @@ def check_results(rows: list[dict], where: Path) -> None:
             if col in r and r[col] is not None and not isinstance(r[col], str):
                 r[col] = str(r[col])
         for col in ("study", "part", "cell", "scenario", "backend"):
-            if not r[col]:
+            if not r[col] or not r[col].isprintable():
                 raise bad(col, "a name")
+        if not _is_int(r["seed"], 0, 2**63 - 1):
+            raise bad("seed", "a seed in 0 .. 2^63-1")
         if r["status"] not in ("finished", "failed"):
             raise bad("status", "finished or failed")
         if r["converged"] is not None and not isinstance(r["converged"], bool):
@@ -256,10 +261,13 @@ def check_results(rows: list[dict], where: Path) -> None:
         if r["winner"] is not None and not _is_int(r["winner"], 1, max(m, 1)):
             raise bad("winner", f"an instantiation 1..{max(m, 1)} or nothing")
         if not _is_int(r["cycles"], 0, MAX_CYCLES) and (r["cycles"] is not None or r["status"] == "finished"):
-            raise bad("cycles", f"a number of cycles 0..{MAX_CYCLES}" + (" or nothing" if r["status"] != "finished" else ""))
+            raise bad("cycles", f"a number of cycles 0..{MAX_CYCLES}"
+                      + (" or nothing" if r["status"] != "finished" else ""))
         for col in ("sim_time_s", "wall_time_s"):
             if r[col] is not None and not _is_number(r[col]):
                 raise bad(col, "a finite number of seconds >= 0 or nothing")
+        if r.get("epochs") is not None and not _is_int(r["epochs"], 1):
+            raise bad("epochs", "a number of training epochs >= 1 or nothing")
         for k in ks:
             s, t = r[f"successes_k{k}"], r[f"trials_k{k}"]
             for col, v in ((f"successes_k{k}", s), (f"trials_k{k}", t)):
@@ -375,26 +383,7 @@ def check_meta(meta: dict, where: Path) -> None:
                 raise bad(f"last_sweep.{k}", "a number of runs >= 0", last.get(k))
 
 
-def _refuse_foreign_outputs(out: Path, names: list[str]) -> None:
-    """Before anything is drawn: :class:`FileError` if an output would land on a file
-    mmb-lite did not write (the report's figures are written before the report)."""
-    from ..files import Folder
-
-    try:
-        folder = Folder.open(out.parent, follow=True, label=str(out.parent))
-    except FileError:
-        if files_kind(out.parent) == "missing":
-            return                          # created when the first output is written
-        raise
-    with folder:
-        manifest = folder.manifest()
-        for n in names:
-            if folder.lstat(n) is not None and not folder.owns(n, manifest):
-                raise FileError(folder.where(n), "exists and is not a file mmb-lite wrote (or was changed since): "
-                                                 "it is left alone; move it or choose another --out")
-
-
-def files_kind(path: Path) -> str:
+def _path_kind(path: Path) -> str:
     import os
 
     from ..files import kind_of
@@ -427,7 +416,10 @@ def write_report(studydir: str | Path, out: str | Path | None = None,
         raise ScenarioError(str(d / "results.csv"), "", "no runs in the table yet")
     out = Path(out) if out else d / "report.md"
     prefix = out.stem
-    _refuse_foreign_outputs(out, [out.name, *(f"{prefix}-{f}.png" for f in ("winners", "success", "cycles"))])
+    from ..files import check_outputs            # before anything is drawn: the figures come before the report
+
+    check_outputs(out.parent, {out.name: "a report", **{f"{prefix}-{f}.png": "a figure"
+                                                        for f in ("winners", "success", "cycles")}})
     parts_meta = {p["name"]: p for p in meta.get("parts") or []}
     part_names = list(parts_meta) or list(dict.fromkeys(r["part"] for r in results))
     grid_keys = meta.get("grid_keys") or [k for k in results[0] if k not in RUN_COLUMNS and k not in _RESULT_FIELDS
@@ -558,8 +550,8 @@ def write_report(studydir: str | Path, out: str | Path | None = None,
     return out, claim_lines
 
 
-_RESULT_FIELDS = {"status", "converged", "winner", "winner_alpha", "cycles", "sim_time_s", "wall_time_s",
-                  "run_dir", "error"}
+_RESULT_FIELDS = {"status", "converged", "winner", "winner_alpha", "cycles", "epochs", "sim_time_s",
+                  "wall_time_s", "run_dir", "error"}
 
 
 def _set(ks) -> str:

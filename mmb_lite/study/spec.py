@@ -442,8 +442,11 @@ class Study:
                     seeds = part.seeds_by_backend.get(backend, part.seeds)
                     if seeds is None:
                         seeds = (base["scenario"]["seed"],)
+                    template = None             # one TOML round trip per grid point and backend
                     for seed in seeds:
-                        resolved = resolved_scenario(base, seed, backend)
+                        if template is None:
+                            template = resolved_scenario(base, seed, backend)
+                        resolved = {**template, "scenario": {**template["scenario"], "seed": int(seed)}}
                         cells.append(Cell(_cell_id(part.name, backend, seed, grid), part.name, sc.name,
                                           part.scenario, text, backend, seed, grid, overrides, resolved))
         cells = _unique_ids(cells)

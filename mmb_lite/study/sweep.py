@@ -198,7 +198,7 @@ def merge_sources(merge: Sequence[str | Path], name: str, out: Path) -> list[Pat
         if path == out:
             raise ScenarioError(flag, "", "is --out itself: expected another study directory to copy runs from")
         meta = _study_json(path, flag)
-        if meta is None or files.kind_of(_lstat(path / "runs")) != "folder":
+        if meta is None or files.kind(path / "runs") != "folder":
             raise ScenarioError(flag, "", "expected a study directory written by mmb-lite sweep "
                                 "(with study.json and runs/)")
         if meta.get("study") != name:
@@ -250,7 +250,9 @@ def merge_runs(src: Path, runs: Path, cells: list[Cell]) -> int:
             copied += copy_run(src / "runs" / c.id, runs / c.id)
         except (ScenarioError, OSError) as exc:         # RunDirError, FileError: one line naming the file
             why = str(exc) if isinstance(exc, ScenarioError) else (exc.strerror or str(exc))
-            print(f"warning: --merge {src}: {c.id} not merged: {why}", file=sys.stderr)
+            from ..errors import _oneline
+
+            print(f"warning: --merge {_oneline(src)}: {c.id} not merged: {_oneline(why)}", file=sys.stderr)
     return copied
 
 
@@ -367,14 +369,12 @@ def study_path(out: str | Path, flag: str = "--out") -> Path:
 
 def check_study_dir(out: Path) -> None:
     """What :func:`owned_study_dir` would refuse, checked without writing anything."""
-    if files.kind_of(_lstat(out)) == "missing":
+    if files.kind(out) == "missing":
         return
     with Folder.open(out, label=f"--out {out}") as folder:
         _check_study_names(folder)
         if folder.held():
-            info = folder.lock_record()
-            raise FileError(folder.label, f"in use: process {info.get('pid')} on host {info.get('host')} "
-                                          f"({info.get('doing', 'a sweep')}) holds its lock; wait for it, "
+            raise FileError(folder.label, f"in use: {folder.holder()} holds its lock; wait for it, "
                                           "or choose another --out")
 
 
@@ -410,7 +410,7 @@ def _study_json(d: Path, flag: str) -> dict | None:
     there but not a study's (unreadable, not JSON, not an object)."""
     if d.is_symlink():
         raise FileError(f"{flag}", "is a symbolic link where a study folder belongs; name the folder itself")
-    if not d.is_dir() or files.kind_of(_lstat(d / "study.json")) == "missing":
+    if not d.is_dir() or files.kind(d / "study.json") == "missing":
         return None
     try:
         with Folder.open(d, label=flag) as folder:
@@ -457,9 +457,3 @@ def _json(path: Path) -> dict | None:
         return None
     return meta if isinstance(meta, dict) else None
 
-
-def _lstat(path: Path):
-    try:
-        return os.lstat(path)
-    except OSError:
-        return None

@@ -50,7 +50,7 @@ def instantiation_count(records: Iterable[RunRecord]) -> int:
 
 
 def results_columns(grid_keys: Sequence[str], m: int) -> list[str]:
-    return [*RUN_COLUMNS, *grid_keys, "status", "converged", "winner", "winner_alpha", "cycles",
+    return [*RUN_COLUMNS, *grid_keys, "status", "converged", "winner", "winner_alpha", "cycles", "epochs",
             *[f"successes_k{k}" for k in range(1, m + 1)], *[f"trials_k{k}" for k in range(1, m + 1)],
             "sim_time_s", "wall_time_s", "run_dir", "error"]
 
@@ -70,7 +70,8 @@ def result_row(study: str, cell: Cell, rec: RunRecord, run_dir: str) -> dict[str
     s = rec.summary
     row = _run_part(study, cell)
     row.update(status="finished" if rec.status == "finished" else "failed", run_dir=run_dir,
-               error=rec.error if rec.status != "finished" else "")
+               error=rec.error if rec.status != "finished" else "",
+               epochs=cell.resolved.get("protocol", {}).get("epochs"))      # training epochs per cycle
     if s:
         alpha = s.get("winner_alpha")
         row.update(converged=bool(s.get("converged")), winner=s.get("winner"),
