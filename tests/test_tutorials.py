@@ -177,8 +177,27 @@ def test_lesson07_fault_recovery_converges_before_and_after_in_4_of_5_seeds(tmp_
     assert ok >= 4, ok
 
 
-def test_lesson07_fast_smoke_marks_the_fault(tmp_path):
-    res = run_lesson("07_experiment2_and_faults", tmp_path, "--fast")
+@pytest.mark.slow
+def test_lesson07_part_a_k2_reaches_the_target_more_often_than_4_and_5():
+    lesson = load_lesson("07_experiment2_and_faults")
+    wins = lesson.success_rates(3, 25)                         # the lesson's default part A
+    assert wins[2] > max(wins[4], wins[5]), wins
+
+
+def test_lesson07_part_a_names_the_right_instantiations():
+    from mmb_lite import load
+
+    lesson = load_lesson("07_experiment2_and_faults")
+    sc = load(lesson.EXP2_SCENARIO)
+    units, inst = list(sc.reward.units), np.asarray(sc.reward.instantiations)
+    used = {k: {units[j] for j in np.flatnonzero(inst[k - 1])} for k in (2, 4, 5)}
+    assert used == {2: {"1/I1"}, 4: {"1/I2"}, 5: {"1/I1", "1/I2"}}     # "2 (I1 alone), 4 (I2 alone) and 5 (both)"
+    assert [s.chemical for s in sc.sensors if s.noise_std > 0] == ["I2"]  # "detector 2 is noisy"
+
+
+def test_lesson07_fast_smoke_marks_the_fault(tmp_path_factory):
+    res = fast_run("07_experiment2_and_faults", tmp_path_factory)
+    assert all(0 <= w <= res["trials"] for w in res["wins"].values())
     assert res["fault"] == 8 and len(res["events"]) == 10      # the short run reaches past the fault
     # the fault is what the run saw: the old winner, used in converged mode, fails from cycle 8 on
     old = res["before"][1]

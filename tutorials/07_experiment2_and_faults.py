@@ -2,9 +2,13 @@
 
 The idea. Experiment 2 of the paper: both chemicals spread with the same gaussian, but
 detector 2 is noisy. Every instantiation that uses I2 sees a noisy reward increase, so
-its Motor Map learns worse; the automaton learns to rely on chemical 1 alone, k = 2.
-Part A trains and evaluates k = 2, 4, 5 a few times each to show why (the figure says
-how many; 40 epochs and the amplitude decay 0.05 of part B's scenario keep it short).
+its Motor Map learns worse, and in the paper the automaton settles on chemical 1 alone,
+k = 2. This lesson does not run that automaton (``mmb-lite run scenarios/paper_exp2.toml``
+does; the lesson prints how long a run it allows). Part A shows the reason it would: it
+forces k = 2 (I1 alone), 4 (I2 alone) and 5 (both) in turn and trains and evaluates
+each a few times, with fewer epochs and a faster amplitude decay than the paper (the
+figure and the printout say how many); the lesson prints whether k = 2 reached the target
+more often than both others (its slow test checks that it does).
 
 Part B goes beyond the paper: the automaton's probability vector is its *memory* (whether
 that memory speeds re-learning is measured in docs/studies.md, "Memory": under L_R-P with
@@ -21,7 +25,8 @@ before and after the fault (its slow test checks both, k = 1 before and k = 2 af
 at least 4 of 5 seeds). The run goes on to ``max_cycles``: any later failure of the
 winner restarts learning, so the final vector need not be converged.
 
-What to look at. ``noise.png``: success of k = 2, 4, 5 under the noisy detector.
+What to look at. ``noise.png``: how many evaluations of k = 2, 4, 5 reached the target
+under the noisy detector.
 ``fault/recovery.png``: p_1 and p_2 over the cycles, the fault cycle marked, each cycle's
 success or failure; ``fault/learning.gif``: the run as an animation (evaluation path and
 probability vector per cycle); ``fault/probabilities.png``: the paper's Fig. 2 of it.
@@ -56,9 +61,12 @@ EXP2_SCENARIO = scenario_path("paper_exp2.toml", globals().get("__file__"))
 # Part A: the same learning cycle, forced to one instantiation at a time.
 
 # %%
+PART_A_DECAY = 0.05           # the Motor Map's amplitude decay in part A (faster than the paper's)
+
+
 def success_rates(trials, epochs, ks=(2, 4, 5)):
     """Train and evaluate each k of experiment 2 ``trials`` times; successes per k."""
-    sc = load(EXP2_SCENARIO, overrides=[f"protocol.epochs={epochs}", "behavior.amplitude_decay=0.05"])
+    sc = load(EXP2_SCENARIO, overrides=[f"protocol.epochs={epochs}", f"behavior.amplitude_decay={PART_A_DECAY}"])
     wins = {}
     for k in ks:
         exp = Experiment(sc, seed=k)
@@ -130,14 +138,23 @@ def main(argv=None) -> dict:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
-    trials, epochs = (1, 10) if args.fast else (3, 40)
+    trials, epochs = (1, 10) if args.fast else (3, 25)
     wins = success_rates(trials, epochs)
+    exp2 = load(EXP2_SCENARIO)
+    print(f"the paper's automaton on experiment 2: mmb-lite run scenarios/{EXP2_SCENARIO.name} "
+          f"(up to {exp2.protocol.max_cycles} cycles of {exp2.protocol.epochs} epochs)")
+    best = wins[2] > max(w for k, w in wins.items() if k != 2)
+    print(f"part A: k = 2 (I1 alone) reached the target {'more' if best else 'not more'} often than k = 4 and 5 "
+          f"({', '.join(f'k = {k}: {w}/{trials}' for k, w in wins.items())})")
+    noisy = [(c, sn) for sn in exp2.sensors for c in exp2.world.chemicals if c.name == sn.chemical and sn.noise_std]
     fig, ax = plt.subplots(figsize=(5, 3.6), layout="constrained")
     bars = ax.bar([str(k) for k in wins], [w / trials for w in wins.values()], color=["#7b2fbe", "#b8b8b8", "#b8b8b8"])
     ax.bar_label(bars, labels=[f"{w}/{trials}" for w in wins.values()], fontsize=8)     # a 0 bar is still read
-    ax.set(ylim=(0, 1), xlabel="instantiation k", ylabel="success rate")
-    ax.set_title(f"experiment 2, detector 2 noisy (std 0.1 x peak)\nn = {trials} trained maps per k, "
-                 f"{epochs} epochs each, amplitude decay 0.05", fontsize=9)
+    ax.set(ylim=(0, 1.12), xlabel="instantiation k (2: I1 alone, 4: I2 alone, 5: both)", ylabel="success rate")
+    ax.set_yticks([0, 0.25, 0.5, 0.75, 1.0])
+    ax.set_title("experiment 2, " + ", ".join(f"detector {c.name} noisy (std {sn.noise_std / c.params['peak']:g} x peak)"
+                                                for c, sn in noisy)
+                 + f"\nn = {trials} trained maps per k, {epochs} epochs each, amplitude decay {PART_A_DECAY:g}", fontsize=9)
     save_figure(fig, out / "noise.png", dpi=100)
     plt.close(fig)
 
@@ -163,7 +180,7 @@ def main(argv=None) -> dict:
               + (f"p_{after[1]} passed 0.9 at cycle {after[0]}" if after else "no re-convergence"))
     print(f"wrote {recovery_figure(events, fault, rundir / 'recovery.png', f'fault recovery, seed {exp.seed}')}")
     print(f"wrote {animate.write(rundir, rundir / 'learning.gif', fps=2)}")
-    return {"out": out, "wins": wins, "trials": trials, "events": events, "fault": fault,
+    return {"out": out, "wins": wins, "trials": trials, "epochs": epochs, "events": events, "fault": fault,
             "before": before, "after": after, "summary": summary}
 
 
