@@ -177,6 +177,16 @@ def test_lesson07_fault_recovery_converges_before_and_after_in_4_of_5_seeds(tmp_
     assert ok >= 4, ok
 
 
+def test_lesson09_reaches_every_set_point_and_says_how_long_it_took(tmp_path_factory):
+    pytest.importorskip("dartpy")
+    lesson = load_lesson("09_backend_comparison")
+    res = fast_run("09_backend_comparison", tmp_path_factory)
+    assert res["setpoints"] == lesson.FAST_SETPOINTS == res["summary"]["decisions"]
+    runs = res["summary"]["duration_s"]                         # each backend's own simulated time
+    assert runs == [round(d, 2) for d in res["duration_s"]]
+    assert abs(res["t_end_s"] - min(res["duration_s"])) <= 0.05   # "the figure covers the shorter"
+
+
 @pytest.mark.slow
 def test_lesson07_part_a_k2_reaches_the_target_more_often_than_4_and_5():
     lesson = load_lesson("07_experiment2_and_faults")
