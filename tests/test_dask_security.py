@@ -70,6 +70,20 @@ def test_the_local_cluster_listens_on_loopback_over_tls_only(local):
     assert local.security.require_encryption
 
 
+def test_the_local_schedulers_http_server_serves_nothing_on_a_loopback_port(local):
+    """Dask always starts an HTTP server beside the scheduler: it listens on loopback, on a
+    port of its own (not the shared 8787), and answers every page with 404."""
+    import urllib.error
+    import urllib.request
+
+    port = local.cluster.scheduler.http_server.port
+    assert port != 8787
+    for page in ("/", "/health", "/metrics", "/info/main/workers.html", "/status"):
+        with pytest.raises(urllib.error.HTTPError) as exc:
+            urllib.request.urlopen(f"http://127.0.0.1:{port}{page}", timeout=5)
+        assert exc.value.code == 404, page
+
+
 def test_a_client_with_the_clusters_credentials_runs_code(local, tmp_path):
     canary = tmp_path / "ran"
     pid = _submit(local.cluster.scheduler_address, canary, security=local.security)

@@ -272,7 +272,8 @@ class DaskCluster:
             with dask.config.set({"distributed.scheduler.http.routes": [], "distributed.worker.http.routes": []}):
                 self.cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                                         host="127.0.0.1", protocol="tls", security=self.security,
-                                                        dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
+                                                        dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False},
+                                                        silence_logs=logging.ERROR)
             self.client = distributed.Client(self.cluster, security=self.security)
         else:
             address = _scheduler_address(self.address)      # a scheduler file is read here, bounded
