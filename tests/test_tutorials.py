@@ -177,6 +177,26 @@ def test_lesson07_fault_recovery_converges_before_and_after_in_4_of_5_seeds(tmp_
     assert ok >= 4, ok
 
 
+def lrp_moved_p_the_right_way(res):
+    c = res["cycle"]
+    assert c.k + 1 == 2 and res["p_before"] == 1 / 8             # the draw is fixed to k = 2, p starts uniform
+    assert c.success == (c.min_distance <= res["threshold_m"])
+    assert (res["p_after"] > res["p_before"]) == c.success       # eq. (2) raises p_2 on success, eq. (3) lowers it
+
+
+def test_lesson08_fast_cycle_is_judged_and_updates_p(tmp_path_factory):
+    pytest.importorskip("dartpy")
+    lrp_moved_p_the_right_way(fast_run("08_dart_backend", tmp_path_factory))
+
+
+@pytest.mark.slow
+def test_lesson08_default_cycle_reaches_the_target_and_raises_p2(tmp_path):
+    pytest.importorskip("dartpy")
+    res = run_lesson("08_dart_backend", tmp_path)
+    lrp_moved_p_the_right_way(res)
+    assert res["cycle"].success
+
+
 def test_lesson09_reaches_every_set_point_and_says_how_long_it_took(tmp_path_factory):
     pytest.importorskip("dartpy")
     lesson = load_lesson("09_backend_comparison")

@@ -9,8 +9,15 @@ automaton and the critic are the very same objects as on the planar backend.
 What to look at. ``walk-dart.png`` and ``walk-dart.gif``: the stick-figure robot and its
 footfall pattern — here the feet's *measured* contacts (a foot within 4 mm of the ground),
 which follow the commanded stance at more than 90 % of the steps of the 3 s walk but not
-all (the lesson prints both; compare the first steps from rest). ``run/``: a shortened learning run on the 3-D robot (10 epochs, one
-cycle — a full run is ``mmb-lite run scenarios/paper_exp1.toml --backend dart``).
+all (the lesson prints both; compare the first steps from rest). ``run/``: one learning
+cycle on the 3-D robot, its draw fixed to a suitable reward, k = 2: R = -(1/I1)^2 (left
+to the automaton, the one cycle may draw any of the 8, most of which cannot lead to the
+target — lesson 05's success rates). The Motor Map
+is trained from scratch for a few epochs (``--help`` says how many), then evaluated; the
+lesson prints how close the trained robot came to the target, the critic's verdict and
+how eq. (2) or (3) moved p_2 from 1/8 (its slow test checks that the default run reaches
+the target and raises p_2). A full run, the automaton choosing, is ``mmb-lite run
+scenarios/paper_exp1.toml --backend dart``.
 
 Question. The 3-D robot and the planar one do not stride or turn at the same rate
 (lesson 09 walks both side by side). Which modelling choices of the planar backend could
@@ -34,13 +41,16 @@ from mmb_lite.viz import animate, figures, walk  # noqa: E402
 from mmb_lite.course import save_figure, scenario_path, show_file  # noqa: E402
 
 SCENARIO = scenario_path("paper_exp1.toml", globals().get("__file__"))   # beside the lesson or the notebook
+EPOCHS, FAST_EPOCHS = 10, 5      # training epochs of the one learning cycle (the paper: 100)
+K = 2                            # the cycle's instantiation: (0,0,1,0), R = -(1/I1)^2
 
 
 # %%
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description="Lesson 8: the 3-D backend")
     ap.add_argument("--out", default="mmb-lite-lessons/08_dart_backend")
-    ap.add_argument("--fast", action="store_true", help="a 2 s walk and a 5-epoch cycle")
+    ap.add_argument("--fast", action="store_true", help=f"a 2 s walk and a {FAST_EPOCHS}-epoch cycle "
+                                                        f"instead of 3 s and {EPOCHS} epochs")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -54,14 +64,21 @@ def main(argv=None) -> dict:
           + ", ".join(f"{leg} {m:.0f}/{c:.0f}" for leg, m, c in zip(LEGS, measured, commanded))
           + f"; contact = command at {agree:.0f} % of the steps")
     print(f"wrote {animate.walk_gif(rec, out / 'walk-dart.gif')}")
-    short = ["protocol.epochs=5", "protocol.max_cycles=1"] if args.fast else ["protocol.epochs=10", "protocol.max_cycles=1"]
-    exp = Experiment(load(SCENARIO, overrides=short), backend="dart", seed=1)
+    epochs = FAST_EPOCHS if args.fast else EPOCHS
+    sc = load(SCENARIO, overrides=[f"protocol.epochs={epochs}", "protocol.max_cycles=1"])
+    exp = Experiment(sc, backend="dart", seed=1)
+    p0 = exp.learner.p[K - 1]
+    exp.learner.select = lambda: K - 1              # fix the draw to k = 2; the update is the automaton's own
     summary = exp.run(out=str(out / "run"), quiet=False)
     for path in figures.draw_run(out / "run"):
         print(f"wrote {show_file(path)}")
-    print(f"{summary['cycles']} cycles on dart: successes {summary['successes']}, "
-          f"sim {summary['sim_time_s']:.0f} s in {summary['wall_time_s']:.1f} s wall")
-    return {"out": out, "stance": rec["stance"], "commanded": rec["commanded"]}
+    res = exp.results[-1]
+    print(f"one cycle on dart, k = {res.k + 1}, R = {exp.rewards.formula(res.k)}, Motor Map trained {epochs} epochs: "
+          f"closest approach to the target {res.min_distance:.3f} m (success within {sc.protocol.d_threshold_m:g} m): "
+          f"{'success' if res.success else 'failure'}; p_{K} {p0:.4f} -> {exp.learner.p[K - 1]:.4f} "
+          f"(sim {summary['sim_time_s']:.0f} s in {summary['wall_time_s']:.1f} s wall)")
+    return {"out": out, "stance": rec["stance"], "commanded": rec["commanded"], "cycle": res,
+            "p_before": float(p0), "p_after": float(exp.learner.p[K - 1]), "threshold_m": sc.protocol.d_threshold_m}
 
 
 # %%
