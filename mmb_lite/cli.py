@@ -109,7 +109,9 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     except KeyboardInterrupt as exc:
         where = getattr(exc, "rundir", None)
-        print("interrupted" + (f"; continue with: mmb-lite run --resume {where}" if where else ""),
+        from .errors import _oneline
+
+        print("interrupted" + (f"; continue with: mmb-lite run --resume {_oneline(where)}" if where else ""),
               file=sys.stderr)
         return 128 + getattr(exc, "signum", 2)
     except (OSError, UnicodeError, RecursionError, MemoryError) as exc:
@@ -298,7 +300,9 @@ def _warn_if_long(sc, backend: str) -> None:
 def cmd_validate(args) -> int:
     sc = _load(args)
     sys.stdout.write(sc.to_toml())
-    print(f"# {args.scenario}: valid", file=sys.stderr)
+    from .errors import _oneline
+
+    print(f"# {_oneline(args.scenario)}: valid", file=sys.stderr)
     return 0
 
 

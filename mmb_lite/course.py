@@ -123,7 +123,10 @@ def write_notebooks(out: str | Path, lessons: str | Path | None = None, force: b
     if not str(out).strip():
         raise ScenarioError("OUT", "", "expected a folder path, got an empty string")
     src = Path(lessons) if lessons else default_lessons()
-    scripts = sorted(src.glob(LESSON_GLOB))
+    try:
+        scripts = sorted(src.glob(LESSON_GLOB))
+    except OSError as exc:                          # a name too long, ...
+        raise ScenarioError("--lessons", "", f"cannot list {src} ({exc.strerror or exc})") from None
     if not scripts:
         raise ScenarioError("--lessons", "", f"expected a folder with lesson scripts NN_topic.py, got {src}")
     scenarios = sorted((src.resolve().parent / "scenarios").glob(SCENARIO_GLOB))

@@ -238,7 +238,7 @@ def load(path: str | Path, overrides: Sequence[str] = (), reg: Registry | None =
     path = Path(path)
     source = str(path)
     try:
-        text = read_text(path)           # a regular file only: a FIFO is refused, never waited on
+        text = read_text(path, MAX_FILE_BYTES)      # a regular file only: a FIFO is refused, never waited on
     except MissingFile:
         raise ScenarioError(source, "", "no such scenario file") from None
     except FileError as exc:
@@ -284,6 +284,7 @@ def from_dict(raw: Mapping[str, Any], source: str = "<dict>", overrides: Sequenc
 # --------------------------------------------------------------------------- limits
 
 MAX_NAME = 100
+MAX_FILE_BYTES = 16 * 2**20        # a scenario or study file (they are a few kB)
 MAX_SEED = 2**63 - 1
 MAX_INSTANTIATIONS = 10_000
 _NAME = re.compile(r"^[A-Za-z0-9._-]+$")

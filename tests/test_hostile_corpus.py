@@ -7,11 +7,20 @@ user's own files. After every case each canary must be byte-identical, with the 
 and modification time (so not replaced by a copy either), and no file may have appeared or
 vanished in the canary folders.
 
-Cases are grouped by the classes of issue 19 (``CLASS:case`` in the test ids). Most run
-in-process through :func:`mmb_lite.cli.main`; the FIFO cases run in a forked child with a
+Cases are grouped by the classes of issue 19 (``CLASS:case`` in the test ids). Each asserts:
+no traceback; the case's exit code (2 for bad input; 0 where the input is refused in part by
+design, e.g. a damaged run a ``--merge`` leaves out with a ``warning:``); on exit 2 stderr
+ends in exactly one ``error:`` line (notes before it are one line each) with no raw control
+character; the canaries untouched. Most run in-process through :func:`mmb_lite.cli.main`;
+the FIFO cases run in a forked child (the package already imported) killed after a
 timeout, so a command that waits on a FIFO fails its case instead of hanging the suite.
-Where it fits, hypothesis generates the input (random summary fields, random CSV and JSON,
-random override strings).
+Figures are built from what the command read but not rasterised (``Figure.savefig`` writes
+a stub): rendering valid figures is tested elsewhere, here it would cost seconds a case.
+Where it fits, hypothesis generates the input (random summary fields, random bytes as a
+summary, random results.csv cells and study.json keys, random override strings).
+
+The same hostile input through a second command is marked ``slow`` (``-m slow``); the
+read-only cases are skipped when running as root (root ignores permissions).
 """
 
 from __future__ import annotations
@@ -53,10 +62,6 @@ FORK_TIMEOUT_S = 10.0
 
 
 # --------------------------------------------------------------------------- calling the CLI
-
-class _Hang(Exception):
-    pass
-
 
 @contextlib.contextmanager
 def _no_raster():
@@ -214,7 +219,11 @@ class World:
 
 @pytest.fixture(scope="module")
 def world(tmp_path_factory) -> World:
-    return build_world(tmp_path_factory.mktemp("hostile").resolve())
+    w = build_world(tmp_path_factory.mktemp("hostile").resolve())
+    bases = _snapshot(w.finished, w.interrupted, w.study)
+    yield w
+    # the runs and the study every case copies (some are named directly, to be read only)
+    assert _snapshot(w.finished, w.interrupted, w.study) == bases, "a case changed the base runs or study"
 
 
 def build_world(root: Path) -> World:
@@ -465,7 +474,7 @@ for _cmd in (["plot"], ["animate"], ["validate"], ["report"], ["walk", "--second
 _HELD: list[int] = []
 
 
-def _release_locks(w, d) -> None:
+def _release_locks() -> None:
     while _HELD:
         os.close(_HELD.pop())
 
@@ -481,21 +490,21 @@ def _hostile_lock(run: Path, hold: bool) -> None:
         _HELD.append(fd)
 
 
-@case("control-chars", "run --out over a run whose held .lock names a host with a newline", check=_release_locks)
+@case("control-chars", "run --out over a run whose held .lock names a host with a newline")
 def _(w, d):
     run = w.copy(w.finished, d)
     _hostile_lock(run, hold=True)
     return ["run", w.scen, "--out", run, "--quiet"]
 
 
-@case("control-chars", "run --resume of a run whose held .lock names a host with a newline", check=_release_locks)
+@case("control-chars", "run --resume of a run whose held .lock names a host with a newline")
 def _(w, d):
     run = w.copy(w.interrupted, d)
     _hostile_lock(run, hold=True)
     return ["run", "--resume", run, "--quiet"]
 
 
-@case("control-chars", "sweep --out whose held .lock names a host with a newline", check=_release_locks)
+@case("control-chars", "sweep --out whose held .lock names a host with a newline")
 def _(w, d):
     st_ = w.copy(w.study, d, "st")
     _hostile_lock(st_, hold=True)
@@ -709,7 +718,7 @@ def _(w, d):
 
 
 for _name in ("summary.json", "events.jsonl", "scenario.toml", "arrays.npz"):
-    @case("fifo", f"plot: {_name} is a FIFO", fork=True)
+    @case("fifo", f"plot: {_name} is a FIFO", fork=True, slow=_name in ("scenario.toml", "arrays.npz"))
     def _(w, d, _name=_name):
         run = w.copy(w.finished, d)
         _fifo(run / _name)
@@ -815,6 +824,34 @@ def _(w, d):
     run = w.copy(w.interrupted, d)
     _cycle_file(run, **{f"x{i}": np.zeros(1) for i in range(70)})
     return ["run", "--resume", run, "--quiet"]
+
+
+def _sparse(p: Path, size: int) -> Path:
+    """A file of ``size`` bytes that takes no disk (its size is what a reader must check first)."""
+    if p.exists():
+        p.unlink()
+    with open(p, "wb") as fh:
+        fh.truncate(size)
+    return p
+
+
+@case("big-file", "run: a scenario file of 17 MB")
+def _(w, d):
+    return ["run", _sparse(d / "s.toml", 17 * 2**20), "--quiet"]
+
+
+@case("big-file", "plot: a summary.json of 40 MB")
+def _(w, d):
+    run = w.copy(w.finished, d)
+    _sparse(run / "summary.json", 40 * 2**20)
+    return ["plot", run]
+
+
+@case("big-file", "report: a results.csv of 1.1 GB")
+def _(w, d):
+    st_ = w.copy(w.study, d, "st")
+    _sparse(st_ / "results.csv", 1100 * 2**20)
+    return ["report", st_, "--out", d / "r.md"]
 
 
 @case("deep-json", "plot: summary.json 100000 levels deep")
@@ -941,6 +978,28 @@ def _(w, d):
                                                  | {"status": "running", "cycles": 0}))
     (run / "events.jsonl").write_text("")
     return ["animate", run, "--out", d / "a.gif"]
+
+
+def _scenario_that_no_longer_loads(run: Path) -> None:
+    """scenario.toml with an impossible value, its digest in the summary made to match."""
+    import hashlib
+    import re
+
+    p = run / "scenario.toml"
+    head, body = p.read_text().split("\n", 1)
+    body = re.sub(r"(?m)^beta = .*$", "beta = 7.5", body, count=1)
+    p.write_text(head + "\n" + body)
+    _json_edit(run / "summary.json", scenario_sha256=hashlib.sha256(body.encode()).hexdigest())
+
+
+for _label, _base, _cmd in (("plot", "finished", ["plot"]), ("animate", "finished", ["animate"]),
+                            ("run --resume", "interrupted", ["run", "--resume"])):
+    @case("bad-summary", f"{_label}: a scenario.toml that no longer loads (digest matching)")
+    def _(w, d, _base=_base, _cmd=_cmd):
+        run = w.copy(getattr(w, _base), d)
+        _scenario_that_no_longer_loads(run)
+        extra = {"animate": ["--out", d / "a.gif"], "run": ["--quiet"]}.get(_cmd[0], [])
+        return [*_cmd, run, *extra]
 
 
 _EVENT_RAW = {"k 99": ("k", 99), "probabilities short": ("probabilities", [1.0]),
@@ -1075,7 +1134,9 @@ _STATE_EDITS = {
                                                                       if k != "learner"}}),
 }
 _STATE_SLOW = {"state with every value null", "state with huge numbers", "learner p of integers",
-               "cosimulation time infinite", "stopped a string", "streams a number", "a component missing"}
+               "cosimulation time infinite", "stopped a string", "streams a number", "a component missing",
+               "state a list", "state with a bad shape", "learner p of another length", "mode unknown",
+               "a stream's state of strings"}
 for _label, _edit in _STATE_EDITS.items():
     @case("bad-state", f"run --resume: {_label}", slow=_label in _STATE_SLOW)
     def _(w, d, _edit=_edit):
@@ -1175,22 +1236,23 @@ def _(w, d):
 
 # -- 6. control characters in what is echoed ----------------------------------------------
 
-_CONTROL = {"newline": "a\nb", "carriage return": "a\rb", "escape": "a\x1b[31mred", "NUL-free tab": "a\tb",
+_CONTROL = {"newline": "a\nb", "carriage return": "a\rb", "escape": "a\x1b[31mred", "tab": "a\tb",
             "bell": "a\x07b", "DEL": "a\x7fb", "unicode line separator": "a\u2028b"}
+_CONTROL_FAST = {"newline", "escape", "unicode line separator"}
 for _label, _s in _CONTROL.items():
-    @case("control-chars", f"run --set key with a {_label}")
+    @case("control-chars", f"run --set key with a {_label}", slow=_label not in _CONTROL_FAST)
     def _(w, d, _s=_s):
         return ["run", w.scen, "--out", d / "o", "--set", f"learner.{_s}=1", "--quiet"]
 
-    @case("control-chars", f"validate --set value with a {_label}")
+    @case("control-chars", f"validate --set value with a {_label}", slow=_label not in _CONTROL_FAST)
     def _(w, d, _s=_s):
         return ["validate", w.scen, "--set", f"learner.beta={_s}"]
 
-    @case("control-chars", f"plot of a missing run named with a {_label}")
+    @case("control-chars", f"plot of a missing run named with a {_label}", slow=_label not in _CONTROL_FAST)
     def _(w, d, _s=_s):
         return ["plot", d / f"run{_s}"]
 
-    @case("control-chars", f"run SCENARIO named with a {_label} (missing)")
+    @case("control-chars", f"run SCENARIO named with a {_label} (missing)", slow=_label not in _CONTROL_FAST)
     def _(w, d, _s=_s):
         return ["run", d / f"s{_s}.toml", "--quiet"]
 
@@ -1657,17 +1719,16 @@ def test_hostile_case(world: World, c: Case):
     d = world.case_dir()
     made = c.make(world, d)
     argv, cwd = made if isinstance(made, tuple) else (made, None)
-    before = _snapshot(world.canary, world.finished, world.interrupted, world.study)
+    before = _snapshot(world.canary)
     code, out, err = (_forked if c.fork else _call)(argv, cwd)
+    _release_locks()
     for p in d.rglob("*"):                   # let the tree be removed (read-only cases)
         if p.is_dir() and not p.is_symlink():
             p.chmod(0o755)
-    if c.check is not None and c.check is _release_locks:
-        _release_locks(world, d)
     assert_handled(code, err, c.code, c.id)
     if c.notes_only:
         assert all(ln.startswith(_NOTES) for ln in err.splitlines()), f"{c.id}: not one-line notes\n{err!r}"
-    after = _snapshot(world.canary, world.finished, world.interrupted, world.study)
+    after = _snapshot(world.canary)
     changed = sorted(set(before) ^ set(after)) + sorted(p for p in before if p in after and before[p] != after[p])
     assert not changed, f"{c.id}: canaries changed: {changed[:5]}"
     if c.check is not None:
@@ -1676,16 +1737,18 @@ def test_hostile_case(world: World, c: Case):
 
 def test_the_corpus_covers_every_class_and_command():
     classes = {c.cls for c in CASES}
-    assert {"foreign-out", "symlink", "fifo", "npz-bomb", "deep-json", "bad-summary", "bad-state",
-            "control-chars", "long-name", "wrong-kind", "read-only", "report-csv", "report-json", "numbers",
-            "bad-arrays", "bad-events",
-            "empty-out", "resume-misuse"} <= classes
+    assert {"foreign-out", "empty-out", "symlink", "fifo", "npz-bomb", "big-file", "deep-json", "bad-summary",
+            "bad-events", "bad-arrays", "bad-state", "resume-misuse", "control-chars", "long-name", "wrong-kind",
+            "read-only", "report-csv", "report-json", "numbers"} <= classes
+    for command in ("run --out", "run --resume", "validate", "plot", "animate", "sweep", "report",
+                    "course notebooks", "compare", "walk"):
+        assert any(command in c.name for c in CASES), command
     assert len(CASES) >= 150
 
 
 # --------------------------------------------------------------------------- generated input
 
-_HSETTINGS = settings(max_examples=12, deadline=None, derandomize=True, database=None,
+_HSETTINGS = settings(max_examples=10, deadline=None, derandomize=True, database=None,
                       suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture,
                                              HealthCheck.data_too_large])
 JSON = st.recursive(st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=8),

@@ -612,9 +612,10 @@ def _read_text(path: str | Path) -> str:
     :func:`mmb_lite.files.read_text`: a regular file, bounded; a FIFO or a folder is refused,
     never waited on. FileNotFoundError if it is missing, OSError saying why otherwise."""
     from ..files import FileError, MissingFile, read_text
+    from ..scenario import MAX_FILE_BYTES
 
     try:
-        return read_text(path)
+        return read_text(path, MAX_FILE_BYTES)
     except MissingFile:
         raise FileNotFoundError(2, "no such file", str(path)) from None
     except FileError as exc:
@@ -623,11 +624,9 @@ def _read_text(path: str | Path) -> str:
 
 def is_study_file(path: str | Path) -> bool:
     """Whether ``path`` is a study file (a TOML file with a ``[study]`` table)."""
-    from ..files import FileError, read_text
-
     try:                                # a FIFO or a folder is no study file (and is not waited on)
-        raw = tomllib.loads(read_text(path))
-    except (FileError, ValueError, RecursionError):      # ValueError: TOMLDecodeError, a huge integer
+        raw = tomllib.loads(_read_text(path))
+    except (OSError, ValueError, RecursionError):        # ValueError: TOMLDecodeError, a huge integer
         return False
     return isinstance(raw.get("study"), dict)
 

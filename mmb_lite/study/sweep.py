@@ -360,6 +360,12 @@ def study_path(out: str | Path, flag: str = "--out") -> Path:
     if not str(out).strip():
         raise ScenarioError(flag, "", "expected a folder path, got an empty string")
     path = Path(out)
+    try:
+        os.lstat(path)
+    except FileNotFoundError:
+        pass
+    except OSError as exc:              # a name too long, a file on the way: one line, not a traceback
+        raise FileError(f"{flag} {out}", f"cannot be examined ({exc.strerror or exc})") from None
     if path.is_symlink():
         raise FileError(f"{flag} {out}", "is a symbolic link where the study folder belongs; name the folder itself")
     if path.exists() and not path.is_dir():
