@@ -151,7 +151,8 @@ def _load(args):
     from .scenario import load
 
     sc = load(_nonempty(args.scenario, "SCENARIO", "a scenario file"), overrides=args.overrides)
-    if getattr(args, "backend", None):
+    if getattr(args, "backend", None) is not None:
+        _nonempty(args.backend, "--backend", "a backend name")
         from .plugins import registry
 
         registry().load("backends", args.backend, "--backend", "")
@@ -236,6 +237,11 @@ def cmd_run(args) -> int:
             print(_oneline(f"note: {out} was left by process {writer.took_over.get('pid')} on "     # read from .lock
                            f"{writer.took_over.get('host')}, which is gone; its run is replaced"), file=sys.stderr)
         run = lambda: exp.run(writer=writer, quiet=args.quiet)   # noqa: E731
+    if args.plots:                                   # a user's figure there: refused before the run, not after
+        from .files import check_outputs
+        from .runlog import DRAWN
+
+        check_outputs(out, {n: w for n, w in DRAWN.items() if w == "a figure"})
     old = signal.signal(signal.SIGTERM, _on_sigterm) if _main_thread() else None
     try:
         summary = run()
@@ -495,7 +501,7 @@ def cmd_sweep(args) -> int:
         study = load_study(args.target)
         parts = [p.strip() for p in args.part.split(",")] if args.part else None
         study = study.with_options(seeds, backends, grid, args.overrides, parts)
-        if args.name:
+        if args.name is not None:
             from dataclasses import replace
 
             from .study.spec import _NAME

@@ -122,7 +122,9 @@ def write_notebooks(out: str | Path, lessons: str | Path | None = None, force: b
 
     if not str(out).strip():
         raise ScenarioError("OUT", "", "expected a folder path, got an empty string")
-    src = Path(lessons) if lessons else default_lessons()
+    if lessons is not None and not str(lessons).strip():
+        raise ScenarioError("--lessons", "", "expected the lessons' folder, got an empty string")
+    src = Path(lessons) if lessons is not None else default_lessons()
     try:
         scripts = sorted(src.glob(LESSON_GLOB))
     except OSError as exc:                          # a name too long, ...

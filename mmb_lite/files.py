@@ -123,13 +123,15 @@ def sha256(data: bytes) -> str:
 def json_depth(data: bytes | str) -> int:
     """The deepest nesting of ``[`` and ``{`` in a JSON text, counted without parsing it
     (brackets inside strings do not count)."""
-    text = data.decode("utf-8", "replace") if isinstance(data, bytes) else data
-    bare = re.sub(r'"(?:[^"\\]|\\.)*"', '""', text)
-    depth = deepest = 0
-    for ch in re.sub(r"[^\[\]{}]", "", bare):
-        depth += 1 if ch in "[{" else -1
-        deepest = max(deepest, depth)
-    return deepest
+    import numpy as np
+
+    raw = data.encode("utf-8", "surrogatepass") if isinstance(data, str) else bytes(data)
+    bare = re.sub(rb'"(?:[^"\\]|\\.)*"', b'""', raw)            # strings out: their brackets do not count
+    steps = np.zeros(256, dtype=np.int8)
+    steps[[ord("["), ord("{")]] = 1
+    steps[[ord("]"), ord("}")]] = -1
+    depth = np.cumsum(steps[np.frombuffer(bare, dtype=np.uint8)], dtype=np.int64)
+    return int(depth.max(initial=0))
 
 
 def loads_json(data: bytes | str, where: str | Path, max_depth: int = MAX_JSON_DEPTH) -> Any:

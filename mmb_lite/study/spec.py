@@ -599,7 +599,7 @@ def study_from_scenario(scenario: str | Path, seeds: Sequence[int] | None = None
     from ..scenario import load
 
     check_command_line(grid, sets)
-    label = name or load(scenario).name      # the overrides are checked per cell, by Study.cells
+    label = load(scenario).name if name is None else name     # the overrides are checked per cell, by Study.cells
     if not _NAME.match(label):
         raise ScenarioError("--name", "", f"expected a name of letters, digits, '_', '.', '-', got {label!r}")
     part = Part(label, str(scenario), seeds, {}, tuple(backends) if backends else None,
