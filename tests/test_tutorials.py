@@ -134,6 +134,14 @@ def test_lesson05_lrp_picks_a_good_instantiation_and_fig2_is_one_run(tmp_path_fa
     assert max(last) > 0.9 and fig2["winner"] == int(np.argmax(last)) + 1
 
 
+def test_lessons_05_06_07_draw_fig2_with_the_same_panel():
+    import inspect
+
+    src = {n: inspect.getsource(load_lesson(n).fig2_panel)
+           for n in ("05_learning_automaton", "06_paper_experiment1", "07_experiment2_and_faults")}
+    assert len(set(src.values())) == 1                          # one panel, copied into each standalone lesson
+
+
 def test_lesson05_text_states_the_critic_and_the_four_successes():
     import re
 
@@ -161,7 +169,7 @@ def fault_run(seed, out):
     from mmb_lite import Experiment, load
 
     lesson = load_lesson("07_experiment2_and_faults")
-    sc = load(lesson.FAULT_SCENARIO)
+    sc = load(lesson.FAULT_SCENARIO, overrides=lesson.PART_B)          # what the lesson runs
     Experiment(sc, seed=seed).run(out=str(out))
     from mmb_lite.viz import animate
 
@@ -186,7 +194,9 @@ def lrp_moved_p_the_right_way(res):
 
 def test_lesson08_fast_cycle_is_judged_and_updates_p(tmp_path_factory):
     pytest.importorskip("dartpy")
-    lrp_moved_p_the_right_way(fast_run("08_dart_backend", tmp_path_factory))
+    res = fast_run("08_dart_backend", tmp_path_factory)
+    lrp_moved_p_the_right_way(res)
+    assert 90 < res["agree"] < 100                              # "more than 90 % of the steps ... but not all"
 
 
 @pytest.mark.slow
@@ -210,7 +220,7 @@ def test_lesson09_reaches_every_set_point_and_says_how_long_it_took(tmp_path_fac
 @pytest.mark.slow
 def test_lesson07_part_a_k2_reaches_the_target_more_often_than_4_and_5():
     lesson = load_lesson("07_experiment2_and_faults")
-    wins = lesson.success_rates(3, 25)                         # the lesson's default part A
+    wins = lesson.success_rates(*lesson.PART_A)                # the lesson's default part A
     assert wins[2] > max(wins[4], wins[5]), wins
 
 

@@ -75,7 +75,8 @@ def run(automaton, critic_rng, max_cycles=150):
 # per cycle, the shade is p_k before that cycle's selection.
 
 # %%
-def fig2_panel(events, M, winner, path):
+def fig2_panel(events, M, winner, path, title, mark=None):
+    """The paper's Fig. 2 as one panel; ``mark``: (cycle, label) of a line before that cycle (e.g. a fault)."""
     cycles = len(events)
     before = np.array([np.full(M, 1.0 / M)] + [e["probabilities"] for e in events[:-1]]).T     # (M, cycles)
     fig, ax = plt.subplots(figsize=(max(6.0, 0.16 * cycles + 2.5), 3.4), layout="constrained")
@@ -88,8 +89,10 @@ def fig2_panel(events, M, winner, path):
                 mfc="none", label="selected, " + ("success" if ok else "failure"))
     if winner is not None:
         ax.plot([cycles + 0.5], [winner], "*", color="k", ms=12, clip_on=False, label=f"winner k = {winner}")
+    if mark is not None and mark[0] <= cycles:
+        ax.axvline(mark[0] - 0.5, color="#d73027", lw=1.5, label=mark[1])
     ax.set(xlabel="learning cycle", ylabel="instantiation k", yticks=range(1, M + 1))
-    ax.set_title(f"one L_R-P run (beta 0.5, gamma 0.6): {cycles} cycles until some p_k > 0.9", fontsize=9)
+    ax.set_title(title, fontsize=9)
     fig.legend(fontsize=7, loc="outside lower center", ncols=3)
     save_figure(fig, path, dpi=100)
     plt.close(fig)
@@ -149,7 +152,8 @@ def main(argv=None) -> dict:
     lrp = LinearRewardPenalty(rs.M, np.random.default_rng(3), beta=0.5, gamma=0.6)
     events = run(lrp, np.random.default_rng(4))
     winner = None if lrp.winner is None else lrp.winner + 1
-    before = fig2_panel(events, rs.M, winner, out / "fig2_lrp.png")
+    before = fig2_panel(events, rs.M, winner, out / "fig2_lrp.png",
+                        f"one L_R-P run (beta 0.5, gamma 0.6): {len(events)} cycles until some p_k > 0.9")
     print(f"one L_R-P run: {len(events)} cycles, winner k = {winner}")
 
     runs = 100 if args.fast else 300

@@ -22,14 +22,16 @@ dies (reads 0). k = 1 then has no signal and fails, eq. (3) lowers its probabili
 learning resumes from the current vector; with I1 = 0, k = 2 is just -(1/I2)^2, succeeds,
 and its probability passes 0.9. The lesson prints the cycle at which some p_k passed 0.9
 before and after the fault (its slow test checks both, k = 1 before and k = 2 after, in
-at least 4 of 5 seeds). The run goes on to ``max_cycles``: any later failure of the
-winner restarts learning, so the final vector need not be converged.
+at least 4 of 5 seeds, with the lesson's epochs and cycles, which it prints: fewer than
+the scenario's, to keep it short). The run goes on to ``max_cycles``: any later failure
+of the winner restarts learning, so the final vector need not be converged.
 
 What to look at. ``noise.png``: how many evaluations of k = 2, 4, 5 reached the target
 under the noisy detector.
 ``fault/recovery.png``: p_1 and p_2 over the cycles, the fault cycle marked, each cycle's
 success or failure; ``fault/learning.gif``: the run as an animation (evaluation path and
-probability vector per cycle); ``fault/probabilities.png``: the paper's Fig. 2 of it.
+probability vector per cycle); ``fault/probabilities.png``: the paper's Fig. 2 of it in one
+panel (as in lesson 05).
 
 Question. Why does a dead detector turn k = 2 from a wrong reward into a right one, while
 a *noisy* detector (part A) makes every reward that uses it learn worse? Hint: what does each do to
@@ -54,6 +56,8 @@ from mmb_lite.viz import animate, figures  # noqa: E402
 from mmb_lite.course import save_figure, scenario_path, show_file  # noqa: E402
 
 FAULT_SCENARIO = scenario_path("fault_recovery.toml", globals().get("__file__"))   # beside the lesson or the notebook
+PART_B = ["protocol.epochs=20", "protocol.max_cycles=12"]     # shorter than the scenario's 40 epochs and 15 cycles
+PART_B_FAST = ["protocol.epochs=10", "protocol.max_cycles=10"]
 EXP2_SCENARIO = scenario_path("paper_exp2.toml", globals().get("__file__"))
 
 
@@ -61,6 +65,7 @@ EXP2_SCENARIO = scenario_path("paper_exp2.toml", globals().get("__file__"))
 # Part A: the same learning cycle, forced to one instantiation at a time.
 
 # %%
+PART_A, PART_A_FAST = (3, 15), (1, 10)     # (trained maps per k, epochs each)
 PART_A_DECAY = 0.05           # the Motor Map's amplitude decay in part A (faster than the paper's)
 
 
@@ -103,6 +108,30 @@ def before_and_after(events, fault, stop=0.9):
     return first(range(1, fault), True), first(range(fault, last + 1), False)
 
 
+def fig2_panel(events, M, winner, path, title, mark=None):
+    """The paper's Fig. 2 as one panel; ``mark``: (cycle, label) of a line before that cycle (e.g. a fault)."""
+    cycles = len(events)
+    before = np.array([np.full(M, 1.0 / M)] + [e["probabilities"] for e in events[:-1]]).T     # (M, cycles)
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.16 * cycles + 2.5), 3.4), layout="constrained")
+    im = ax.imshow(before, aspect="auto", origin="lower", cmap="Purples", vmin=0, vmax=1,
+                   extent=(0.5, cycles + 0.5, 0.5, M + 0.5))
+    fig.colorbar(im, ax=ax, label="p_k before the cycle", pad=0.01)
+    for ok, marker, color in ((True, "o", figures.OK), (False, "x", figures.FAIL)):
+        sel = [e for e in events if e["success"] == ok]
+        ax.plot([e["cycle"] for e in sel], [e["k"] for e in sel], marker, ls="none", color=color, ms=5, mew=1.5,
+                mfc="none", label="selected, " + ("success" if ok else "failure"))
+    if winner is not None:
+        ax.plot([cycles + 0.5], [winner], "*", color="k", ms=12, clip_on=False, label=f"winner k = {winner}")
+    if mark is not None and mark[0] <= cycles:
+        ax.axvline(mark[0] - 0.5, color="#d73027", lw=1.5, label=mark[1])
+    ax.set(xlabel="learning cycle", ylabel="instantiation k", yticks=range(1, M + 1))
+    ax.set_title(title, fontsize=9)
+    fig.legend(fontsize=7, loc="outside lower center", ncols=3)
+    save_figure(fig, path, dpi=100)
+    plt.close(fig)
+    return before
+
+
 def recovery_figure(events, fault, path, title):
     cycles = np.array([e["cycle"] for e in events])
     p = np.array([e["probabilities"] for e in events])
@@ -138,7 +167,7 @@ def main(argv=None) -> dict:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
-    trials, epochs = (1, 10) if args.fast else (3, 25)
+    trials, epochs = PART_A_FAST if args.fast else PART_A
     wins = success_rates(trials, epochs)
     exp2 = load(EXP2_SCENARIO)
     print(f"the paper's automaton on experiment 2: mmb-lite run scenarios/{EXP2_SCENARIO.name} "
@@ -158,15 +187,18 @@ def main(argv=None) -> dict:
     save_figure(fig, out / "noise.png", dpi=100)
     plt.close(fig)
 
-    overrides = ["protocol.max_cycles=10", "protocol.epochs=10"] if args.fast else []
+    overrides = PART_B_FAST if args.fast else PART_B
     sc = load(FAULT_SCENARIO, overrides=overrides)
+    print(f"part B: {FAULT_SCENARIO.name} with {sc.protocol.epochs} epochs per cycle, {sc.protocol.max_cycles} cycles")
     exp = Experiment(sc, seed=args.seed)
     rundir = out / "fault"
     summary = exp.run(out=str(rundir), quiet=True)
     run = animate.read_run(rundir)                  # the run directory, as a reader sees it
     events = run.events                             # one line per cycle, as events.jsonl has it
-    print(f"wrote {show_file(figures.probabilities(events, run.summary, rundir / 'probabilities.png'))}")
     fault = fault_cycle(sc)
+    fig2_panel(events, len(run.summary["instantiations"]), run.summary.get("winner"), rundir / "probabilities.png",
+               f"fault recovery, seed {exp.seed}: p_k before each cycle", mark=(fault, f"I1 detector dead from cycle {fault}"))
+    print(f"wrote {rundir / 'probabilities.png'}")
     before, after = before_and_after(events, fault, sc.learner.stop_probability)
     print("cycle: k, + success / - failure, (c) converged mode:")
     print("  " + "  ".join(f"{e['cycle']}:{e['k']}{'+' if e['success'] else '-'}{'c' if e['mode'] == 'converged' else ''}"

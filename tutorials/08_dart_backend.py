@@ -8,8 +8,8 @@ automaton and the critic are the very same objects as on the planar backend.
 
 What to look at. ``walk-dart.png`` and ``walk-dart.gif``: the stick-figure robot and its
 footfall pattern — here the feet's *measured* contacts (a foot within 4 mm of the ground),
-which follow the commanded stance at more than 90 % of the steps of the 3 s walk but not
-all (the lesson prints both; compare the first steps from rest). ``run/``: one learning
+which follow the commanded stance at more than 90 % of the steps of the walk but not all
+(the lesson prints both, its test checks the share; compare the first steps from rest). ``run/``: one learning
 cycle on the 3-D robot, its draw fixed to a suitable reward, k = 2: R = -(1/I1)^2 (left
 to the automaton, the one cycle may draw any of the 8, most of which cannot lead to the
 target — lesson 05's success rates). The Motor Map
@@ -41,7 +41,8 @@ from mmb_lite.viz import animate, figures, walk  # noqa: E402
 from mmb_lite.course import save_figure, scenario_path, show_file  # noqa: E402
 
 SCENARIO = scenario_path("paper_exp1.toml", globals().get("__file__"))   # beside the lesson or the notebook
-EPOCHS, FAST_EPOCHS = 10, 5      # training epochs of the one learning cycle (the paper: 100)
+EPOCHS, FAST_EPOCHS = 5, 3       # training epochs of the one learning cycle (the paper: 100)
+WALK_S, FAST_WALK_S = 2.0, 1.5   # seconds of the recorded walk
 K = 2                            # the cycle's instantiation: (0,0,1,0), R = -(1/I1)^2
 
 
@@ -49,13 +50,13 @@ K = 2                            # the cycle's instantiation: (0,0,1,0), R = -(1
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description="Lesson 8: the 3-D backend")
     ap.add_argument("--out", default="mmb-lite-lessons/08_dart_backend")
-    ap.add_argument("--fast", action="store_true", help=f"a 2 s walk and a {FAST_EPOCHS}-epoch cycle "
-                                                        f"instead of 3 s and {EPOCHS} epochs")
+    ap.add_argument("--fast", action="store_true", help=f"a {FAST_WALK_S:g} s walk and a {FAST_EPOCHS}-epoch "
+                                                        f"cycle instead of {WALK_S:g} s and {EPOCHS} epochs")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     sc = load(SCENARIO)
-    rec = walk.record_walk(sc, "dart", seconds=2.0 if args.fast else 3.0, steer=0.1, every=2)
+    rec = walk.record_walk(sc, "dart", seconds=FAST_WALK_S if args.fast else WALK_S, steer=0.1, every=2)
     print(f"wrote {show_file(walk.walk_figure(rec, out / 'walk-dart.png'))}")
     measured = 100 * walk.contact_fractions(rec["stance"])
     commanded = 100 * walk.contact_fractions(rec["commanded"])
@@ -77,7 +78,7 @@ def main(argv=None) -> dict:
           f"closest approach to the target {res.min_distance:.3f} m (success within {sc.protocol.d_threshold_m:g} m): "
           f"{'success' if res.success else 'failure'}; p_{K} {p0:.4f} -> {exp.learner.p[K - 1]:.4f} "
           f"(sim {summary['sim_time_s']:.0f} s in {summary['wall_time_s']:.1f} s wall)")
-    return {"out": out, "stance": rec["stance"], "commanded": rec["commanded"], "cycle": res,
+    return {"out": out, "stance": rec["stance"], "commanded": rec["commanded"], "cycle": res, "agree": agree,
             "p_before": float(p0), "p_after": float(exp.learner.p[K - 1]), "threshold_m": sc.protocol.d_threshold_m}
 
 

@@ -40,9 +40,8 @@ SETPOINTS, FAST_SETPOINTS = 24, 6          # heading set-points (decisions) of t
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description="Lesson 9: backend comparison")
     ap.add_argument("--out", default="mmb-lite-lessons/09_backend_comparison")
-    ap.add_argument("--fast", action="store_true",
-                    help=f"{FAST_SETPOINTS} heading set-points instead of {SETPOINTS} (each backend walks until it has "
-                         "reached them; the lesson prints how long that took)")
+    ap.add_argument("--fast", action="store_true", help=f"{FAST_SETPOINTS} heading set-points instead of "
+                    f"{SETPOINTS} (each backend walks until it has reached them; the lesson prints how long that took)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -97,7 +97,10 @@ def gif_cpu_s(name: str, out: Path, stdout: str) -> float | None:
         animate.write(rundir, Path(tempfile.mkdtemp()) / "learning.gif")
         return time.process_time() - t
     if name == "08_dart_backend":
-        rec = walk.record_walk(load(ROOT / "scenarios" / "paper_exp1.toml"), "dart", seconds=3.0, steer=0.1, every=2)
+        spec = importlib.util.spec_from_file_location("lesson08", HERE / f"{name}.py")
+        lesson = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(lesson)
+        rec = walk.record_walk(load(lesson.SCENARIO), "dart", seconds=lesson.WALK_S, steer=0.1, every=2)
         t = time.process_time()
         animate.walk_gif(rec, Path(tempfile.mkdtemp()) / "walk-dart.gif")
         return time.process_time() - t
