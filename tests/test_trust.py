@@ -310,3 +310,16 @@ def test_a_malformed_scheduler_file_is_one_error_line(tmp_path, capsys, content)
     assert run(*args, *[a for s in TINY for a in ("--set", s)]) == 2
     assert "is not a Dask scheduler file" in one_error(capsys)
     assert not (tmp_path / "s").exists()
+
+
+def test_a_file_system_that_cannot_lock_is_not_called_in_use(tmp_path, capsys, monkeypatch):
+    """flock failing with ENOLCK (an NFS mount without a lock daemon) is said as such."""
+    import errno
+    import fcntl
+
+    def no_locks(fd, op):
+        raise OSError(errno.ENOLCK, os.strerror(errno.ENOLCK))
+    monkeypatch.setattr(fcntl, "flock", no_locks)
+    assert run_tiny(tmp_path / "run") == 2
+    line = one_error(capsys)
+    assert "cannot lock files" in line and "in use" not in line
