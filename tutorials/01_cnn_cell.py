@@ -63,7 +63,7 @@ def main(argv=None) -> dict:
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    duration = 60.0 if args.fast else 120.0
+    duration = 60.0 if args.fast else 80.0
 
     fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(13, 4), layout="constrained")
     for x0 in [(0.05, 0.0), (2.5, -2.0), (-3.0, 3.0), (0.0, -0.9)]:

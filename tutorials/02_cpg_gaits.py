@@ -85,11 +85,11 @@ def gait_numbers(swing):
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description="Lesson 2: the CPG and its gaits")
     ap.add_argument("--out", default="mmb-lite-lessons/02_cpg_gaits")
-    ap.add_argument("--fast", action="store_true", help="8 s per gait instead of 12, a shorter switch run")
+    ap.add_argument("--fast", action="store_true", help="8 s per gait instead of 10, a shorter switch run")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    seconds, phase = (8.0, 3.0) if args.fast else (12.0, 4.0)
+    seconds, phase = (8.0, 3.0) if args.fast else (10.0, 3.5)
 
     fig, axes = plt.subplots(2, 2, figsize=(12, 6.5), layout="constrained")
     numbers = {}
