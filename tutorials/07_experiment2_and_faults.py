@@ -56,7 +56,7 @@ from mmb_lite.viz import animate, figures  # noqa: E402
 from mmb_lite.course import save_figure, scenario_path, show_file  # noqa: E402
 
 FAULT_SCENARIO = scenario_path("fault_recovery.toml", globals().get("__file__"))   # beside the lesson or the notebook
-PART_B = ["protocol.epochs=20", "protocol.max_cycles=12"]     # shorter than the scenario's 40 epochs and 15 cycles
+PART_B = ["protocol.epochs=20", "protocol.max_cycles=11"]     # shorter than the scenario's 40 epochs and 15 cycles
 PART_B_FAST = ["protocol.epochs=10", "protocol.max_cycles=10"]
 EXP2_SCENARIO = scenario_path("paper_exp2.toml", globals().get("__file__"))
 
@@ -65,7 +65,7 @@ EXP2_SCENARIO = scenario_path("paper_exp2.toml", globals().get("__file__"))
 # Part A: the same learning cycle, forced to one instantiation at a time.
 
 # %%
-PART_A, PART_A_FAST = (3, 15), (1, 10)     # (trained maps per k, epochs each)
+PART_A, PART_A_FAST = (3, 12), (1, 10)     # (trained maps per k, epochs each)
 PART_A_DECAY = 0.05           # the Motor Map's amplitude decay in part A (faster than the paper's)
 
 
