@@ -77,14 +77,14 @@ def test_lessons_use_only_the_public_api():
         assert "mmb_lite._" not in text and "import _" not in text, path.name
 
 
-def test_lesson01_lone_cell_swings_about_28_percent_and_mu_07_has_no_cycle(tmp_path):
-    res = run_lesson("01_cnn_cell", tmp_path, "--fast")
+def test_lesson01_lone_cell_swings_about_28_percent_and_mu_07_has_no_cycle(tmp_path_factory):
+    res = fast_run("01_cnn_cell", tmp_path_factory)
     assert 0.25 < res["swing_fraction"] < 0.31                 # docstring: "about 28%"
     assert res["limit_cycle"] == {0.5: True, 0.7: False}
 
 
-def test_lesson02_gaits_lock_and_swing_longer_than_the_lone_cell(tmp_path):
-    res = run_lesson("02_cpg_gaits", tmp_path, "--fast")["gaits"]
+def test_lesson02_gaits_lock_and_swing_longer_than_the_lone_cell(tmp_path_factory):
+    res = fast_run("02_cpg_gaits", tmp_path_factory)["gaits"]
     assert res["tripod"]["lock_error"] < 1e-3                  # "locks exactly"
     assert res["ripple"]["lock_error"] < 0.05 and res["wave"]["lock_error"] < 0.05
     for gait in res.values():
@@ -93,8 +93,8 @@ def test_lesson02_gaits_lock_and_swing_longer_than_the_lone_cell(tmp_path):
     assert res["wave"]["most_in_swing"] > 1                    # "more than one leg in the air"
 
 
-def test_lesson03_the_robot_reaches_every_heading_set_point(tmp_path):
-    res = run_lesson("03_planar_walking", tmp_path, "--fast")
+def test_lesson03_the_robot_reaches_every_heading_set_point(tmp_path_factory):
+    res = fast_run("03_planar_walking", tmp_path_factory)
     for target, heading in res["reached"]:
         assert abs((heading - target + 180) % 360 - 180) < 10, (target, heading)
     t, p = res["trace"]
