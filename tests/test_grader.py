@@ -47,8 +47,22 @@ def rows(path):
     return {(r["student"], r["exercise"]): r for r in csv.DictReader(open(path, encoding="utf-8"))}
 
 
-def sandbox_processes():
-    """Processes still running a graded submission (the child's command line)."""
+def sandbox_processes(within_s: float = 5.0):
+    """Processes still running a graded submission (the child's command line) after
+    ``within_s`` seconds of waiting for killed ones to exit (a loaded machine delivers
+    SIGKILL and reaps a little late). Machine-wide: another test session grading at the
+    same time would show here too."""
+    import time
+
+    deadline = time.monotonic() + within_s
+    while True:
+        alive = _sandbox_processes()
+        if not alive or time.monotonic() > deadline:
+            return alive
+        time.sleep(0.1)
+
+
+def _sandbox_processes():
     alive = []
     for d in os.listdir("/proc"):
         try:
