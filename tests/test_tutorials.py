@@ -22,7 +22,7 @@ LESSONS = {
     "05_learning_automaton": ["fig2_lrp.png", "automata.png"],
     "06_paper_experiment1": ["probabilities.png", "trajectories.png", "motor_map.png", "events.jsonl", "learning.gif"],
     "07_experiment2_and_faults": ["noise.png", "fault/probabilities.png", "fault/recovery.png", "fault/learning.gif"],
-    "08_dart_backend": ["walk-dart.png", "walk-dart.gif", "run/probabilities.png"],
+    "08_dart_backend": ["walk-dart.png", "walk-dart.gif", "run/trajectories.png", "run/motor_map.png"],
     "09_backend_comparison": ["compare.png", "compare.json"],
 }
 

@@ -9,15 +9,17 @@ automaton and the critic are the very same objects as on the planar backend.
 What to look at. ``walk-dart.png`` and ``walk-dart.gif``: the stick-figure robot and its
 footfall pattern — here the feet's *measured* contacts (a foot within 4 mm of the ground),
 which follow the commanded stance at more than 90 % of the steps of the walk but not all
-(the lesson prints both, its test checks the share; compare the first steps from rest). ``run/``: one learning
-cycle on the 3-D robot, its draw fixed to a suitable reward, k = 2: R = -(1/I1)^2 (left
-to the automaton, the one cycle may draw any of the 8, most of which cannot lead to the
-target — lesson 05's success rates). The Motor Map
-is trained from scratch for a few epochs (``--help`` says how many), then evaluated; the
-lesson prints how close the trained robot came to the target, the critic's verdict and
-how eq. (2) or (3) moved p_2 from 1/8 (its slow test checks that the default run reaches
-the target and raises p_2). A full run, the automaton choosing, is ``mmb-lite run
-scenarios/paper_exp1.toml --backend dart``.
+(the lesson prints both, its test checks the share; compare the first steps from rest).
+
+``run/``: one learning cycle on the 3-D robot, its draw fixed to a suitable reward, k = 2:
+R = -(1/I1)^2 (left to the automaton, the one cycle may draw any of the 8, most of which
+cannot lead to the target — lesson 05's success rates). The Motor Map is trained from
+scratch for a few epochs (``--help`` says how many), then evaluated: ``trajectories.png``
+is the evaluation path, ``motor_map.png`` the trained map. The lesson prints how close
+the trained robot came to the target, the critic's verdict and how eq. (2) or (3) moved
+p_2 from 1/8 (its slow test checks that the default run reaches the target and raises
+p_2). A full run, the automaton choosing, is ``mmb-lite run scenarios/paper_exp1.toml
+--backend dart``.
 
 Question. The 3-D robot and the planar one do not stride or turn at the same rate
 (lesson 09 walks both side by side). Which modelling choices of the planar backend could
@@ -37,6 +39,7 @@ matplotlib.use("Agg")
 
 from mmb_lite import Experiment, load  # noqa: E402
 from mmb_lite.robot import LEGS  # noqa: E402
+from mmb_lite.runlog import read_run  # noqa: E402
 from mmb_lite.viz import animate, figures, walk  # noqa: E402
 from mmb_lite.course import save_figure, scenario_path, show_file  # noqa: E402
 
@@ -71,8 +74,9 @@ def main(argv=None) -> dict:
     p0 = exp.learner.p[K - 1]
     exp.learner.select = lambda: K - 1              # fix the draw to k = 2; the update is the automaton's own
     summary = exp.run(out=str(out / "run"), quiet=False)
-    for path in figures.draw_run(out / "run"):
-        print(f"wrote {show_file(path)}")
+    run = read_run(out / "run")              # its paths and map (a Fig. 2 of one cycle is the line printed below)
+    print(f"wrote {show_file(figures.trajectories(sc, run.arrays, out / 'run' / 'trajectories.png'))}")
+    print(f"wrote {show_file(figures.motor_map(sc, run.arrays, out / 'run' / 'motor_map.png'))}")
     res = exp.results[-1]
     print(f"one cycle on dart, k = {res.k + 1}, R = {exp.rewards.formula(res.k)}, Motor Map trained {epochs} epochs: "
           f"closest approach to the target {res.min_distance:.3f} m (success within {sc.protocol.d_threshold_m:g} m): "
