@@ -67,9 +67,15 @@ def show_file(path: str | Path) -> Path:
 
 
 def save_figure(fig, path: str | Path, **savefig_kwargs) -> Path:
-    """``fig.savefig(path)`` and, in a notebook, display the written image; return ``path``."""
-    fig.savefig(path, **savefig_kwargs)
-    return show_file(path)
+    """Write ``fig`` to ``path`` (replacing only a figure mmb-lite wrote there:
+    :func:`mmb_lite.files.write_output`) and, in a notebook, display it; return ``path``."""
+    import io
+
+    from .files import write_output
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format=Path(path).suffix.lstrip(".") or "png", **savefig_kwargs)
+    return show_file(write_output(path, buf.getvalue(), "a figure"))
 
 
 # ------------------------------------------------------------------ the notebooks

@@ -134,14 +134,6 @@ def test_lesson05_lrp_picks_a_good_instantiation_and_fig2_is_one_run(tmp_path_fa
     assert max(last) > 0.9 and fig2["winner"] == int(np.argmax(last)) + 1
 
 
-def test_lessons_05_06_07_draw_fig2_with_the_same_panel():
-    import inspect
-
-    src = {n: inspect.getsource(load_lesson(n).fig2_panel)
-           for n in ("05_learning_automaton", "06_paper_experiment1", "07_experiment2_and_faults")}
-    assert len(set(src.values())) == 1                          # one panel, copied into each standalone lesson
-
-
 def test_lesson05_text_states_the_critic_and_the_four_successes():
     import re
 

@@ -36,7 +36,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from mmb_lite.control import cnn_cell  # noqa: E402
-from mmb_lite.course import save_figure, scenario_path, show_file  # noqa: E402
+from mmb_lite.course import save_figure  # noqa: E402
 
 CHECKED = dict(mu=0.5, eps=0.0, s=1.0, i1=-0.3, i2=0.3)
 

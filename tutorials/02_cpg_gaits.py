@@ -41,7 +41,7 @@ from mmb_lite.control.cnn_cpg import CNNCPG  # noqa: E402
 from mmb_lite.control.gaits import lag_error, measure_lags  # noqa: E402
 from mmb_lite.control.phase_cpg import PhaseCPG  # noqa: E402
 from mmb_lite.robot import LEGS  # noqa: E402
-from mmb_lite.course import save_figure, scenario_path, show_file  # noqa: E402
+from mmb_lite.course import save_figure  # noqa: E402
 
 
 # %% [markdown]

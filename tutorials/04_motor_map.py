@@ -40,7 +40,7 @@ import numpy as np  # noqa: E402
 from mmb_lite import training  # noqa: E402
 from mmb_lite.control.motor_map import MotorMap  # noqa: E402
 from mmb_lite.world.kinematic import KinematicPursuit, inverse_intensity_reward  # noqa: E402
-from mmb_lite.course import save_figure, scenario_path, show_file  # noqa: E402
+from mmb_lite.course import save_figure  # noqa: E402
 
 BEARINGS = (0, 90, 180, 270)
 

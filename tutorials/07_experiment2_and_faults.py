@@ -53,7 +53,7 @@ import numpy as np  # noqa: E402
 
 from mmb_lite import Experiment, load  # noqa: E402
 from mmb_lite.viz import animate, figures  # noqa: E402
-from mmb_lite.course import save_figure, scenario_path, show_file  # noqa: E402
+from mmb_lite.course import save_figure, scenario_path  # noqa: E402
 
 FAULT_SCENARIO = scenario_path("fault_recovery.toml", globals().get("__file__"))   # beside the lesson or the notebook
 PART_B = ["protocol.epochs=20", "protocol.max_cycles=11"]     # shorter than the scenario's 40 epochs and 15 cycles
@@ -109,26 +109,9 @@ def before_and_after(events, fault, stop=0.9):
 
 
 def fig2_panel(events, M, winner, path, title, mark=None):
-    """The paper's Fig. 2 as one panel; ``mark``: (cycle, label) of a line before that cycle (e.g. a fault)."""
-    cycles = len(events)
-    before = np.array([np.full(M, 1.0 / M)] + [e["probabilities"] for e in events[:-1]]).T     # (M, cycles)
-    fig, ax = plt.subplots(figsize=(max(6.0, 0.16 * cycles + 2.5), 3.4), layout="constrained")
-    im = ax.imshow(before, aspect="auto", origin="lower", cmap="Purples", vmin=0, vmax=1,
-                   extent=(0.5, cycles + 0.5, 0.5, M + 0.5))
-    fig.colorbar(im, ax=ax, label="p_k before the cycle", pad=0.01)
-    for ok, marker, color in ((True, "o", figures.OK), (False, "x", figures.FAIL)):
-        sel = [e for e in events if e["success"] == ok]
-        ax.plot([e["cycle"] for e in sel], [e["k"] for e in sel], marker, ls="none", color=color, ms=5, mew=1.5,
-                mfc="none", label="selected, " + ("success" if ok else "failure"))
-    if winner is not None:
-        ax.plot([cycles + 0.5], [winner], "*", color="k", ms=12, clip_on=False, label=f"winner k = {winner}")
-    if mark is not None and mark[0] <= cycles:
-        ax.axvline(mark[0] - 0.5, color="#d73027", lw=1.5, label=mark[1])
-    ax.set(xlabel="learning cycle", ylabel="instantiation k", yticks=range(1, M + 1))
-    ax.set_title(title, fontsize=9)
-    fig.legend(fontsize=7, loc="outside lower center", ncols=3)
+    """The paper's Fig. 2 as one panel (:func:`mmb_lite.viz.figures.probability_panel`), saved."""
+    fig, before = figures.probability_panel(events, M, winner, title, mark)
     save_figure(fig, path, dpi=100)
-    plt.close(fig)
     return before
 
 

@@ -41,7 +41,7 @@ from mmb_lite import Experiment, load  # noqa: E402
 from mmb_lite.robot import LEGS  # noqa: E402
 from mmb_lite.runlog import read_run  # noqa: E402
 from mmb_lite.viz import animate, figures, walk  # noqa: E402
-from mmb_lite.course import save_figure, scenario_path, show_file  # noqa: E402
+from mmb_lite.course import scenario_path, show_file  # noqa: E402
 
 SCENARIO = scenario_path("paper_exp1.toml", globals().get("__file__"))   # beside the lesson or the notebook
 EPOCHS, FAST_EPOCHS = 5, 3       # training epochs of the one learning cycle (the paper: 100)

@@ -30,7 +30,7 @@ matplotlib.use("Agg")
 from mmb_lite import load  # noqa: E402
 from mmb_lite.compare import command_stream, compare_backends, summary  # noqa: E402
 from mmb_lite.viz import figures  # noqa: E402
-from mmb_lite.course import save_figure, scenario_path, show_file  # noqa: E402
+from mmb_lite.course import scenario_path, show_file  # noqa: E402
 
 SCENARIO = scenario_path("paper_exp1.toml", globals().get("__file__"))   # beside the lesson or the notebook
 SETPOINTS, FAST_SETPOINTS = 24, 6          # heading set-points (decisions) of the run and of --fast

@@ -71,6 +71,37 @@ def probabilities(events: list[dict], summary: dict, path: Path, ncols: int = 10
     return save_figure(fig, Path(path))
 
 
+def probability_panel(events: list[dict], m: int, winner: int | None, title: str,
+                      mark: tuple[int, str] | None = None):
+    """The paper's Fig. 2 as one panel, for runs too long for a bar chart per cycle: a
+    column per cycle shaded by p_k *before* that cycle's selection (eq. (2)-(3) then move
+    it), the selected k marked o (success) or x (failure), a star at the winner; ``mark``
+    = (cycle, label) draws a line before that cycle (a fault, say).
+
+    Returns ``(figure, before)``: a matplotlib Figure (save it with
+    :func:`~mmb_lite.viz.canvas.save_figure`, or :func:`mmb_lite.course.save_figure` in a
+    lesson) and the (m, cycles) array of the shaded probabilities."""
+    cycles = len(events)
+    before = np.array([np.full(m, 1.0 / m)] + [e["probabilities"] for e in events[:-1]]).T.reshape(m, cycles)
+    fig = new_figure(figsize=(max(6.0, 0.16 * cycles + 2.5), 3.4), layout="constrained")
+    ax = fig.subplots()
+    im = ax.imshow(before, aspect="auto", origin="lower", cmap="Purples", vmin=0, vmax=1,
+                   extent=(0.5, cycles + 0.5, 0.5, m + 0.5))
+    fig.colorbar(im, ax=ax, label="p_k before the cycle", pad=0.01)
+    for ok, marker, color in ((True, "o", OK), (False, "x", FAIL)):
+        sel = [e for e in events if e["success"] == ok]
+        ax.plot([e["cycle"] for e in sel], [e["k"] for e in sel], marker, ls="none", color=color, ms=5, mew=1.5,
+                mfc="none", label="selected, " + ("success" if ok else "failure"))
+    if winner is not None:
+        ax.plot([cycles + 0.5], [winner], "*", color="k", ms=12, clip_on=False, label=f"winner k = {winner}")
+    if mark is not None and mark[0] <= cycles:
+        ax.axvline(mark[0] - 0.5, color="#d73027", lw=1.5, label=mark[1])
+    ax.set(xlabel="learning cycle", ylabel="instantiation k", yticks=range(1, m + 1))
+    ax.set_title(title, fontsize=9)
+    fig.legend(fontsize=7, loc="outside lower center", ncols=3)
+    return fig, before
+
+
 def trajectories(scenario, arrays, path: Path) -> Path:
     """Evaluation paths over a heat map of the first input's field, by success."""
     from .. import assembly
