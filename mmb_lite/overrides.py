@@ -66,8 +66,8 @@ def split_key(key: str, source: str, ov: str) -> list[str | int]:
 def apply_override(raw: dict, ov: str, source: str) -> str:
     """Apply ``ov`` (``key.path=value``) to ``raw`` in place; returns the path it set."""
     key, sep, text = ov.partition("=")
-    key = key.strip()
-    if not sep or not key:
+    key = key.strip(" ")                # spaces around a key are fine, a newline or a tab is not
+    if not sep or not key or not key.isprintable():
         raise ScenarioError(source, "", f"--set {ov!r}: expected key.path=value")
     text = text.strip()
     try:

@@ -323,3 +323,11 @@ def test_a_file_system_that_cannot_lock_is_not_called_in_use(tmp_path, capsys, m
     assert run_tiny(tmp_path / "run") == 2
     line = one_error(capsys)
     assert "cannot lock files" in line and "in use" not in line
+
+
+@pytest.mark.parametrize("argv", [["validate", str(EXP1), "--set", "learner.beta\n=0.3"],
+                                  ["sweep", str(EXP1), "--grid", "learner.beta\t=0.3", "--out", "x", "--dry-run"]])
+def test_a_key_with_a_control_character_is_refused_not_stripped(argv, capsys):
+    assert run(*argv) == 2
+    line = one_error(capsys)
+    assert "learner.beta\\n" in line or "learner.beta\\t" in line      # named, escaped, one line

@@ -243,8 +243,8 @@ def parse_grid(item: str, source: str = "--grid") -> tuple[str, tuple[Any, ...]]
     """``KEY=V1,V2,...`` -> (KEY, values). Values are TOML (``0.5``, ``"x"``, ``[1, 2]``,
     ``{plugin = "lri"}``); bare words (``lrp,lri``) are strings."""
     key, sep, text = item.partition("=")
-    key = key.strip()
-    if not sep or not _KEY.match(key):
+    key = key.strip(" ")                # spaces around a key are fine, a newline or a tab is not
+    if not sep or not _KEY.fullmatch(key):
         raise ScenarioError(source, "", f"{item!r}: expected KEY=V1,V2,... with a scenario key like protocol.epochs")
     try:
         values = tomllib.loads(f"v = [{text}]")["v"]
