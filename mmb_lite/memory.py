@@ -154,11 +154,12 @@ def paired_censoring(a: Arm, b: Arm, j: int) -> list[tuple[bool, bool]]:
 
 
 def _exact(vals: Sequence[float], cens: Sequence[bool]) -> bool:
-    """True if no lower bound among ``vals`` can have lowered their median."""
-    import statistics
-
-    return not any(cens) or (all(v >= statistics.median(vals) for v, c in zip(vals, cens) if c)
-                             and sum(cens) < len(vals) / 2)
+    """True if no lower bound among ``vals`` can have lowered their median: every censored
+    value lies above the value(s) the median is taken from (sorted with censored values
+    after exact ones of the same size, it comes after position ``n // 2``). A censored
+    value *at* the median could be larger, and so could the median."""
+    order = sorted(zip(vals, cens))             # (v, False) before (v, True)
+    return all(i > len(order) // 2 for i, (_, c) in enumerate(order) if c)
 
 
 def _median_text(vals: Sequence[float], cens: Sequence[bool]) -> str:
@@ -227,8 +228,9 @@ def summary_markdown(arms: Sequence[Arm]) -> str:
         for j in (1, 2):
             d, lo, hi = bootstrap_median(paired_differences(c, r, j))
             kinds = paired_censoring(c, r, j)
-            out.append(_difference_text(d, lo, hi, any(a and not b for a, b in kinds),
-                                        any(b for a, b in kinds)))
+            # a censored continue run can only raise its difference, a censored restart run
+            # only lower it, a pair censored in both arms either: then there is no bound
+            out.append(_difference_text(d, lo, hi, any(a for a, _ in kinds), any(b for _, b in kinds)))
         lines.append("| " + " | ".join(out) + " |")
     return "\n".join(lines) + "\n"
 

@@ -198,3 +198,33 @@ def test_a_convergence_outside_the_suitable_set_is_not_a_reconvergence():
     arm = Arm("pursuit", "continue", "pursuit", [_run(1, 30, first, wrong, undo), _run(2, 30, first, right, undo)])
     assert arm.cycles(1) == ([6.0, 7.0], [True, False])      # the wrong phase ran cycles 11-15: 5, plus one
     assert arm.cycles(2) == ([3.0, 3.0], [False, False])
+
+
+@pytest.mark.parametrize("vals, cens, exact", [
+    ([5, 6, 7], [False, True, False], False),            # a lower bound at the median could raise it
+    ([5, 6, 7], [False, False, True], True),             # above the median: cannot change it
+    ([5, 6, 7, 100], [False, False, False, True], True),
+    ([5, 6, 7, 100], [False, False, True, False], False),   # one of the two middle values
+    ([6, 6, 6], [True, False, False], True),             # a tie: sorted after the exact ones
+    ([6, 6, 6], [True, True, False], False),
+])
+def test_a_median_with_lower_bounds_is_exact_only_if_none_can_move_it(vals, cens, exact):
+    from mmb_lite.memory import _exact
+
+    assert _exact(vals, cens) is exact
+
+
+def test_a_pair_censored_in_both_arms_leaves_the_difference_without_bound():
+    """Seed 1 is censored in both arms: its paired difference can be anything, so the
+    median of the differences has no bound (it was marked "<=")."""
+    from mmb_lite.memory import Arm, summary_markdown
+
+    def run(seed, cycles_after):             # cycles_after None: never re-converged (censored)
+        phases = [{"start": 1, "cycles": 5, "suitable": True, "winner": 1},
+                  {"start": 6, "cycles": cycles_after, "suitable": cycles_after is not None,
+                   "winner": None if cycles_after is None else 2, "previous_winner_trials": 0}]
+        return {"seed": seed, "phases": phases, "seed_cycles": 30}
+    arms = [Arm("lrp", "continue", "lrp", runs=[run(1, None), run(2, 8), run(3, 7)]),
+            Arm("lrp", "restart", "lrp", runs=[run(1, None), run(2, 9), run(3, 12)])]
+    paired = summary_markdown(arms).strip().splitlines()[-1].split("|")
+    assert "censored both ways: no bound" in paired[4]          # paired by seed, after the change
