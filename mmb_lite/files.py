@@ -406,8 +406,8 @@ class Folder:
         (and temporary files of ours); :class:`FileError` naming the first that does not."""
         if self.lstat(name) is None:
             return
+        names = self.check_folder(name, pattern)
         with self.sub(name) as sub:
-            names = self.check_folder(name, pattern)
             for n in names:
                 sub.remove(n)
         try:

@@ -230,10 +230,14 @@ def check_replaceable(path: str | Path, flag: str = "--out") -> None:
     if files.kind(path) == "missing":
         return
     with _open(path, f"{flag} {path}") as folder:
-        if folder.held():
-            raise RunDirError(folder.label, f"in use: {folder.holder()} holds its lock")
-        folder.expect(LOCK, ("missing", "file"), "the lock file")
-        _replace_plan(folder)
+        _check_replaceable(folder)
+
+
+def _check_replaceable(folder: Folder) -> None:
+    if folder.held():
+        raise RunDirError(folder.label, f"in use: {folder.holder()} holds its lock")
+    folder.expect(LOCK, ("missing", "file"), "the lock file")
+    _replace_plan(folder)
 
 
 def _lock(folder: Folder, run_id: str, flag: str) -> files.Lock:
@@ -318,7 +322,7 @@ class RunWriter:
             for n in w._cycles_dir.names():
                 if CYCLE_FILE.fullmatch(n) and int(n[:6]) <= rec.cycles:
                     continue
-                if not (CYCLE_FILE.fullmatch(n) or _own_temporary(n) or files._TMP.match(n)):
+                if not (CYCLE_FILE.fullmatch(n) or files._TMP.match(n)):
                     raise RunDirError(w._cycles_dir.where(n), "is not a cycle file of this run; it is left alone")
                 w._cycles_dir.remove(n)
             manifest = folder.manifest()
@@ -420,13 +424,6 @@ def read_error(path: str | Path) -> str:
         return ""
 
 
-def write_figure(path: str | Path, data: bytes) -> Path:
-    """Write a figure the run directory's manifest records (so a later run may replace it)."""
-    path = Path(path)
-    with _open(path.parent, str(path.parent)) as folder:
-        return folder.write_output(path.name, data, "a figure")
-
-
 def copy_run(src: str | Path, dst: str | Path, flag: str = "--merge") -> bool:
     """Copy the finished run in ``src`` into the run directory ``dst`` as a writer would.
 
@@ -439,7 +436,7 @@ def copy_run(src: str | Path, dst: str | Path, flag: str = "--merge") -> bool:
     refused), the copy's files are written one by one atomically, and its
     ``summary.json`` last, so until the copy is complete the directory holds no run.
     Returns True when copied."""
-    rec, data = _copyable(src)
+    rec, layout, drawn = _copyable(src)
     folder = _open(dst, f"{flag} destination {dst}", create=True)
     try:
         lock = _lock(folder, rec.run_id, flag)
@@ -453,12 +450,12 @@ def copy_run(src: str | Path, dst: str | Path, flag: str = "--merge") -> bool:
         except FileError:
             pass
         _clear_previous_run(folder)
-        for name, raw in data.items():
-            if isinstance(name, tuple):             # a figure: (name, what)
-                folder.write_output(name[0], raw, name[1])
-            elif name != "summary.json":
+        for name, raw in layout.items():
+            if name != "summary.json":
                 folder.write_atomic(name, raw)
-        folder.write_atomic("summary.json", data["summary.json"])
+        for name, raw in drawn.items():
+            folder.write_output(name, raw, DRAWN[name])
+        folder.write_atomic("summary.json", layout["summary.json"])
         return True
     except FileError as exc:
         raise RunDirError(exc.source, exc.expected) from None
@@ -481,26 +478,24 @@ def check_copy(src: str | Path, dst: str | Path) -> bool:
                 return False
         except FileError:
             pass
-        _replace_plan(folder)
+        _check_replaceable(folder)
     return True
 
 
-def _copyable(src: str | Path) -> tuple["RunRecord", dict]:
+def _copyable(src: str | Path) -> tuple["RunRecord", dict[str, bytes], dict[str, bytes]]:
     """The finished run in ``src``, read whole once, and the bytes a copy takes from it:
-    its layout files and the figures its manifest vouches for."""
+    its layout files, and the figures it drew that its manifest vouches for."""
     with _open(src, f"--merge source {src}") as folder:
-        raw: dict[str, bytes] = {}
-        rec = _read(folder, load_arrays=True, raw=raw)
+        layout: dict[str, bytes] = {}
+        rec = _read(folder, load_arrays=True, raw=layout)
         if rec.status != "finished":
             raise RunDirError(folder.label, f"the run there is {rec.status}, not finished")
         manifest = folder.manifest()
-        for n in sorted(manifest):
-            if n not in DRAWN or folder.kind(n) != "file":
-                continue
-            b = folder.read(n, files.MAX_NPZ_BYTES)
-            if sha256(b) == manifest[n]["sha256"] and manifest[n]["what"] in _DRAWN_KINDS:
-                raw[(n, manifest[n]["what"])] = b
-        return rec, raw
+        drawn = {}
+        for n, what in DRAWN.items():
+            if what in _DRAWN_KINDS and folder.owns(n, manifest, what):
+                drawn[n] = folder.read(n, files.MAX_NPZ_BYTES)
+        return rec, layout, drawn
 
 
 # --------------------------------------------------------------------------- reading
@@ -736,9 +731,9 @@ def _check_agreement(s: dict, events: list[dict], scenario_body: str, where: str
         meta = tomllib.loads(scenario_body).get("scenario", {})
     except tomllib.TOMLDecodeError:
         raise _bad(where, "scenario.toml is not valid TOML") from None
-    for key, field in (("scenario", "name"), ("seed", "seed"), ("backend", "backend")):
-        if meta.get(field) != s[key]:
-            raise _bad(where, f"summary.json: {key} = {_short(s[key])}, but scenario.toml says {_short(meta.get(field))}")
+    for key, toml_key in (("scenario", "name"), ("seed", "seed"), ("backend", "backend")):
+        if meta.get(toml_key) != s[key]:
+            raise _bad(where, f"summary.json: {key} = {_short(s[key])}, but scenario.toml says {_short(meta.get(toml_key))}")
     m, inst = len(s["instantiations"]), s["instantiations"]
     trials, successes = [0] * m, [0] * m
     for e in events:
