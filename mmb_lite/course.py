@@ -66,16 +66,15 @@ def show_file(path: str | Path) -> Path:
     return path
 
 
-def save_figure(fig, path: str | Path, **savefig_kwargs) -> Path:
-    """Write ``fig`` to ``path`` (replacing only a figure mmb-lite wrote there:
-    :func:`mmb_lite.files.write_output`) and, in a notebook, display it; return ``path``."""
-    import io
-
+def save_figure(fig, path: str | Path, dpi: float | None = None, **savefig_kwargs) -> Path:
+    """Write ``fig`` to ``path`` (drawn once: :func:`mmb_lite.viz.canvas.render`; replacing
+    only a figure mmb-lite wrote there: :func:`mmb_lite.files.write_output`) and, in a
+    notebook, display it; return ``path``."""
     from .files import write_output
+    from .viz.canvas import render
 
-    buf = io.BytesIO()
-    fig.savefig(buf, format=Path(path).suffix.lstrip(".") or "png", **savefig_kwargs)
-    return show_file(write_output(path, buf.getvalue(), "a figure"))
+    data = render(fig, Path(path).suffix.lstrip(".") or "png", dpi, **savefig_kwargs)
+    return show_file(write_output(path, data, "a figure"))
 
 
 # ------------------------------------------------------------------ the notebooks

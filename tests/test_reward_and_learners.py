@@ -140,3 +140,14 @@ def test_distance_critic_rules():
     c = DistanceCritic(1.0, 25.0)
     assert c.settled(0.9) and not c.settled(1.1)
     assert not DistanceCritic(1.0, 25.0, rule="at_end").settled(0.0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(0.0, 1.0), min_size=2, max_size=12).filter(lambda w: sum(w) > 1e-6),
+       st.integers(0, 2**32 - 1))
+def test_selection_draws_what_rng_choice_draws(weights, seed):
+    """select() is rng.choice(M, p=p) without its checks: the same draws from the same generator."""
+    la = LinearRewardPenalty(len(weights), np.random.default_rng(seed))
+    la.p = np.asarray(weights) / np.sum(weights)
+    reference = np.random.default_rng(seed)
+    assert [la.select() for _ in range(20)] == [int(reference.choice(la.M, p=la.p)) for _ in range(20)]

@@ -54,3 +54,35 @@ def test_trajectories_title_says_how_many_cycles_it_pools(monkeypatch, tmp_path)
     figs = drawn(monkeypatch)
     figures.trajectories(load(EXP1), synthetic_arrays(np.random.default_rng(4)), tmp_path / "t.png")
     assert "n = 3 cycles, 2 successful" in figs[0].axes[0].get_title()
+
+
+def test_render_draws_once_and_writes_what_savefig_writes(monkeypatch):
+    """The one-draw PNG path gives savefig's bytes, and leaves the figure as it was."""
+    import io
+
+    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
+
+    from mmb_lite.viz.canvas import render
+
+    def figure():
+        fig, (a, b) = plt.subplots(1, 2, figsize=(6, 3), layout="constrained")
+        a.plot(np.sin(np.linspace(0, 6, 50)), label="sin")
+        im = b.imshow(np.arange(12.0).reshape(3, 4))
+        fig.colorbar(im, ax=b, label="value")
+        fig.legend(loc="outside lower center")
+        return fig
+
+    buf = io.BytesIO()
+    figure().savefig(buf, format="png", dpi=90)
+    fig = figure()
+    canvas, dpi = fig.canvas, fig.dpi
+    draws = []
+    real_draw = Figure.draw
+    monkeypatch.setattr(Figure, "draw", lambda self, r: draws.append(1) or real_draw(self, r))
+    assert render(fig, "png", 90) == buf.getvalue()
+    assert len(draws) == 1                              # savefig draws a constrained figure twice
+    assert fig.canvas is canvas and fig.dpi == dpi
+    svg = render(fig, "svg", 90)
+    assert svg.lstrip().startswith(b"<?xml")
+    plt.close("all")

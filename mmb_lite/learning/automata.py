@@ -49,8 +49,15 @@ class LearningAutomaton(ABC):
         self.p = np.full(self.M, 1.0 / self.M)
 
     def select(self) -> int:
-        """Draw an instantiation (0-based) according to p."""
-        return int(self.rng.choice(self.M, p=self.p))
+        """Draw an instantiation (0-based) according to p.
+
+        The draw ``rng.choice(M, p=p)`` makes, without its argument checks (p is this
+        automaton's own distribution): one uniform number placed on p's cumulative sum.
+        Same generator, same draws (a test compares them with ``rng.choice``).
+        """
+        cdf = self.p.cumsum()
+        cdf /= cdf[-1]
+        return int(cdf.searchsorted(self.rng.random(), side="right"))
 
     @property
     def converged(self) -> bool:

@@ -16,12 +16,34 @@ def new_figure(**kw):
     return Figure(**kw)
 
 
-def save_figure(fig, path: Path, dpi: int = 120) -> Path:
-    """Render ``fig`` and write it to ``path`` atomically, replacing only a figure mmb-lite
-    wrote there (:func:`mmb_lite.files.write_output`); returns ``path``."""
+def render(fig, fmt: str = "png", dpi: float | None = None, **savefig_kwargs) -> bytes:
+    """The bytes of ``fig`` as a ``fmt`` file at ``dpi`` (default: the figure's own).
+
+    A PNG is drawn once, by the Agg canvas: ``Figure.savefig`` draws a figure with a layout
+    engine twice (once to lay it out, once to render), which doubles the cost of every
+    constrained-layout figure. The bytes are those ``savefig`` writes (a test compares
+    them). Other formats, or other ``savefig`` options, go through ``savefig``.
+    """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    FigureCanvasAgg(fig)
     buf = io.BytesIO()
-    fig.savefig(buf, format=Path(path).suffix.lstrip(".") or "png", dpi=dpi)
-    return write_output(Path(path), buf.getvalue(), "a figure")
+    if fmt != "png" or savefig_kwargs:
+        fig.savefig(buf, format=fmt, dpi=dpi if dpi is not None else "figure", **savefig_kwargs)
+        return buf.getvalue()
+    old_canvas, old_dpi = fig.canvas, fig.dpi
+    canvas = old_canvas if type(old_canvas) is FigureCanvasAgg else FigureCanvasAgg(fig)
+    try:
+        if dpi is not None:
+            fig.set_dpi(dpi)
+        canvas.print_png(buf)
+    finally:
+        fig.set_dpi(old_dpi)
+        if canvas is not old_canvas:
+            fig.set_canvas(old_canvas)
+    return buf.getvalue()
+
+
+def save_figure(fig, path: Path, dpi: int = 120) -> Path:
+    """Render ``fig`` (:func:`render`) and write it to ``path`` atomically, replacing only a
+    figure mmb-lite wrote there (:func:`mmb_lite.files.write_output`); returns ``path``."""
+    return write_output(Path(path), render(fig, Path(path).suffix.lstrip(".") or "png", dpi), "a figure")
