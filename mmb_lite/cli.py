@@ -436,7 +436,7 @@ def _add_study_parsers(sub) -> None:
     s.add_argument("target", metavar="SCENARIO|STUDY", help="a scenario file, or a study file (studies/NAME.toml)")
     s.add_argument("--seeds", metavar="SPEC", help="seeds like 1-20 or 1,4,9 (default: the scenario's or the study's)")
     s.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2,...",
-                   help="sweep a scenario key over TOML values (repeatable; the product is swept)")
+                   help="sweep a scenario key over values, each read as --set reads it (repeatable; the product is swept)")
     s.add_argument("--backend", metavar="B1,B2", help="backends (for a study file: run only these)")
     s.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario value in every cell (repeatable)")
@@ -504,11 +504,9 @@ def cmd_sweep(args) -> int:
         if args.name is not None:
             from dataclasses import replace
 
-            from .study.spec import _NAME
+            from .grammar import check_name
 
-            if not _NAME.match(args.name):
-                raise ScenarioError("--name", "", f"expected a name of letters, digits, '_', '.', '-', got {args.name!r}")
-            study = replace(study, name=args.name)
+            study = replace(study, name=check_name(args.name, "--name"))
     else:
         if args.part:
             raise ScenarioError("--part", "", "parts belong to study files; this is a scenario file")

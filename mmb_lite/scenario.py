@@ -16,7 +16,6 @@ key path and what was expected.
 from __future__ import annotations
 
 import copy
-import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,7 +25,7 @@ from typing import Any, Mapping, Sequence
 import tomli_w
 
 from .errors import ScenarioError
-from .overrides import apply_override, shorten, toml_limit
+from .grammar import apply_override, check_name, shorten, toml_limit
 from .params import REQUIRED, Param, table, table_values, validate_table
 from .plugins import Registry, registry
 from .robot import ROBOT_PARAMS, RobotSpec
@@ -283,11 +282,9 @@ def from_dict(raw: Mapping[str, Any], source: str = "<dict>", overrides: Sequenc
 
 # --------------------------------------------------------------------------- limits
 
-MAX_NAME = 100
 MAX_FILE_BYTES = 16 * 2**20        # a scenario or study file (they are a few kB)
 MAX_SEED = 2**63 - 1
 MAX_INSTANTIATIONS = 10_000
-_NAME = re.compile(r"^[A-Za-z0-9._-]+$")
 
 
 def check_seed(seed: Any, source: str, key: str = "") -> int:
@@ -305,16 +302,14 @@ def check_seed(seed: Any, source: str, key: str = "") -> int:
 
 
 def check_limits(meta: "Meta", reward: "RewardSpec", source: str) -> None:
-    """What makes a run misplaced or explode, refused before any work (issue 11):
-    ``scenario.name`` is one file-name component (it names the run directory), the seed
+    """What makes a run misplaced or explode, refused before any work:
+    ``scenario.name`` is a name (:func:`mmb_lite.grammar.check_name`: it names the run
+    directory and is typed on command lines, so ``-x`` is refused at load), the seed
     fits TOML's integers, and the reward set is not larger than ``MAX_INSTANTIATIONS``
     (counted, not enumerated)."""
     from .learning.reward import count_instantiations, parse_unit
 
-    name = meta.name
-    if (not _NAME.match(name) or name in (".", "..") or len(name) > MAX_NAME):
-        raise ScenarioError(source, "scenario.name", f"expected a file-name component of letters, digits, "
-                            f"'-', '_' and '.' (not '.' or '..', at most {MAX_NAME} characters), got {name[:120]!r}")
+    check_name(meta.name, source, "scenario.name")
     check_seed(meta.seed, source, "scenario.seed")
     if reward.instantiations is None:
         m = count_instantiations(reward.units)

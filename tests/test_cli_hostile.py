@@ -128,8 +128,9 @@ def _tiny_file(tmp_path, text=EXP1):
 
 
 @pytest.mark.parametrize("override, says", [
-    ('scenario.name="../../x"', "scenario.name: expected a file-name component"),
-    ('scenario.name="/abs/x"', "scenario.name: expected a file-name component"),
+    ('scenario.name="../../x"', "scenario.name: expected a name"),
+    ('scenario.name="/abs/x"', "scenario.name: expected a name"),
+    ("scenario.name=-x", "scenario.name: expected a name"),
     ('scenario.name="a\\u0000b"', "scenario.name"),
     ('scenario.name="' + "n" * 101 + '"', "at most 100 characters"),
     ("scenario.seed=9223372036854775808", "scenario.seed: expected an integer in 0 .. 2^63-1"),

@@ -23,6 +23,9 @@ and optionally named parts, each inheriting the keys above and overriding some o
 (``[study.parts.exp1]``, ``[study.parts.exp2]``, ...), and claims the report checks
 (``[[study.claims]]``, see :mod:`.report`). On the command line the same study is
 ``mmb-lite sweep SCENARIO --seeds 1-20 --grid KEY=V1,V2 --backend B1,B2 --set KEY=VALUE``.
+Keys, values and names (the study's, each part's, each cell's id) are those of
+:mod:`mmb_lite.grammar`, the same for ``--set``, ``--grid`` and a study file: a grid key
+may be spelt ``sensors[0].noise_std`` or ``sensors.0.noise_std`` (one key, written the first way).
 
 Seeds are :class:`Seeds` (merged ranges), so a study's cells are counted
 (:meth:`Study.count`) before any is made; every cell must be a distinct run (two cells
@@ -48,11 +51,14 @@ from typing import Any, Iterable, Mapping, Sequence
 import tomli_w
 
 from ..errors import ScenarioError
+from ..grammar import (MAX_NAME, NAME_RULE, canonical_key, check_name, check_value, is_name, override_text,
+                       parse_key, parse_set, toml_limit, toml_value)
+from ..grammar import parse_grid as parse_grid  # noqa: F401  (``KEY=V1,V2,...``; re-exported by mmb_lite.study)
 
-_KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\[\d+\])*(\.[A-Za-z_][A-Za-z0-9_]*(\[\d+\])*)*$")
-_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 _ID_UNSAFE = re.compile(r"[^A-Za-z0-9._=+-]+")
-_MAX_ID = 150
+#: a cell id is a name (:func:`mmb_lite.grammar.check_name`) with room left for the
+#: ``-<8 hex digits>`` that tells apart two cells whose grid values print alike
+_MAX_ID = MAX_NAME - 9
 
 STUDY_KEYS = ("name", "title", "description", "scenario", "seeds", "backends", "sets", "grid", "suitable",
               "parts", "claims")
@@ -212,55 +218,11 @@ def _shown(value: Any, n: int = 80) -> str:
     return text if len(text) <= n else text[:n] + f"... ({len(text)} characters)"
 
 
-def toml_value(v: Any) -> str:
-    """``v`` as an inline TOML value (what ``--set key=...`` reads back to ``v``)."""
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        if isinstance(v, float) and math.isnan(v):
-            return "nan"
-        if isinstance(v, float) and math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, str):
-        return tomli_w.dumps({"v": v})[4:].rstrip("\n")
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(toml_value(x) for x in v) + "]"
-    if isinstance(v, Mapping):
-        return "{" + ", ".join(f"{tomli_w.dumps({k: 0}).split(' = ')[0]} = {toml_value(x)}"
-                               for k, x in v.items()) + "}"
-    raise TypeError(f"not a TOML value: {v!r}")
-
-
 def display_value(v: Any) -> str:
     """A grid value as it appears in a table cell: numbers and words plain, the rest TOML."""
     if isinstance(v, str):
         return v
     return "True" if v is True else "False" if v is False else toml_value(v)
-
-
-def parse_grid(item: str, source: str = "--grid") -> tuple[str, tuple[Any, ...]]:
-    """``KEY=V1,V2,...`` -> (KEY, values). Values are TOML (``0.5``, ``"x"``, ``[1, 2]``,
-    ``{plugin = "lri"}``); bare words (``lrp,lri``) are strings."""
-    key, sep, text = item.partition("=")
-    key = key.strip(" ")                # spaces around a key are fine, a newline or a tab is not
-    if not sep or not _KEY.fullmatch(key):
-        raise ScenarioError(source, "", f"{item!r}: expected KEY=V1,V2,... with a scenario key like protocol.epochs")
-    try:
-        values = tomllib.loads(f"v = [{text}]")["v"]
-    except tomllib.TOMLDecodeError:
-        values = [w.strip() for w in text.split(",")]
-        if not all(values) or any(re.search(r"[\s\"'\[\]{}=]", w) for w in values):
-            raise ScenarioError(source, key, f"{item!r}: expected a comma-separated list of TOML values") from None
-    if not values:
-        raise ScenarioError(source, key, f"{item!r}: expected at least one value")
-    seen: set[str] = set()
-    for v in values:
-        if toml_value(v) in seen:       # e.g. 0.5 and 5e-1: the cells of both would be one run
-            raise ScenarioError(source, key, f"{item!r}: a value is listed twice ({toml_value(v)}): "
-                                "every cell must be a distinct run")
-        seen.add(toml_value(v))
-    return key, tuple(values)
 
 
 # --------------------------------------------------------------------------- the study
@@ -374,7 +336,7 @@ class Study:
         key, ``--set`` is appended to every part's overrides, ``--part`` keeps those parts.
         A key given twice in ``grid``, a grid over or a ``--set`` of ``scenario.seed`` or
         ``scenario.backend`` (which a sweep sets per cell) is a :class:`ScenarioError`."""
-        check_command_line(grid, sets)
+        grid = check_command_line(grid, sets)
         chosen = list(self.parts)
         if parts is not None:
             names = [p.name for p in self.parts]
@@ -426,7 +388,7 @@ class Study:
             keys = [k for k, _ in part.grid]
             for combo in product(*[vals for _, vals in part.grid]):
                 grid = tuple(zip(keys, combo))
-                overrides = part.sets + tuple(f"{k}={toml_value(v)}" for k, v in grid)
+                overrides = part.sets + tuple(override_text(k, v) for k, v in grid)
                 label = _first_cell(part, text, grid)
                 sc = _validated(lambda: loads(text, source=part.scenario, overrides=overrides, reg=reg), label)
                 base = sc.to_dict()
@@ -450,6 +412,10 @@ class Study:
                         cells.append(Cell(_cell_id(part.name, backend, seed, grid), part.name, sc.name,
                                           part.scenario, text, backend, seed, grid, overrides, resolved))
         cells = _unique_ids(cells)
+        for c in cells:                 # part names are names; a backend's (a plugin's) may not be
+            if not is_name(c.id):
+                raise ScenarioError(f"cell {c.id}", "", f"the backend {c.backend!r} makes a cell id that is no "
+                                    f"name (a cell id names its run directory): expected {NAME_RULE}")
         _distinct(cells)
         return cells
 
@@ -494,10 +460,8 @@ def check_not_swept(key: str, values: Sequence[Any], source: str, what: str, ske
     ``scenario.backend`` (or a ``scenario`` table holding them): a sweep gives every cell
     its seed and backend, so such a value would be silently replaced and its cells repeat
     one run. ``values`` are the values set (to see inside a ``scenario = {...}`` table)."""
-    from ..overrides import split_key
-
     try:
-        path = split_key(key.strip(), source, key)
+        path = parse_key(key, source)
     except ScenarioError:
         return                          # not a key: the cell's validation names it
     if not path or path[0] != "scenario":
@@ -517,26 +481,33 @@ def check_not_swept(key: str, values: Sequence[Any], source: str, what: str, ske
 
 
 def _set_value(ov: str) -> list[Any]:
-    """The value of ``--set KEY=VALUE`` if it reads as TOML (else none: a bare word)."""
-    text = ov.partition("=")[2].strip()
+    """The value of ``--set KEY=VALUE`` (none if it does not read: the cell's validation names it)."""
     try:
-        return [tomllib.loads(f"v = {text}")["v"]]
-    except (tomllib.TOMLDecodeError, RecursionError, ValueError, KeyError):
+        return [parse_set(ov)[1]]
+    except ScenarioError:
         return []
 
 
-def check_command_line(grid: Sequence[tuple[str, tuple]], sets: Sequence[str]) -> None:
-    """The checks of a sweep's ``--grid`` and ``--set`` options: each grid key once, and
-    neither over ``scenario.seed`` nor ``scenario.backend`` (:func:`check_not_swept`)."""
+def check_command_line(grid: Sequence[tuple[str, Sequence[Any]]],
+                       sets: Sequence[str]) -> tuple[tuple[str, tuple[Any, ...]], ...]:
+    """The checks of a sweep's ``--grid`` and ``--set`` options: every key and value in the
+    grammar of :mod:`mmb_lite.grammar`, each grid key once (however it is spelt), and
+    neither over ``scenario.seed`` nor ``scenario.backend`` (:func:`check_not_swept`).
+    Returns the grid with each key spelt one way (:func:`mmb_lite.grammar.canonical_key`)."""
     seen: set[str] = set()
+    out = []
     for k, vals in grid:
+        k = canonical_key(k, "--grid")
         if k in seen:
             raise ScenarioError("--grid", k, "given twice: give a grid key once, with all its values "
                                 "(--grid KEY=V1,V2,...)")
         seen.add(k)
+        vals = tuple(check_value(v, "--grid", k) for v in vals)
         check_not_swept(k, vals, "--grid", "grid")
+        out.append((k, vals))
     for ov in sets:
         check_not_swept(ov.partition("=")[0], _set_value(ov), f"--set {_oneline_short(ov)}", "set")
+    return tuple(out)
 
 
 def _oneline_short(text: str, n: int = 80) -> str:
@@ -563,15 +534,20 @@ def _validated(fn, cell_label: str):
 
 
 def _cell_id(part: str, backend: str, seed, grid: Iterable[tuple[str, Any]]) -> str:
+    """``PART-BACKEND-SEED[-KEY=VALUE...]``, at most ``_MAX_ID`` characters: a grid suffix too
+    long becomes ``grid`` and a hash of it, and an id still too long (a long part name) keeps
+    its start and a hash of the whole."""
     base = f"{part}-{backend}-{seed}"
     grid = list(grid)
-    if not grid:
-        return base
-    suffix = "-".join(f"{k}={display_value(v)}" for k, v in grid)
-    suffix = _ID_UNSAFE.sub("_", suffix)
-    if len(base) + 1 + len(suffix) > _MAX_ID:
-        suffix = "grid" + hashlib.sha1(suffix.encode()).hexdigest()[:10]
-    return f"{base}-{suffix}"
+    cid = base
+    if grid:
+        suffix = _ID_UNSAFE.sub("_", "-".join(f"{k}={display_value(v)}" for k, v in grid))
+        if len(base) + 1 + len(suffix) > _MAX_ID:
+            suffix = "grid" + hashlib.sha1(suffix.encode()).hexdigest()[:10]
+        cid = f"{base}-{suffix}"
+    if len(cid) > _MAX_ID:
+        cid = cid[:_MAX_ID - 11] + "-" + hashlib.sha1(f"{base}-{grid!r}".encode()).hexdigest()[:10]
+    return cid
 
 
 def _unique_ids(cells: list[Cell]) -> list[Cell]:
@@ -598,10 +574,8 @@ def study_from_scenario(scenario: str | Path, seeds: Sequence[int] | None = None
     ``sets`` checked by :func:`check_command_line`)."""
     from ..scenario import load
 
-    check_command_line(grid, sets)
-    label = load(scenario).name if name is None else name     # the overrides are checked per cell, by Study.cells
-    if not _NAME.match(label):
-        raise ScenarioError("--name", "", f"expected a name of letters, digits, '_', '.', '-', got {label!r}")
+    grid = check_command_line(grid, sets)
+    label = load(scenario).name if name is None else check_name(name, "--name")   # overrides: per cell, by Study.cells
     part = Part(label, str(scenario), seeds, {}, tuple(backends) if backends else None,
                 tuple(grid), tuple(sets))
     return Study(label, (part,), source=str(scenario))
@@ -644,8 +618,6 @@ def load_study(path: str | Path) -> Study:
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(src, "", f"not valid TOML ({exc})") from None
     except (RecursionError, ValueError) as exc:         # nested thousands deep; a 5000-digit integer
-        from ..overrides import toml_limit
-
         raise ScenarioError(src, "", f"not a usable TOML file ({toml_limit(exc)})") from None
     for key in raw:
         if key != "study":
@@ -656,9 +628,8 @@ def load_study(path: str | Path) -> Study:
     for key in st:
         if key not in STUDY_KEYS:
             raise ScenarioError(src, f"study.{key}", f"unknown key (known: {', '.join(STUDY_KEYS)})")
-    name = st.get("name", path.stem)
-    if not isinstance(name, str) or not _NAME.match(name):
-        raise ScenarioError(src, "study.name", f"expected a name of letters, digits, '_', '.', '-', got {name!r}")
+    name = check_name(st.get("name", path.stem), src, "study.name" if "name" in st else
+                      "study.name (by default the file's name)")
     description = _string(st.get("description", ""), src, "study.description")
     title = _string(st.get("title", ""), src, "study.title")
     defaults = {k: st[k] for k in PART_KEYS if k in st and k != "description"}
@@ -671,8 +642,7 @@ def load_study(path: str | Path) -> Study:
         parts = []
         for pname, table in parts_raw.items():
             key = f"study.parts.{pname}"
-            if not _NAME.match(pname):
-                raise ScenarioError(src, key, "expected a part name of letters, digits, '_', '.', '-'")
+            check_name(pname, src, key)
             if not isinstance(table, dict):
                 raise ScenarioError(src, key, "expected a table")
             for k in table:
@@ -723,27 +693,34 @@ def _part(name: str, t: Mapping[str, Any], path: Path, key: str) -> Part:
     if not isinstance(sets, list) or not all(isinstance(s, str) and "=" in s for s in sets):
         raise ScenarioError(src, f"{key}.sets", f"expected a list of \"key=value\" strings, got {_shown(sets)}")
     for ov in sets:
+        try:
+            parse_set(ov)
+        except ScenarioError as exc:
+            raise ScenarioError(src, f"{key}.sets", str(exc)) from None
         check_not_swept(ov.partition("=")[0], _set_value(ov), src, "set", f"{key}.sets ({_oneline_short(ov)})")
     grid_raw = t.get("grid", {})
     if not isinstance(grid_raw, dict):
         raise ScenarioError(src, f"{key}.grid", "expected a table of key = [values]")
-    grid = []
-    for gk, vals in grid_raw.items():
-        if not _KEY.match(gk):
-            raise ScenarioError(src, f"{key}.grid", f"{gk!r} is not a scenario key like protocol.epochs")
+    grid: dict[str, tuple[Any, ...]] = {}
+    for given, vals in grid_raw.items():
+        gk = canonical_key(given, f"{src}: {key}.grid")
+        if gk in grid:                  # the same key spelt two ways (a[0].b, a.0.b)
+            raise ScenarioError(src, f"{key}.grid.{gk}", f"given twice ({given!r} is the same key)")
         if not isinstance(vals, list) or not vals:
-            raise ScenarioError(src, f"{key}.grid.{gk}", f"expected a non-empty list of values, got {vals!r}")
+            raise ScenarioError(src, f"{key}.grid.{gk}", f"expected a non-empty list of values, got {_shown(vals)}")
+        for v in vals:
+            check_value(v, src, f"{key}.grid.{gk}")
         if len({toml_value(v) for v in vals}) != len(vals):
             raise ScenarioError(src, f"{key}.grid.{gk}", "a value is listed twice")
         check_not_swept(gk, vals, src, "grid", f"{key}.grid.{gk}")
-        grid.append((gk, tuple(vals)))
+        grid[gk] = tuple(vals)
     suitable = t.get("suitable")
     if suitable is not None:
         if not isinstance(suitable, list) or not suitable or not all(
                 isinstance(k, int) and not isinstance(k, bool) and k >= 1 for k in suitable):
             raise ScenarioError(src, f"{key}.suitable", f"expected a list of instantiation numbers k >= 1, got {suitable!r}")
         suitable = tuple(sorted(set(suitable)))
-    return Part(name, str(scen_path), seeds, by_backend, backends, tuple(grid), tuple(sets), suitable,
+    return Part(name, str(scen_path), seeds, by_backend, backends, tuple(grid.items()), tuple(sets), suitable,
                 _string(t.get("description", ""), src, f"{key}.description"))
 
 
