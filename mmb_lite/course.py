@@ -38,8 +38,13 @@ def default_lessons() -> Path:
 
 # ------------------------------------------------------------------ inside a lesson
 def in_notebook() -> bool:
-    """True when running under an IPython kernel (a notebook), False as a script."""
-    return "ipykernel" in sys.modules
+    """True when running under an IPython kernel (a notebook), False as a script (also
+    one that has imported ipykernel, as a test runner may)."""
+    if "ipykernel" not in sys.modules:
+        return False
+    ipython = sys.modules.get("IPython")
+    shell = ipython.get_ipython() if ipython is not None and hasattr(ipython, "get_ipython") else None
+    return getattr(shell, "kernel", None) is not None
 
 
 def scenario_path(name: str, lesson_file: str | None = None) -> Path:
@@ -75,6 +80,38 @@ def save_figure(fig, path: str | Path, dpi: float | None = None, **savefig_kwarg
 
     data = render(fig, Path(path).suffix.lstrip(".") or "png", dpi, **savefig_kwargs)
     return show_file(write_output(path, data, "a figure"))
+
+
+def in_background(fn, *args):
+    """Start ``fn(*args)`` in a second process; return a function that waits for its
+    result and returns it — so that a lesson runs two independent parts on two cores.
+
+    The second process is forked (it needs nothing pickled but the result) and is a
+    daemon: it ends with the lesson, also when the lesson stops on an error. Where fork is
+    not available (Windows), or in a notebook (whose kernel runs threads, which a fork
+    does not copy), nothing is started and ``fn`` runs when the returned function is
+    called. If ``fn`` fails in the second process, its traceback is printed there and the
+    returned function raises :class:`RuntimeError`.
+    """
+    import multiprocessing
+
+    if in_notebook() or "fork" not in multiprocessing.get_all_start_methods():
+        return lambda: fn(*args)
+    ctx = multiprocessing.get_context("fork")
+    receive, send = ctx.Pipe(duplex=False)
+    child = ctx.Process(target=lambda: send.send(fn(*args)), daemon=True)
+    child.start()
+    send.close()                    # the child holds the only sending end: its death ends the pipe
+
+    def result():
+        try:
+            value = receive.recv()
+        except EOFError:
+            raise RuntimeError(f"{getattr(fn, '__name__', fn)} failed in its process "
+                               f"(exit code {child.join() or child.exitcode})") from None
+        child.join()
+        return value
+    return result
 
 
 # ------------------------------------------------------------------ the notebooks

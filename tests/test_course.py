@@ -194,3 +194,37 @@ def test_student_pack_installs_offline_on_a_fresh_venv(tmp_path):
                             timeout=300, env=env)
     assert lesson.returncode == 0, lesson.stderr
     assert json.loads(json.dumps(sorted(p.name for p in (s / "wheels").iterdir())))
+
+
+def _pid_and(x):
+    import os
+
+    return os.getpid(), x * 2
+
+
+def _fails():
+    raise ValueError("boom")
+
+
+def test_in_background_runs_in_a_second_process_and_returns_its_result():
+    import multiprocessing
+    import os
+
+    from mmb_lite.course import in_background
+
+    if "fork" not in multiprocessing.get_all_start_methods():
+        pytest.skip("no fork on this system: in_background runs inline (the next test)")
+    pid, value = in_background(_pid_and, 21)()
+    assert value == 42 and pid != os.getpid()
+    with pytest.raises(RuntimeError, match="_fails failed in its process"):
+        in_background(_fails)()
+
+
+def test_in_background_runs_inline_in_a_notebook(monkeypatch):
+    import os
+
+    from mmb_lite import course
+
+    monkeypatch.setattr(course, "in_notebook", lambda: True)
+    result = course.in_background(_pid_and, 1)
+    assert result() == (os.getpid(), 2)

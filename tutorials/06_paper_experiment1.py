@@ -38,7 +38,7 @@ from mmb_lite import Experiment, load  # noqa: E402
 from mmb_lite.errors import ScenarioError  # noqa: E402
 from mmb_lite.runlog import read_run  # noqa: E402
 from mmb_lite.viz import animate, figures  # noqa: E402
-from mmb_lite.course import save_figure, scenario_path, show_file  # noqa: E402
+from mmb_lite.course import in_background, save_figure, scenario_path, show_file  # noqa: E402
 
 SCENARIO = scenario_path("paper_exp1.toml", globals().get("__file__"))   # beside the lesson or the notebook
 SEED = 2                # converges in few cycles (the lesson prints how many); try others with --seed
@@ -76,13 +76,16 @@ def main(argv=None) -> dict:
     except ScenarioError as exc:             # e.g. --out names a folder holding other files
         print(f"error: {exc}", file=sys.stderr)
         raise SystemExit(2) from None
+    # the animation reads the run directory on its own: it is drawn in a second process
+    # while this one draws the figures
+    gif = in_background(animate.write, out, out / "learning.gif", 2)
     rec = read_run(out)
     fig2_panel(rec.events, len(rec.summary["instantiations"]), rec.summary.get("winner"), out / "probabilities.png",
                f"experiment 1, seed {exp.seed}: p_k before each cycle")
     print(f"wrote {out / 'probabilities.png'}")
     print(f"wrote {show_file(figures.trajectories(sc, rec.arrays, out / 'trajectories.png'))}")
     print(f"wrote {show_file(figures.motor_map(sc, rec.arrays, out / 'motor_map.png'))}")
-    print(f"wrote {animate.write(out, out / 'learning.gif', fps=2)}")
+    print(f"wrote {show_file(gif())}")
     if summary["converged"]:
         k = summary["winner"]
         print(f"winner: k = {k} {exp.rewards.label(k - 1)}, R = {exp.rewards.formula(k - 1)}, "

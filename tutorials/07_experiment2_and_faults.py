@@ -8,7 +8,9 @@ does; the lesson prints how long a run it allows). Part A shows the reason it wo
 forces k = 2 (I1 alone), 4 (I2 alone) and 5 (both) in turn and trains and evaluates
 each a few times, with fewer epochs and a faster amplitude decay than the paper (the
 figure and the printout say how many); the lesson prints whether k = 2 reached the target
-more often than both others (its slow test checks that it does).
+more often than both others (its slow test checks that it does). Part A does not depend
+on part B, so it runs in a second process while part B runs (in a notebook, after it);
+its results are printed after part B's.
 
 Part B goes beyond the paper: the automaton's probability vector is its *memory* (whether
 that memory speeds re-learning is measured in docs/studies.md, "Memory": under L_R-P with
@@ -53,7 +55,9 @@ import numpy as np  # noqa: E402
 
 from mmb_lite import Experiment, load  # noqa: E402
 from mmb_lite.viz import animate, figures  # noqa: E402
-from mmb_lite.course import save_figure, scenario_path  # noqa: E402
+from mmb_lite import assembly  # noqa: E402
+from mmb_lite.errors import ScenarioError  # noqa: E402
+from mmb_lite.course import in_background, save_figure, scenario_path, show_file  # noqa: E402
 
 FAULT_SCENARIO = scenario_path("fault_recovery.toml", globals().get("__file__"))   # beside the lesson or the notebook
 PART_B = ["protocol.epochs=20", "protocol.max_cycles=11"]     # shorter than the scenario's 40 epochs and 15 cycles
@@ -69,15 +73,18 @@ PART_A, PART_A_FAST = (3, 12), (1, 10)     # (trained maps per k, epochs each)
 PART_A_DECAY = 0.05           # the Motor Map's amplitude decay in part A (faster than the paper's)
 
 
+def part_a_scenario(epochs):
+    return load(EXP2_SCENARIO, overrides=[f"protocol.epochs={epochs}", f"behavior.amplitude_decay={PART_A_DECAY}"])
+
+
 def success_rates(trials, epochs, ks=(2, 4, 5)):
     """Train and evaluate each k of experiment 2 ``trials`` times; successes per k."""
-    sc = load(EXP2_SCENARIO, overrides=[f"protocol.epochs={epochs}", f"behavior.amplitude_decay={PART_A_DECAY}"])
+    sc = part_a_scenario(epochs)
     wins = {}
     for k in ks:
         exp = Experiment(sc, seed=k)
         exp.learner.select = lambda k=k: k - 1          # force the instantiation
         wins[k] = sum(exp.run_cycle(c).success for c in range(1, trials + 1))
-        print(f"k = {k} {exp.rewards.formula(k - 1):>18s}: {wins[k]}/{trials} evaluations reached the target")
     return wins
 
 
@@ -151,31 +158,20 @@ def main(argv=None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
 
     trials, epochs = PART_A_FAST if args.fast else PART_A
-    wins = success_rates(trials, epochs)
-    exp2 = load(EXP2_SCENARIO)
-    print(f"the paper's automaton on experiment 2: mmb-lite run scenarios/{EXP2_SCENARIO.name} "
-          f"(up to {exp2.protocol.max_cycles} cycles of {exp2.protocol.epochs} epochs)")
-    best = wins[2] > max(w for k, w in wins.items() if k != 2)
-    print(f"part A: k = 2 (I1 alone) reached the target {'more' if best else 'not more'} often than k = 4 and 5 "
-          f"({', '.join(f'k = {k}: {w}/{trials}' for k, w in wins.items())})")
-    noisy = [(c, sn) for sn in exp2.sensors for c in exp2.world.chemicals if c.name == sn.chemical and sn.noise_std]
-    fig, ax = plt.subplots(figsize=(5, 3.6), layout="constrained")
-    bars = ax.bar([str(k) for k in wins], [w / trials for w in wins.values()], color=["#7b2fbe", "#b8b8b8", "#b8b8b8"])
-    ax.bar_label(bars, labels=[f"{w}/{trials}" for w in wins.values()], fontsize=8)     # a 0 bar is still read
-    ax.set(ylim=(0, 1.12), xlabel="instantiation k (2: I1 alone, 4: I2 alone, 5: both)", ylabel="success rate")
-    ax.set_yticks([0, 0.25, 0.5, 0.75, 1.0])
-    ax.set_title("experiment 2, " + ", ".join(f"detector {c.name} noisy (std {sn.noise_std / c.params['peak']:g} x peak)"
-                                                for c, sn in noisy)
-                 + f"\nn = {trials} trained maps per k, {epochs} epochs each, amplitude decay {PART_A_DECAY:g}", fontsize=9)
-    save_figure(fig, out / "noise.png", dpi=100)
-    plt.close(fig)
+    # part A does not depend on part B: it runs in a second process while part B runs here
+    part_a = in_background(success_rates, trials, epochs)
 
     overrides = PART_B_FAST if args.fast else PART_B
     sc = load(FAULT_SCENARIO, overrides=overrides)
     print(f"part B: {FAULT_SCENARIO.name} with {sc.protocol.epochs} epochs per cycle, {sc.protocol.max_cycles} cycles")
     exp = Experiment(sc, seed=args.seed)
     rundir = out / "fault"
-    summary = exp.run(out=str(rundir), quiet=True)
+    try:
+        summary = exp.run(out=str(rundir), quiet=True)
+    except ScenarioError as exc:             # e.g. --out DIR/fault holds files of something else
+        print(f"error: {exc}", file=sys.stderr)
+        raise SystemExit(2) from None
+    gif = in_background(animate.write, rundir, rundir / "learning.gif", 2)     # drawn meanwhile
     run = animate.read_run(rundir)                  # the run directory, as a reader sees it
     events = run.events                             # one line per cycle, as events.jsonl has it
     fault = fault_cycle(sc)
@@ -194,7 +190,30 @@ def main(argv=None) -> dict:
         print(f"from the fault on (cycles {fault}-{len(events)}): "
               + (f"p_{after[1]} passed 0.9 at cycle {after[0]}" if after else "no re-convergence"))
     print(f"wrote {recovery_figure(events, fault, rundir / 'recovery.png', f'fault recovery, seed {exp.seed}')}")
-    print(f"wrote {animate.write(rundir, rundir / 'learning.gif', fps=2)}")
+    print(f"wrote {show_file(gif())}")
+
+    wins = part_a()
+    rewards = assembly.reward_set(part_a_scenario(epochs))
+    for k, w in wins.items():
+        print(f"k = {k} {rewards.formula(k - 1):>18s}: {w}/{trials} evaluations reached the target")
+    exp2 = load(EXP2_SCENARIO)
+    print(f"the paper's automaton on experiment 2: mmb-lite run scenarios/{EXP2_SCENARIO.name} "
+          f"(up to {exp2.protocol.max_cycles} cycles of {exp2.protocol.epochs} epochs)")
+    best = wins[2] > max(w for k, w in wins.items() if k != 2)
+    print(f"part A: k = 2 (I1 alone) reached the target {'more' if best else 'not more'} often than k = 4 and 5 "
+          f"({', '.join(f'k = {k}: {w}/{trials}' for k, w in wins.items())})")
+    noisy = [(c, sn) for sn in exp2.sensors for c in exp2.world.chemicals if c.name == sn.chemical and sn.noise_std]
+    fig, ax = plt.subplots(figsize=(5, 3.6), layout="constrained")
+    bars = ax.bar([str(k) for k in wins], [w / trials for w in wins.values()], color=["#7b2fbe", "#b8b8b8", "#b8b8b8"])
+    ax.bar_label(bars, labels=[f"{w}/{trials}" for w in wins.values()], fontsize=8)     # a 0 bar is still read
+    ax.set(ylim=(0, 1.12), xlabel="instantiation k (2: I1 alone, 4: I2 alone, 5: both)", ylabel="success rate")
+    ax.set_yticks([0, 0.25, 0.5, 0.75, 1.0])
+    ax.set_title("experiment 2, " + ", ".join(f"detector {c.name} noisy (std {sn.noise_std / c.params['peak']:g} x peak)"
+                                                for c, sn in noisy)
+                 + f"\nn = {trials} trained maps per k, {epochs} epochs each, amplitude decay {PART_A_DECAY:g}", fontsize=9)
+    save_figure(fig, out / "noise.png", dpi=100)
+    plt.close(fig)
+
     return {"out": out, "wins": wins, "trials": trials, "epochs": epochs, "events": events, "fault": fault,
             "before": before, "after": after, "summary": summary}
 

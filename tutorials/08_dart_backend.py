@@ -41,12 +41,25 @@ from mmb_lite import Experiment, load  # noqa: E402
 from mmb_lite.robot import LEGS  # noqa: E402
 from mmb_lite.runlog import read_run  # noqa: E402
 from mmb_lite.viz import animate, figures, walk  # noqa: E402
-from mmb_lite.course import scenario_path, show_file  # noqa: E402
+from mmb_lite.course import in_background, scenario_path, show_file  # noqa: E402
 
 SCENARIO = scenario_path("paper_exp1.toml", globals().get("__file__"))   # beside the lesson or the notebook
 EPOCHS, FAST_EPOCHS = 5, 3       # training epochs of the one learning cycle (the paper: 100)
 WALK_S, FAST_WALK_S = 2.0, 1.5   # seconds of the recorded walk
 K = 2                            # the cycle's instantiation: (0,0,1,0), R = -(1/I1)^2
+
+
+# %%
+def learning_cycle(out, epochs):
+    """One learning cycle on the 3-D robot, its draw fixed to k = K, into run directory
+    ``out``; what the lesson prints of it."""
+    sc = load(SCENARIO, overrides=[f"protocol.epochs={epochs}", "protocol.max_cycles=1"])
+    exp = Experiment(sc, backend="dart", seed=1)
+    p0 = exp.learner.p[K - 1]
+    exp.learner.select = lambda: K - 1              # fix the draw to k = 2; the update is the automaton's own
+    summary = exp.run(out=str(out), quiet=True)
+    return {"summary": summary, "cycle": exp.results[-1], "formula": exp.rewards.formula(K - 1),
+            "p_before": float(p0), "p_after": float(exp.learner.p[K - 1])}
 
 
 # %%
@@ -58,6 +71,10 @@ def main(argv=None) -> dict:
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    epochs = FAST_EPOCHS if args.fast else EPOCHS
+    # the learning cycle does not depend on the walk: it runs in a second process meanwhile
+    cycle = in_background(learning_cycle, out / "run", epochs)
+
     sc = load(SCENARIO)
     rec = walk.record_walk(sc, "dart", seconds=FAST_WALK_S if args.fast else WALK_S, steer=0.1, every=2)
     print(f"wrote {show_file(walk.walk_figure(rec, out / 'walk-dart.png'))}")
@@ -68,22 +85,23 @@ def main(argv=None) -> dict:
           + ", ".join(f"{leg} {m:.0f}/{c:.0f}" for leg, m, c in zip(LEGS, measured, commanded))
           + f"; contact = command at {agree:.0f} % of the steps")
     print(f"wrote {animate.walk_gif(rec, out / 'walk-dart.gif')}")
-    epochs = FAST_EPOCHS if args.fast else EPOCHS
-    sc = load(SCENARIO, overrides=[f"protocol.epochs={epochs}", "protocol.max_cycles=1"])
-    exp = Experiment(sc, backend="dart", seed=1)
-    p0 = exp.learner.p[K - 1]
-    exp.learner.select = lambda: K - 1              # fix the draw to k = 2; the update is the automaton's own
-    summary = exp.run(out=str(out / "run"), quiet=False)
+
+    try:
+        done = cycle()
+    except RuntimeError as exc:                      # e.g. --out DIR/run holds files of something else
+        print(f"error: {exc} (its message is above)", file=sys.stderr)
+        raise SystemExit(2) from None
     run = read_run(out / "run")              # its paths and map (a Fig. 2 of one cycle is the line printed below)
+    motor_map = in_background(figures.motor_map, sc, run.arrays, out / "run" / "motor_map.png")   # meanwhile
     print(f"wrote {show_file(figures.trajectories(sc, run.arrays, out / 'run' / 'trajectories.png'))}")
-    print(f"wrote {show_file(figures.motor_map(sc, run.arrays, out / 'run' / 'motor_map.png'))}")
-    res = exp.results[-1]
-    print(f"one cycle on dart, k = {res.k + 1}, R = {exp.rewards.formula(res.k)}, Motor Map trained {epochs} epochs: "
+    print(f"wrote {show_file(motor_map())}")
+    res, summary = done["cycle"], done["summary"]
+    print(f"one cycle on dart, k = {res.k + 1}, R = {done['formula']}, Motor Map trained {epochs} epochs: "
           f"closest approach to the target {res.min_distance:.3f} m (success within {sc.protocol.d_threshold_m:g} m): "
-          f"{'success' if res.success else 'failure'}; p_{K} {p0:.4f} -> {exp.learner.p[K - 1]:.4f} "
+          f"{'success' if res.success else 'failure'}; p_{K} {done['p_before']:.4f} -> {done['p_after']:.4f} "
           f"(sim {summary['sim_time_s']:.0f} s in {summary['wall_time_s']:.1f} s wall)")
     return {"out": out, "stance": rec["stance"], "commanded": rec["commanded"], "cycle": res, "agree": agree,
-            "p_before": float(p0), "p_after": float(exp.learner.p[K - 1]), "threshold_m": sc.protocol.d_threshold_m}
+            "p_before": done["p_before"], "p_after": done["p_after"], "threshold_m": sc.protocol.d_threshold_m}
 
 
 # %%
