@@ -45,7 +45,7 @@ import numpy as np  # noqa: E402
 from mmb_lite.learning.automata import LinearRewardInaction, LinearRewardPenalty, Pursuit  # noqa: E402
 from mmb_lite.learning.reward import RewardSet  # noqa: E402
 from mmb_lite.viz import figures  # noqa: E402
-from mmb_lite.course import save_figure  # noqa: E402
+from mmb_lite.course import in_background, save_figure  # noqa: E402
 
 # experiment 1's pooled success rates (docs/reproduction.md): 43/58, 1/28, 48/64, 58/72
 SUCCESS = np.array([0.0, 43 / 58, 1 / 28, 0.0, 48 / 64, 58 / 72, 0.0, 0.0])
@@ -135,15 +135,15 @@ def main(argv=None) -> dict:
     lrp = LinearRewardPenalty(rs.M, np.random.default_rng(3), beta=0.5, gamma=0.6)
     events = run(lrp, np.random.default_rng(4))
     winner = None if lrp.winner is None else lrp.winner + 1
-    before = fig2_panel(events, rs.M, winner, out / "fig2_lrp.png",
-                        f"one L_R-P run (beta 0.5, gamma 0.6): {len(events)} cycles until some p_k > 0.9")
+    fig2 = in_background(fig2_panel, events, rs.M, winner, out / "fig2_lrp.png",     # drawn meanwhile
+                         f"one L_R-P run (beta 0.5, gamma 0.6): {len(events)} cycles until some p_k > 0.9")
     print(f"one L_R-P run: {len(events)} cycles, winner k = {winner}")
 
     runs = 100 if args.fast else 300
     makers = automata(rs.M)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4), layout="constrained")
     width = 0.27
-    result = {"runs": runs, "fig2": {"events": events, "before": before, "winner": winner}}
+    result = {"runs": runs, "fig2": {"events": events, "winner": winner}}
     for i, (name, make) in enumerate(makers.items()):
         winners, cycles, zero_rate_wins = tournament(make, runs)
         counts = np.bincount(winners, minlength=rs.M + 1)[1:] / runs
@@ -172,6 +172,7 @@ def main(argv=None) -> dict:
     a2.legend(fontsize=8)
     save_figure(fig, out / "automata.png", dpi=110)
     plt.close("all")
+    result["fig2"]["before"] = fig2()
     print(f"lesson 5: figures in {out}")
     result["out"] = out
     return result

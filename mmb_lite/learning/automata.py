@@ -74,7 +74,7 @@ class LearningAutomaton(ABC):
 
     def _renormalise(self) -> None:
         # guards against round-off drift over thousands of updates
-        self.p = np.clip(self.p, 0.0, None)
+        self.p = np.maximum(self.p, 0.0)         # np.clip(p, 0, None), without its dispatch
         self.p /= self.p.sum()
 
 
