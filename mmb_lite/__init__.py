@@ -28,10 +28,14 @@ from .scenario import Scenario, load, loads  # noqa: E402
 
 def __getattr__(name: str):
     # heavy pieces load on first use, so `import mmb_lite` stays light
-    if name in ("Experiment", "resume"):
-        from . import experiment
+    if name == "Experiment":
+        from .experiment import Experiment
 
-        return getattr(experiment, name)
+        return Experiment
+    if name == "resume":
+        from .run import resume
+
+        return resume
     if name == "read_run":
         from .runlog import read_run
 

@@ -130,11 +130,12 @@ def test_adding_a_sensor_does_not_change_another_sensors_noise(exp1_path):
     more = load(exp1_path, overrides=["sensors=[{chemical = 'I1', noise_std = 0.3}, {chemical = 'I2', noise_std = 0.1}]"])
     from mmb_lite import assembly
 
-    r1 = [assembly.senses(base, Streams(1)).detectors[1].read(0.0, 0.0) for _ in range(1)]
     s1, s2 = assembly.senses(base, Streams(1)), assembly.senses(more, Streams(1))
     z1 = [s1.read(0.1 * i, 0.0)[1] for i in range(5)]
-    z2 = [s2.read(0.1 * i, 0.0)[1] for i in range(5)]
-    assert z1 == z2 and r1
+    z2 = [s2.read(0.1 * i, 0.0)[1] for i in range(5)]      # each read also draws I1's noise
+    truth = [s1.detectors[1].true_value(0.1 * i, 0.0) for i in range(5)]
+    assert z1 == z2
+    assert all(z != t for z, t in zip(z1, truth))          # the I2 readings are noisy: the equality says something
 
 
 def _detector(*faults, noise=0.0, rel=0.0):

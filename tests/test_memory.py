@@ -1,4 +1,6 @@
-"""Sensor changes placed relative to convergence, and the learner's response (issue 14)."""
+"""Sensor changes placed relative to convergence (the paper's memory: does re-learning after a
+change start from the current p?), and the learner's response. The analysis of the phases
+such runs have is tests/test_phases.py."""
 
 import numpy as np
 import pytest
@@ -96,25 +98,6 @@ def test_memory_scenario_change_reaches_the_learner(after_change):
         assert np.allclose(events[2]["probabilities"], expected)
 
 
-def test_phases_count_cycles_from_each_change_to_reconvergence():
-    from mmb_lite.memory import phases
-
-    def ev(c, top, k=1, change=None, success=False):
-        p = [(1 - top) / 7] * 8
-        p[k - 1] = top
-        return {"cycle": c, "k": k, "success": success, "probabilities": p} | ({"sensor_change": change} if change else {})
-
-    events = [ev(1, 0.3), ev(2, 0.95, 2, success=True), ev(3, 0.95, 2, success=True),   # converged on k = 2
-              ev(4, 0.95, 2, ["I1 begin"], success=True),            # the winner survived the change once
-              ev(5, 0.38, 2), ev(6, 0.6, 7), ev(7, 0.92, 7),         # ... then left and re-converged on 7
-              ev(8, 0.92, 7, ["I1 end"]), ev(9, 0.5, 7)]             # undone; the run ended unconverged
-    ph = phases(events, 0.9, suitable=[[2, 5, 6], [1, 7, 8], [2, 5, 6]])
-    assert [(p["start"], p["converged_cycle"], p["winner"], p["cycles"], p["suitable"]) for p in ph] == [
-        (1, 2, 2, 2, True), (4, 7, 7, 4, True), (8, None, None, None, None)]
-    assert (ph[1]["previous_winner"], ph[1]["previous_winner_trials"], ph[1]["previous_winner_successes"]) == (2, 2, 1)
-    assert (ph[2]["previous_winner"], ph[2]["previous_winner_trials"], ph[2]["previous_winner_successes"]) == (7, 2, 0)
-
-
 def test_a_fault_after_convergence_needs_the_run_to_go_on_after_it(tmp_path, capsys):
     from mmb_lite.cli import main
 
@@ -146,85 +129,3 @@ def test_a_resumed_run_carries_the_change_schedule():
         assert a.read(0.0, 0.0, cycle=c)[0] == b.read(0.0, 0.0, cycle=c)[0]
         assert a.settled(conv) == b.settled(conv)
     assert a.changes == b.changes == {6: ["I1 begin"], 11: ["I1 end"]}
-
-
-def _run(seed, seed_cycles, *phases):
-    return {"seed": seed, "seed_cycles": seed_cycles, "phases": [dict(p) for p in phases]}
-
-
-def test_the_study_summary_counts_censored_phases_as_lower_bounds():
-    """A phase that never re-converged counts at (cycles it had + 1) and its median is
-    marked as a bound when such runs could have lowered it; the difference table compares
-    the two after_change arms."""
-    from mmb_lite.memory import Arm, summary_markdown
-
-    first = {"start": 1, "cycles": 10, "winner": 2, "suitable": True}
-    fast = {"start": 11, "cycles": 4, "winner": 8, "suitable": True, "previous_winner": 2,
-            "previous_winner_trials": 2, "previous_winner_successes": 0}
-    undo = {"start": 15, "cycles": 6, "winner": 2, "suitable": True}
-    never = {"start": 11, "cycles": None, "winner": None, "suitable": None, "previous_winner": 2,
-             "previous_winner_trials": 3, "previous_winner_successes": 1}
-    cont = Arm("lrp", "continue", "lrp", [_run(s, 20, first, fast, undo) for s in (1, 2, 3)])
-    rest = Arm("lrp", "restart", "lrp", [_run(1, 30, first, never), _run(2, 30, first, never), _run(3, 30, first, fast, undo)])
-    assert cont.cycles(1) == ([4.0] * 3, [False] * 3)
-    assert rest.cycles(1) == ([21.0, 21.0, 4.0], [True, True, False])      # 30 - 11 + 2
-    md = summary_markdown([cont, rest])
-    row_c = next(line for line in md.splitlines() if line.startswith("| lrp | continue"))
-    row_r = next(line for line in md.splitlines() if line.startswith("| lrp | restart"))
-    assert "| 3/3 = 1.00" in row_c and "| 4 [4, 4] |" in row_c and "0/6 = 0.00" in row_c
-    assert "1/3 = 0.33" in row_r and ">= 21" in row_r and "2/8 = 0.25" in row_r
-    # restart's runs that never re-converged can only have lowered continue - restart: upper bounds
-    diff = next(line for line in md.splitlines() if line.startswith("| lrp | <= -17"))
-    assert diff.startswith("| lrp | <= -17 [")
-    from mmb_lite.memory import paired_differences
-
-    assert paired_differences(cont, rest, 1) == [4 - 21, 4 - 21, 0]             # seeds 1, 2, 3
-    assert diff.split(" | ")[3].startswith("<= -17 [")                        # their median
-    # the same runs with the arms' roles swapped: lower bounds
-    swapped = summary_markdown([Arm("lrp", "continue", "lrp", rest.runs), Arm("lrp", "restart", "lrp", cont.runs)])
-    assert next(line for line in swapped.splitlines() if line.startswith("| lrp | >= +17 ["))
-
-
-def test_a_convergence_outside_the_suitable_set_is_not_a_reconvergence():
-    """A phase that converged on an instantiation outside its suitable set (the scenario then
-    moves on) counts as censored at the cycles it had plus one, like one that never converged."""
-    from mmb_lite.memory import Arm
-
-    first = {"start": 1, "cycles": 10, "winner": 2, "suitable": True}
-    wrong = {"start": 11, "cycles": 5, "winner": 2, "suitable": False, "previous_winner": 2,
-             "previous_winner_trials": 5, "previous_winner_successes": 0}
-    right = {"start": 11, "cycles": 7, "winner": 8, "suitable": True}
-    undo = {"start": 16, "cycles": 3, "winner": 2, "suitable": True}
-    arm = Arm("pursuit", "continue", "pursuit", [_run(1, 30, first, wrong, undo), _run(2, 30, first, right, undo)])
-    assert arm.cycles(1) == ([6.0, 7.0], [True, False])      # the wrong phase ran cycles 11-15: 5, plus one
-    assert arm.cycles(2) == ([3.0, 3.0], [False, False])
-
-
-@pytest.mark.parametrize("vals, cens, exact", [
-    ([5, 6, 7], [False, True, False], False),            # a lower bound at the median could raise it
-    ([5, 6, 7], [False, False, True], True),             # above the median: cannot change it
-    ([5, 6, 7, 100], [False, False, False, True], True),
-    ([5, 6, 7, 100], [False, False, True, False], False),   # one of the two middle values
-    ([6, 6, 6], [True, False, False], True),             # a tie: sorted after the exact ones
-    ([6, 6, 6], [True, True, False], False),
-])
-def test_a_median_with_lower_bounds_is_exact_only_if_none_can_move_it(vals, cens, exact):
-    from mmb_lite.memory import _exact
-
-    assert _exact(vals, cens) is exact
-
-
-def test_a_pair_censored_in_both_arms_leaves_the_difference_without_bound():
-    """Seed 1 is censored in both arms: its paired difference can be anything, so the
-    median of the differences has no bound (it was marked "<=")."""
-    from mmb_lite.memory import Arm, summary_markdown
-
-    def run(seed, cycles_after):             # cycles_after None: never re-converged (censored)
-        phases = [{"start": 1, "cycles": 5, "suitable": True, "winner": 1},
-                  {"start": 6, "cycles": cycles_after, "suitable": cycles_after is not None,
-                   "winner": None if cycles_after is None else 2, "previous_winner_trials": 0}]
-        return {"seed": seed, "phases": phases, "seed_cycles": 30}
-    arms = [Arm("lrp", "continue", "lrp", runs=[run(1, None), run(2, 8), run(3, 7)]),
-            Arm("lrp", "restart", "lrp", runs=[run(1, None), run(2, 9), run(3, 12)])]
-    paired = summary_markdown(arms).strip().splitlines()[-1].split("|")
-    assert "censored both ways: no bound" in paired[4]          # paired by seed, after the change
