@@ -52,6 +52,15 @@ def test_a_parameter_set_without_limit_cycle_is_detected():
         CNNCPG(mu=0.7)
 
 
+@pytest.mark.parametrize("mu, eps, s, i1, i2", [(0.5, 0.0, 1.0, -0.3, 0.3), (0.66, 0.0, 1.0, -0.3, 0.3),
+                                               (0.7, 0.0, 1.0, -0.3, 0.3), (0.6, 0.2, 2.0, -0.5, 0.1),
+                                               (-0.2, 0.0, 1.0, -0.3, 0.3)])
+def test_the_exact_lone_cell_check_agrees_with_rk4(mu, eps, s, i1, i2):
+    """has_limit_cycle steps the cell exactly; simulate's RK4 (the reference) must agree."""
+    rk4 = cnn_cell.oscillates(cnn_cell.simulate((0.05, 0.05), 200.0, 0.1, mu, eps, s, i1, i2)[1:, 0])
+    assert cnn_cell.has_limit_cycle(mu, eps, s, i1, i2) == rk4
+
+
 def _record(cpg, cycles, per_step=4):
     """Swing states sampled ``per_step`` times per integration step (lag resolution)."""
     h = cpg.dt / per_step
@@ -253,10 +262,12 @@ def test_plain_float_simulation_is_rk4_on_the_cell_equations():
 def test_exact_step_is_the_closed_form_solution_in_the_linear_region():
     """Inside |x| <= 1 a cell is x' = (A - I) x + i with A - I = [[mu, -s], [s, mu]]:
     x(h) = e^{mu h} R(s h) (x0 + M^-1 i) - M^-1 i. The exact integrator must give it."""
+    from mmb_lite.control.cell_template import output_pieces, read_template
     from mmb_lite.control.integrate import PiecewiseAffine
 
-    mu, s, i = 0.5, 1.0, np.array([-0.3, 0.3])
-    cell = PiecewiseAffine(cnn_cell.template_matrix(mu, 0.0, s), i, tau=1.0)
+    mu, s = 0.5, 1.0
+    A, i = read_template(cnn_cell, mu, 0.0, s, -0.3, 0.3)
+    cell = PiecewiseAffine(A, i, 1.0, output_pieces(cnn_cell))
     M = np.array([[mu, -s], [s, mu]])
     x0, h = np.array([0.1, -0.2]), 0.05
     offset = np.linalg.solve(M, i)
@@ -264,3 +275,17 @@ def test_exact_step_is_the_closed_form_solution_in_the_linear_region():
     want = np.exp(mu * h) * np.array([[c, -sn], [sn, c]]) @ (x0 + offset) - offset
     assert np.allclose(cell.step(x0, h), want, rtol=0, atol=1e-13)
     assert np.abs(want).max() < 1.0                         # still in the linear region
+
+
+@pytest.mark.parametrize("gait", list(GAITS))
+def test_the_stored_settled_states_are_where_settling_arrives(gait):
+    """characterise records from SETTLED instead of settling the built-in cell's network at
+    the default parameters again: it must be where settling from the start arrives."""
+    from mmb_lite.control import cnn_cpg
+
+    W, b = cnn_cpg.network_matrix(0.5, 0.0, 1.0, -0.3, 0.3, 0.5, gait)
+    fresh = cnn_cpg.settle(lambda x: cnn_cpg.derivative(x, W, b))
+    stored = np.array(cnn_cpg.SETTLED[gait])
+    assert np.allclose(stored, fresh, rtol=0, atol=1e-12), \
+        f"SETTLED[{gait!r}] is stale; now {tuple(float(v) for v in fresh)}"
+    assert cnn_cpg._defaults() == (0.5, 0.0, 1.0, -0.3, 0.3, 0.5)

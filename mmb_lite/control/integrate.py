@@ -5,23 +5,26 @@ Every CPG in mmb-lite is an ODE ``x' = f(x)`` integrated with a fixed step. Two 
 take one step:
 
 * :func:`rk4_step` — classical Runge-Kutta, for any ``f`` (the reference; the only RK4
-  in mmb-lite)::
+  in mmb-lite; :func:`rk4_trajectory` repeats it)::
 
       k1 = f(x),  k2 = f(x + h/2 k1),  k3 = f(x + h/2 k2),  k4 = f(x + h k3)
       x <- x + h/6 (k1 + 2 (k2 + k3) + k4)
 
-* :class:`PiecewiseAffine` — *exact* stepping of a network
-  ``x' = tau (W clip(x, -1, 1) + b - x)`` (the CNN CPG's form). Within a region where
-  each state is either linear (``|x| <= 1``) or saturated at -1 or +1 the system is
-  affine, ``x' = tau (A_r x + c_r)``, so one step is ``x <- expm(tau A_r h) x + gamma_r(h)``
-  with the propagator computed once per region and kept. A step that ends in another
-  region than it began is redone as two half steps (``max_halvings`` times at most).
+* :class:`PiecewiseAffine` — *exact* stepping of a network ``x' = tau (W y(x) + b - x)``
+  whose output ``y`` acts elementwise and is affine between kinks (the CNN CPG's form;
+  the pieces are read off the output function by :func:`affine_pieces`). Within a region
+  where every state sits on one piece of ``y`` the system is affine,
+  ``x' = J_r x + c_r`` (:meth:`PiecewiseAffine.field`), so one step is
+  ``x <- expm(J_r h) x + gamma_r(h)`` with the propagator computed once per region and
+  kept. A step that ends in another region than it began is redone as two half steps
+  (``max_halvings`` times at most).
 
 Both are pure maps ``x -> x_next`` for a given ``h``; neither changes its input.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
@@ -36,6 +39,20 @@ def rk4_step(f: Derivative, x: np.ndarray, h: float) -> np.ndarray:
     k3 = f(x + (0.5 * h) * k2)
     k4 = f(x + h * k3)
     return x + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+
+
+def rk4_trajectory(f: Derivative, x0: np.ndarray, h: float, n: int) -> np.ndarray:
+    """``x0`` and the states after each of ``n`` :func:`rk4_step` s; shape ``(n + 1, *x0.shape)``.
+
+    ``f`` sees the whole state, so a batch of starts (shape (m, d)) is integrated together
+    when ``f`` is vectorised over the leading axis.
+    """
+    x = np.array(x0, dtype=float)
+    out = np.empty((n + 1, *x.shape))
+    out[0] = x
+    for k in range(1, n + 1):
+        out[k] = x = rk4_step(f, x, h)
+    return out
 
 
 def fixed_steps(duration: float, dt: float) -> tuple[int, float]:
@@ -64,24 +81,88 @@ def expm(A: np.ndarray) -> np.ndarray:
     return E
 
 
+@dataclass(frozen=True)
+class AffinePieces:
+    """A continuous piece-wise affine function of one variable, as its pieces.
+
+    ``f(x) = slopes[r] x + offsets[r]`` in region ``r = searchsorted(kinks, x)``: region 0
+    is ``x <= kinks[0]``, region ``r`` is ``kinks[r-1] < x <= kinks[r]``, the last region
+    ``x > kinks[-1]``. Shapes: kinks (m,), slopes and offsets (m + 1,).
+    """
+
+    kinks: np.ndarray
+    slopes: np.ndarray
+    offsets: np.ndarray
+
+
+def affine_pieces(f: Callable[[np.ndarray], np.ndarray], kinks, rtol: float = 1e-12) -> AffinePieces | None:
+    """The pieces of the elementwise function ``f`` between ``kinks``, read off its values.
+
+    In each region the piece is the line through ``f`` at two points of the region
+    (a quarter and three quarters of the way across an inner region; one and two
+    widths beyond the outer kinks), so for the CNN output ``y = 0.5(|x+1| - |x-1|)`` the
+    slopes 0, 1, 0 and offsets -1, 0, 1 come out exactly. ``f`` is then evaluated at
+    17 more points of every region, out to 100 widths beyond the outer kinks: if it
+    leaves its piece anywhere by more than ``rtol`` (relative), ``f`` is not affine
+    between these kinks and the answer is None.
+    """
+    k = np.array(sorted(float(v) for v in kinks))
+    width = max(1.0, float(k[-1] - k[0])) if len(k) else 1.0
+    bounds = [-np.inf, *k, np.inf]
+    slopes, offsets, checks = [], [], []
+    for lo, hi in zip(bounds[:-1], bounds[1:]):
+        if np.isfinite(lo) and np.isfinite(hi):
+            a, b = lo + 0.25 * (hi - lo), lo + 0.75 * (hi - lo)
+            inside = lo + (hi - lo) * np.linspace(0.0, 1.0, 17)
+        elif np.isfinite(hi):                      # left of every kink
+            a, b = hi - 2.0 * width, hi - width
+            inside = hi - width * np.geomspace(1e-3, 100.0, 17)
+        elif np.isfinite(lo):                      # right of every kink
+            a, b = lo + width, lo + 2.0 * width
+            inside = lo + width * np.geomspace(1e-3, 100.0, 17)
+        else:                                      # no kinks: one piece
+            a, b = -0.5, 0.5
+            inside = np.linspace(-100.0, 100.0, 17)
+        fa, fb = np.asarray(f(np.array([a, b])), dtype=float)
+        slope = (fb - fa) / (b - a)
+        offset = fa - slope * a
+        slopes.append(slope)
+        offsets.append(offset)
+        checks.append((inside, slope, offset))
+    for inside, slope, offset in checks:
+        got = np.asarray(f(inside), dtype=float)
+        want = slope * inside + offset
+        if got.shape != inside.shape or not np.all(np.abs(got - want) <= rtol * (1.0 + np.abs(want) + np.abs(inside))):
+            return None
+    return AffinePieces(k, np.array(slopes), np.array(offsets))
+
+
 class PiecewiseAffine:
-    """Exact steps of ``x' = tau (W clip(x, -1, 1) + b - x)`` (shapes: W (n, n), b (n,)).
+    """Exact steps of ``x' = tau (W y(x) + b - x)`` with ``y`` given by its ``pieces``
+    (:class:`AffinePieces`, applied to each state); shapes: W (n, n), b (n,).
 
     ``step(x, h)`` is the map; propagators are cached per (h, region), so a run that
     always steps by the same ``h`` computes each region's matrix exponential once.
     """
 
-    _EDGES = np.array([-1.0, 1.0])
-
-    def __init__(self, W: np.ndarray, b: np.ndarray, tau: float, max_halvings: int = 1):
+    def __init__(self, W: np.ndarray, b: np.ndarray, tau: float, pieces: AffinePieces,
+                 max_halvings: int = 1):
         self.W, self.b, self.tau = W, b, tau
+        self.pieces = pieces
         self.max_halvings = max_halvings
         self._propagators: dict[float, dict[bytes, tuple[np.ndarray, np.ndarray]]] = {}
 
-    @classmethod
-    def region(cls, x: np.ndarray) -> bytes:
-        """Per state 0 (saturated at -1), 1 (linear) or 2 (saturated at +1), as bytes."""
-        return cls._EDGES.searchsorted(x).tobytes()
+    def region(self, x: np.ndarray) -> bytes:
+        """Per state the index of its piece of ``y`` (:class:`AffinePieces`), as bytes."""
+        return self.pieces.kinks.searchsorted(x).tobytes()
+
+    def field(self, region: bytes) -> tuple[np.ndarray, np.ndarray]:
+        """``(J, c)`` with ``x' = J x + c`` inside ``region``: ``y(x) = S x + o`` there
+        (S, o the pieces' slopes and offsets), so ``J = tau (W S - I)``, ``c = tau (W o + b)``."""
+        r = np.frombuffer(region, dtype=np.intp)
+        slope, offset = self.pieces.slopes[r], self.pieces.offsets[r]
+        n = len(r)
+        return self.tau * (self.W * slope[None, :] - np.eye(n)), self.tau * (self.W @ offset + self.b)
 
     def propagator(self, region: bytes, h: float) -> tuple[np.ndarray, np.ndarray]:
         """``(Phi, gamma)`` with ``x(t + h) = Phi x(t) + gamma`` inside ``region``."""
@@ -90,13 +171,11 @@ class PiecewiseAffine:
             by_region = self._propagators[h] = {}
         hit = by_region.get(region)
         if hit is None:
-            r = np.frombuffer(region, dtype=np.intp)
-            linear = (r == 1).astype(float)
-            saturated = np.where(r == 2, 1.0, np.where(r == 0, -1.0, 0.0))
-            n = len(r)
+            J, c = self.field(region)
+            n = len(c)
             augmented = np.zeros((n + 1, n + 1))
-            augmented[:n, :n] = self.tau * (self.W * linear[None, :] - np.eye(n))
-            augmented[:n, n] = self.tau * (self.W @ saturated + self.b)
+            augmented[:n, :n] = J
+            augmented[:n, n] = c
             E = expm(augmented * h)
             hit = by_region[region] = (np.ascontiguousarray(E[:n, :n]), E[:n, n].copy())
         return hit

@@ -7,8 +7,10 @@ set (the float64 vectors) onto itself, so its orbit is eventually periodic.
 :class:`OrbitReplay` wraps such a CPG, watches its state at a checkpoint every cycle
 (one dictionary look-up of the state's bytes), and when a checkpoint state comes back it
 records one period — the states and the phase and swing signals read out from them —
-and from then on serves them from the record. These are the numbers integration would
-give, bit for bit (``tests/test_cpg.py`` checks it), at the cost of an index increment.
+and from then on serves them from the record. The record is made by the wrapped CPG's
+own ``step`` (for the CNN CPG: its cell's definition, integrated), so these are the
+numbers integration would give, bit for bit (``tests/test_cpg.py`` checks it), at the
+cost of an index increment.
 How soon the CNN CPG's orbit repeats: docs/performance.md.
 
 What the wrapped CPG must provide (beyond the :class:`~mmb_lite.control.cpg.CPG`
