@@ -93,6 +93,22 @@ def test_lesson02_gaits_lock_and_swing_longer_than_the_lone_cell(tmp_path_factor
     assert res["wave"]["most_in_swing"] > 1                    # "more than one leg in the air"
 
 
+def test_lesson02_runs_on_the_students_cell_and_refuses_an_unwritten_one(tmp_path, tmp_path_factory, capsys):
+    """--cell FILE: exercise 1's solution locks every gait as mmb-lite's cell does; the
+    untouched exercise (its gaps raise) stops with one error line, exit 2."""
+    exercises = TUTORIALS / "exercises"
+    default = fast_run("02_cpg_gaits", tmp_path_factory)["gaits"]
+    mine = run_lesson("02_cpg_gaits", tmp_path, "--fast", "--cell", str(exercises / "solutions" / "ex1_cnn_cell.py"))
+    for gait, numbers in default.items():
+        assert mine["gaits"][gait]["lock_error"] == pytest.approx(numbers["lock_error"], abs=1e-6), gait
+        assert mine["gaits"][gait]["swing_fraction"] == pytest.approx(numbers["swing_fraction"], abs=1e-6), gait
+    with pytest.raises(SystemExit) as stop:
+        run_lesson("02_cpg_gaits", tmp_path / "gap", "--fast", "--cell", str(exercises / "ex1_cnn_cell.py"))
+    assert stop.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: --cell") and "not written yet" in err[0], err
+
+
 def test_lesson03_the_robot_reaches_every_heading_set_point(tmp_path_factory):
     res = fast_run("03_planar_walking", tmp_path_factory)
     for target, heading in res["reached"]:

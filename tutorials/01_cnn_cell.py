@@ -66,8 +66,11 @@ def main(argv=None) -> dict:
     duration = 60.0 if args.fast else 80.0
 
     fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(13, 4), layout="constrained")
-    for x0 in [(0.05, 0.0), (2.5, -2.0), (-3.0, 3.0), (0.0, -0.9)]:
-        xs = cnn_cell.simulate(x0, duration, h=0.02, **CHECKED)
+    starts = [(0.05, 0.0), (2.5, -2.0), (-3.0, 3.0), (0.0, -0.9)]
+    # the portrait's starts and the long run's (0.1, 0.1), integrated together: shape (n + 1, 5, 2)
+    together = cnn_cell.simulate(starts + [(0.1, 0.1)], max(duration, 40.0 + 6 * 13.0), h=0.02, **CHECKED)
+    for j, x0 in enumerate(starts):
+        xs = together[: int(round(duration / 0.02)) + 1, j]
         a1.plot(xs[:, 0], xs[:, 1], lw=0.8)
         a1.plot(*x0, "ko", ms=3)
     a1.axvline(-1, color="grey", lw=0.5, ls=":")
@@ -80,7 +83,7 @@ def main(argv=None) -> dict:
     a2.plot(x, cnn_cell.output(x))
     a2.set(xlabel="x", ylabel="y")
     a2.set_title("PWL output y = 0.5(|x+1| - |x-1|)", fontsize=11)
-    long = cnn_cell.simulate((0.1, 0.1), 40.0 + 6 * 13.0, h=0.02, **CHECKED)
+    long = together[: int(round((40.0 + 6 * 13.0) / 0.02)) + 1, -1]
     fraction, period = swing_fraction(long)
     print(f"limit cycle: period {period:.2f} cell time units, x1 > 0 for {100 * fraction:.1f}% of it")
     xs = long[: int(40.0 / 0.02) + 1]

@@ -23,7 +23,11 @@ Question. The tripod locks exactly to its template, ripple and wave to within a 
 hundredths of a cycle (see the titles). Which symmetry of the network makes the tripod
 exact?
 
-Run: python tutorials/02_cpg_gaits.py --out DIR
+Your own cell. ``--cell FILE`` builds every CNN CPG of the lesson from the cell in FILE
+— your exercise 1 (``tutorials/exercises/ex1_cnn_cell.py``, once its gaps are filled): if
+its output and derivative are right, the gaits lock as they do with mmb-lite's cell.
+
+Run: python tutorials/02_cpg_gaits.py --out DIR [--cell FILE]
 """
 
 # %%
@@ -37,6 +41,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from mmb_lite.control.cell_template import load_cell  # noqa: E402
 from mmb_lite.control.cnn_cpg import CNNCPG  # noqa: E402
 from mmb_lite.control.gaits import lag_error, measure_lags  # noqa: E402
 from mmb_lite.control.phase_cpg import PhaseCPG  # noqa: E402
@@ -86,15 +91,26 @@ def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description="Lesson 2: the CPG and its gaits")
     ap.add_argument("--out", default="mmb-lite-lessons/02_cpg_gaits")
     ap.add_argument("--fast", action="store_true", help="8 s per gait instead of 10, a shorter switch run")
+    ap.add_argument("--cell", metavar="FILE", help="build every CNN CPG from the cell in FILE (your exercise 1: "
+                                                    "tutorials/exercises/ex1_cnn_cell.py) instead of mmb-lite's")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    cell = None
+    if args.cell:
+        try:
+            cell = load_cell(args.cell)              # a module with output(x) and derivative(x, ...)
+            CNNCPG(gait="tripod", cycle_s=1.0, cell=cell)      # can a CPG be built of it?
+        except Exception as exc:                     # the student's code may raise anything
+            print(f"error: --cell {args.cell}: {type(exc).__name__}: {exc}", file=sys.stderr)
+            raise SystemExit(2) from None
+        print(f"the CPG's cells: {args.cell}")
     seconds, phase = (8.0, 3.0) if args.fast else (10.0, 3.5)
 
     fig, axes = plt.subplots(2, 2, figsize=(12, 6.5), layout="constrained")
     numbers = {}
     for ax, gait in zip(axes.flat[:3], ("tripod", "ripple", "wave")):
-        cpg = CNNCPG(gait=gait, cycle_s=1.0)
+        cpg = CNNCPG(gait=gait, cycle_s=1.0, cell=cell)
         cpg.reset(np.random.default_rng(0))
         t, sw = record(cpg, seconds)
         err = float(lag_error(measure_lags(t, sw)[1], gait).max())
@@ -105,7 +121,7 @@ def main(argv=None) -> dict:
               f"up to {most} legs in swing at once")
         diagram(ax, t[keep], sw[keep], f"{gait}: locked within {err:.3f} cycle; swing {100 * fraction:.0f}% "
                                        f"of the cycle, up to {most} legs at once")
-    cpg = CNNCPG(gait="tripod", cycle_s=1.0)
+    cpg = CNNCPG(gait="tripod", cycle_s=1.0, cell=cell)
     cpg.reset(np.random.default_rng(1))
     t, sw = record(cpg, 3 * phase, switches={phase: "wave", 2 * phase: "ripple"})
     ax = axes.flat[3]
@@ -117,7 +133,7 @@ def main(argv=None) -> dict:
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.2), layout="constrained")
     for ax, cls in zip(axes, (CNNCPG, PhaseCPG)):
-        cpg = cls(gait="ripple", cycle_s=1.0)
+        cpg = cls(gait="ripple", cycle_s=1.0, **({"cell": cell} if cls is CNNCPG else {}))
         cpg.reset(np.random.default_rng(2))
         t, sw = record(cpg, 6.0)
         diagram(ax, t, sw, f"{cls.__name__}: ripple from a random start")
