@@ -246,11 +246,12 @@ def test_lesson07_part_a_names_the_right_instantiations():
 def test_lesson07_fast_smoke_marks_the_fault(tmp_path_factory):
     res = fast_run("07_experiment2_and_faults", tmp_path_factory)
     assert all(0 <= w <= res["trials"] for w in res["wins"].values())
-    assert res["fault"] == 8 and len(res["events"]) == 10      # the short run reaches past the fault
-    # the fault is what the run saw: the old winner, used in converged mode, fails from cycle 8 on
+    assert res["fault"] == 7 and len(res["events"]) == 10      # the short run reaches past the fault
+    # the fault is what the run saw: the old winner, used in converged mode, fails from cycle 7 on
     old = res["before"][1]
-    assert all(e["success"] for e in res["events"][5:7] if e["k"] == old and e["mode"] == "converged")
-    assert not res["events"][7]["success"] and res["events"][7]["k"] == old
+    fault = res["fault"]                                         # events[fault - 1] is the fault's cycle
+    assert all(e["success"] for e in res["events"][fault - 3:fault - 1] if e["k"] == old and e["mode"] == "converged")
+    assert not res["events"][fault - 1]["success"] and res["events"][fault - 1]["k"] == old
 
 
 EXERCISE_FILES = sorted(EXERCISES.glob("ex[0-9]_*.py"))

@@ -19,7 +19,7 @@ misleads re-learning).
 ``scenarios/fault_recovery.toml`` offers two rewards, k = 1: -(1/I1)^2 and
 k = 2: -I1^2 - (1/I2)^2. While both detectors work only k = 1 leads to the target (k = 2
 is pushed down I1 and pulled up I2 at once), and the automaton converges to k = 1. With
-``continue_after_convergence`` the winner keeps being used; at cycle 8 the I1 detector
+``continue_after_convergence`` the winner keeps being used; at cycle 7 the I1 detector
 dies (reads 0). k = 1 then has no signal and fails, eq. (3) lowers its probability, and
 learning resumes from the current vector; with I1 = 0, k = 2 is just -(1/I2)^2, succeeds,
 and its probability passes 0.9. The lesson prints the cycle at which some p_k passed 0.9
@@ -60,7 +60,7 @@ from mmb_lite.errors import ScenarioError  # noqa: E402
 from mmb_lite.course import in_background, save_figure, scenario_path, show_file  # noqa: E402
 
 FAULT_SCENARIO = scenario_path("fault_recovery.toml", globals().get("__file__"))   # beside the lesson or the notebook
-PART_B = ["protocol.epochs=20", "protocol.max_cycles=11"]     # shorter than the scenario's 40 epochs and 15 cycles
+PART_B = ["protocol.epochs=20", "protocol.max_cycles=10"]     # shorter than the scenario's 40 epochs and 15 cycles
 PART_B_FAST = ["protocol.epochs=10", "protocol.max_cycles=10"]
 EXP2_SCENARIO = scenario_path("paper_exp2.toml", globals().get("__file__"))
 

@@ -77,7 +77,7 @@ def main(argv=None) -> dict:
 
     sc = load(SCENARIO)
     rec = walk.record_walk(sc, "dart", seconds=FAST_WALK_S if args.fast else WALK_S, steer=0.1, every=2)
-    print(f"wrote {show_file(walk.walk_figure(rec, out / 'walk-dart.png'))}")
+    walk_png = in_background(walk.walk_figure, rec, out / "walk-dart.png")      # drawn meanwhile
     measured = 100 * walk.contact_fractions(rec["stance"])
     commanded = 100 * walk.contact_fractions(rec["commanded"])
     agree = 100 * (rec["stance"] == rec["commanded"]).mean()
@@ -85,6 +85,7 @@ def main(argv=None) -> dict:
           + ", ".join(f"{leg} {m:.0f}/{c:.0f}" for leg, m, c in zip(LEGS, measured, commanded))
           + f"; contact = command at {agree:.0f} % of the steps")
     print(f"wrote {animate.walk_gif(rec, out / 'walk-dart.gif')}")
+    print(f"wrote {show_file(walk_png())}")
 
     try:
         done = cycle()
