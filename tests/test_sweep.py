@@ -6,7 +6,8 @@
 * bad input (a cell, seeds, --scheduler without Dask, an unreachable scheduler) is exit 2
   before anything is written; a failing run is recorded and the others go on (exit 1);
 * a real 2-worker Dask LocalCluster gives the local pool's results;
-* Wilson intervals and the report's claims on a table with known numbers.
+* Wilson intervals and the report's claims on a table with known numbers (three-valued
+  verdicts; tests/test_stats.py has the statistics behind them).
 """
 
 import csv
@@ -209,11 +210,14 @@ def test_a_failed_run_is_recorded_and_the_others_go_on(tmp_path, monkeypatch, ca
 def test_a_local_dask_cluster_gives_the_pools_results(pool_study, tmp_path):
     pytest.importorskip("distributed")
     out = tmp_path / "dask"
-    args = ["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "1-3", "--grid", "protocol.epochs=2,3",
+    # seed 3's two cells (one per worker): the pool ran them too, after other runs in its process
+    args = ["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "3", "--grid", "protocol.epochs=2,3",
             "--set", "protocol.max_cycles=2", "--out", str(out), "--scheduler", "local", "--jobs", "2", "--quiet"]
     assert cli.main(args) == 0
     for table in ("results.csv", "cycles.csv"):
-        assert _without_wall(_csv(out / table)) == _without_wall(_csv(pool_study / table))
+        dask = _without_wall(_csv(out / table))
+        pool = [r for r in _without_wall(_csv(pool_study / table)) if r["seed"] == "3"]
+        assert dask and dask == pool
     hosts = json.loads((out / "study.json").read_text())["engine"]
     assert "local Dask cluster (2 workers)" in hosts
 
@@ -308,8 +312,10 @@ def test_report_on_a_table_with_known_numbers(tmp_path):
                                               "parts": [{"name": "exp1", "suitable": [2, 5, 6]}]}))
     path, lines = cli_report(d, "--suitable", "2,5,6")
     text = path.read_text()
-    assert "| into | ≥ 0.9 of seeds converge into {2, 5, 6} (part `exp1`) | 8/10 = 0.80 [0.49, 0.94] **does not hold** |" in text
-    assert "1/20 = 0.05 [0.01, 0.24] **holds**" in text
+    # decided by the interval, not the rate: 0.9 and 0.15 are inside them (tests/test_stats.py has more)
+    assert ("| into | ≥ 0.9 of seeds converge into {2, 5, 6} (part `exp1`) | 8/10 = 0.80 [0.49, 0.94] "
+            "**not decided at n = 10** (decided from n = 35 runs if the rate stays 0.80) |") in text
+    assert "1/20 = 0.05 [0.01, 0.24] **not decided at n = 20** (decided from n = 49 evaluations" in text
     assert "k1: 1, k2: 8, none: 1" in text
     assert "| `planar` | 1.0 | 10 | 0 | 9/10 = 0.90 [0.60, 0.98] | 8/10 = 0.80 [0.49, 0.94] |" in text
     assert any("converged into {2, 5, 6} in 8/10" in ln for ln in lines)
@@ -343,7 +349,8 @@ def test_a_reduced_reproduction_end_to_end(tmp_path, capsys):
     assert sections == ["## Claims", "## Overview", "## Part `exp1` — scenario `paper_exp1`",
                         "## Part `exp1_learning_off` — scenario `paper_exp1`",
                         "## Part `exp2` — scenario `paper_exp2`", "## Figures"]
-    claims = [ln for ln in text.splitlines() if ln.startswith("| ") and ("**holds**" in ln or "**does not hold**" in ln)]
+    claims = [ln for ln in text.splitlines() if ln.startswith("| ") and any(
+        v in ln for v in ("**holds**", "**does not hold**", "**not decided at n = "))]
     assert len(claims) == 4
     # the claim's numbers are those of the table: the learning-off control's pooled evaluations
     s = sum(int(off[f"successes_k{k}"]) for k in range(1, 9))

@@ -61,7 +61,12 @@ def test_every_lesson_is_listed_teaches_and_is_a_percent_notebook():
         assert "help=" in fast, name                         # --fast says what it shortens
 
 
-@pytest.mark.parametrize("lesson", sorted(LESSONS))
+def same_worker(lesson: str):
+    """The xdist group of a lesson's tests: one worker runs them, so its --fast run is made once."""
+    return pytest.mark.xdist_group(f"lesson{lesson[:2]}")
+
+
+@pytest.mark.parametrize("lesson", [pytest.param(n, marks=same_worker(n)) for n in sorted(LESSONS)])
 def test_lesson_runs_headless_and_writes_its_figures(lesson, tmp_path_factory):
     if lesson in ("08_dart_backend", "09_backend_comparison"):
         pytest.importorskip("dartpy")
@@ -77,12 +82,14 @@ def test_lessons_use_only_the_public_api():
         assert "mmb_lite._" not in text and "import _" not in text, path.name
 
 
+@same_worker("01")
 def test_lesson01_lone_cell_swings_about_28_percent_and_mu_07_has_no_cycle(tmp_path_factory):
     res = fast_run("01_cnn_cell", tmp_path_factory)
     assert 0.25 < res["swing_fraction"] < 0.31                 # docstring: "about 28%"
     assert res["limit_cycle"] == {0.5: True, 0.7: False}
 
 
+@same_worker("02")
 def test_lesson02_gaits_lock_and_swing_longer_than_the_lone_cell(tmp_path_factory):
     res = fast_run("02_cpg_gaits", tmp_path_factory)["gaits"]
     assert res["tripod"]["lock_error"] < 1e-3                  # "locks exactly"
@@ -93,6 +100,7 @@ def test_lesson02_gaits_lock_and_swing_longer_than_the_lone_cell(tmp_path_factor
     assert res["wave"]["most_in_swing"] > 1                    # "more than one leg in the air"
 
 
+@same_worker("02")
 def test_lesson02_runs_on_the_students_cell_and_refuses_an_unwritten_one(tmp_path, tmp_path_factory, capsys):
     """--cell FILE: exercise 1's solution locks every gait as mmb-lite's cell does; the
     untouched exercise (its gaps raise) stops with one error line, exit 2."""
@@ -109,6 +117,7 @@ def test_lesson02_runs_on_the_students_cell_and_refuses_an_unwritten_one(tmp_pat
     assert len(err) == 1 and err[0].startswith("error: --cell") and "not written yet" in err[0], err
 
 
+@same_worker("03")
 def test_lesson03_the_robot_reaches_every_heading_set_point(tmp_path_factory):
     res = fast_run("03_planar_walking", tmp_path_factory)
     for target, heading in res["reached"]:
@@ -136,6 +145,7 @@ def test_lesson04_heading_error_to_each_bearing_ends_small_and_amplitude_stays_h
         assert b["reached"] >= res["seeds"] // 2, bearing
 
 
+@same_worker("05")
 def test_lesson05_lrp_picks_a_good_instantiation_and_fig2_is_one_run(tmp_path_factory):
     res = fast_run("05_learning_automaton", tmp_path_factory)
     won = res["L_R-P (0.5, 0.6)"]["winners"]
@@ -200,6 +210,7 @@ def lrp_moved_p_the_right_way(res):
     assert (res["p_after"] > res["p_before"]) == c.success       # eq. (2) raises p_2 on success, eq. (3) lowers it
 
 
+@same_worker("08")
 def test_lesson08_fast_cycle_is_judged_and_updates_p(tmp_path_factory):
     pytest.importorskip("dartpy")
     res = fast_run("08_dart_backend", tmp_path_factory)
@@ -215,6 +226,7 @@ def test_lesson08_default_cycle_reaches_the_target_and_raises_p2(tmp_path):
     assert res["cycle"].success
 
 
+@same_worker("09")
 def test_lesson09_reaches_every_set_point_and_says_how_long_it_took(tmp_path_factory):
     pytest.importorskip("dartpy")
     lesson = load_lesson("09_backend_comparison")
@@ -243,10 +255,11 @@ def test_lesson07_part_a_names_the_right_instantiations():
     assert [s.chemical for s in sc.sensors if s.noise_std > 0] == ["I2"]  # "detector 2 is noisy"
 
 
+@same_worker("07")
 def test_lesson07_fast_smoke_marks_the_fault(tmp_path_factory):
     res = fast_run("07_experiment2_and_faults", tmp_path_factory)
     assert all(0 <= w <= res["trials"] for w in res["wins"].values())
-    assert res["fault"] == 7 and len(res["events"]) == 10      # the short run reaches past the fault
+    assert res["fault"] == 7 and len(res["events"]) == 8       # the short run reaches past the fault
     # the fault is what the run saw: the old winner, used in converged mode, fails from cycle 7 on
     old = res["before"][1]
     fault = res["fault"]                                         # events[fault - 1] is the fault's cycle

@@ -61,7 +61,7 @@ from mmb_lite.course import in_background, save_figure, scenario_path, show_file
 
 FAULT_SCENARIO = scenario_path("fault_recovery.toml", globals().get("__file__"))   # beside the lesson or the notebook
 PART_B = ["protocol.epochs=20", "protocol.max_cycles=10"]     # shorter than the scenario's 40 epochs and 15 cycles
-PART_B_FAST = ["protocol.epochs=10", "protocol.max_cycles=10"]
+PART_B_FAST = ["protocol.epochs=10", "protocol.max_cycles=8"]
 EXP2_SCENARIO = scenario_path("paper_exp2.toml", globals().get("__file__"))
 
 
@@ -152,7 +152,7 @@ def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description="Lesson 7: noise and faults")
     ap.add_argument("--out", default="mmb-lite-lessons/07_experiment2_and_faults")
     ap.add_argument("--seed", type=int, default=None, help="seed of part B (default: the scenario's)")
-    ap.add_argument("--fast", action="store_true", help="1 trial per k, 10 epochs, a 10-cycle part B (a smoke run)")
+    ap.add_argument("--fast", action="store_true", help="1 trial per k, 10 epochs, an 8-cycle part B (a smoke run)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
