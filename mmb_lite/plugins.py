@@ -45,8 +45,9 @@ class Registry:
     """
 
     def __init__(self, entry_points: Iterable[metadata.EntryPoint] | None = None):
-        if entry_points is None:
-            entry_points = [ep for g in GROUPS for ep in metadata.entry_points(group=f"mmb_lite.{g}")]
+        if entry_points is None:           # every distribution's entry points read once, not once per group
+            installed = metadata.entry_points()
+            entry_points = [ep for g in GROUPS for ep in installed.select(group=f"mmb_lite.{g}")]
         self._eps: dict[str, dict[str, metadata.EntryPoint]] = {g: {} for g in GROUPS}
         for ep in entry_points:
             group = ep.group.removeprefix("mmb_lite.")
