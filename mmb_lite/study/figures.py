@@ -1,5 +1,6 @@
 """The report's figures: winners (stacked bars), success rates and rates against a grid key
-(with Wilson 95 % intervals), cycles to convergence (one dot per converged run)."""
+(with Wilson 95 % intervals), cycles to convergence (every run a dot, censored runs open at
+their cap, with Kaplan-Meier medians and curves)."""
 
 from __future__ import annotations
 
@@ -89,28 +90,59 @@ def success(gs: Sequence, path: Path) -> Path:
 
 
 def cycles(gs: Sequence, path: Path) -> Path:
-    """Cycles to convergence: a dot per converged run, a bar at each group's median."""
-    fig = _figure(max(5.5, 0.9 * len(gs) + 3), 3.6)
-    ax = fig.add_subplot()
+    """Cycles to convergence, a censored quantity. Left: a dot per run — filled where it
+    converged, open at its last cycle where it stopped at the cap unconverged (censored) —
+    and each group's Kaplan-Meier median (red bar) with its 95 % interval (red line).
+    Right: each group's Kaplan-Meier curve, the fraction of runs not yet converged, with a
+    tick at every censored run."""
+    fig = _figure(max(9.0, 0.9 * len(gs) + 7), 3.8)
+    ax, km_ax = fig.subplots(1, 2, width_ratios=[max(1.0, 0.25 * len(gs)), 1.0])
     rng = np.random.Generator(np.random.PCG64(0))       # horizontal jitter only, for visibility
-    counts = []
-    for i, g in enumerate(gs):
-        c = np.array(g.cycles_to_convergence(), dtype=float)
-        counts.append(c.size)
-        if c.size:
-            ax.plot(i + rng.uniform(-0.15, 0.15, c.size), c, "o", ms=4, alpha=0.7, color="C0")
-            ax.plot([i - 0.3, i + 0.3], [np.median(c)] * 2, color="C3", lw=2)
-    ax.set_ylim(bottom=0)
-    top = ax.get_ylim()[1] * 1.12                     # head-room for the counts
+    kms = [g.kaplan_meier() for g in gs]
+    top = max([t for g in gs for t in g.times()[0]] or [1]) * 1.15     # head-room for the counts
+    for i, (g, km) in enumerate(zip(gs, kms)):
+        t, e = (np.array(v, dtype=float) for v in g.times())
+        if t.size:
+            x = i + rng.uniform(-0.15, 0.15, t.size)
+            done = e.astype(bool)
+            ax.plot(x[done], t[done], "o", ms=4, alpha=0.7, color="C0")
+            ax.plot(x[~done], t[~done], "o", ms=5, mfc="none", color="C1")
+            med, lo, hi = km.median
+            if np.isfinite(med):
+                ax.plot([i - 0.3, i + 0.3], [med] * 2, color="C3", lw=2)
+            if np.isfinite(lo):                       # dashed up to the top: an upper bound not reached
+                ax.plot([i + 0.33] * 2, [lo, min(hi, top)], color="C3", lw=1, ls="-" if np.isfinite(hi) else "--")
+        n_conv = int(sum(g.times()[1]))
+        label = (f"{n_conv}/{g.n} converged" + (f"\n{len(km.censored)} censored" if km.censored else "")
+                 if n_conv else f"no run converged\n(0/{g.n})")
+        ax.text(i, top * 0.99, label, ha="center", va="top", fontsize=7, color="0.3")
+    ax.plot([], [], "o", ms=4, color="C0", label="converged")
+    ax.plot([], [], "o", ms=5, mfc="none", color="C1", label="censored (stopped at the cap)")
+    ax.plot([], [], color="C3", lw=2, label="Kaplan-Meier median, 95 %")
+    ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3, frameon=False)
     ax.set_ylim(0, top)
-    for i, (g, n_conv) in enumerate(zip(gs, counts)):
-        # A group with no converged run has no dots: say so, rather than leave an empty column.
-        label = f"{n_conv}/{g.n} converged" if n_conv else f"no run converged\n(0/{g.n})"
-        ax.text(i, top * (0.97 if n_conv else 0.5), label, ha="center", va="top" if n_conv else "center",
-                fontsize=7, color="0.3")
     ax.set_xticks(range(len(gs)), [_short(g) for g in gs], fontsize=7)
     ax.set_ylabel("learning cycles to convergence")
-    ax.set_title("Cycles to convergence (dots: runs; red: median)")
+    ax.set_title("Cycles to convergence (open: censored at the cap)")
+    for i, (g, km) in enumerate(zip(gs, kms)):
+        if km.n == 0:
+            continue
+        color = f"C{i % 10}"
+        xs = [0.0, *km.times]
+        ys = [1.0, *km.survival]
+        end = max([*km.times, *km.censored])
+        km_ax.step([*xs, end], [*ys, ys[-1]], where="post", color=color, lw=1.2,
+                   label=_short(g).replace("\n", " / "))
+        if km.censored:
+            km_ax.plot(km.censored, [km.at(c) for c in km.censored], "|", ms=8, color=color)
+    km_ax.axhline(0.5, color="0.6", lw=0.8, ls=":")
+    km_ax.set_ylim(-0.02, 1.02)
+    km_ax.set_xlim(left=0)
+    km_ax.set_xlabel("learning cycle")
+    km_ax.set_ylabel("fraction not yet converged")
+    km_ax.set_title("Kaplan-Meier (|: censored)")
+    if 1 < len(gs) <= 12:
+        km_ax.legend(fontsize=6, loc="upper right")
     save_figure(fig, path)
     return path
 

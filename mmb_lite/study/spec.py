@@ -63,8 +63,11 @@ _MAX_ID = MAX_NAME - 9
 STUDY_KEYS = ("name", "title", "description", "scenario", "seeds", "backends", "sets", "grid", "suitable",
               "parts", "claims")
 PART_KEYS = ("scenario", "seeds", "backends", "sets", "grid", "suitable", "description")
-CLAIM_KEYS = ("text", "part", "kind", "of", "suitable", "at_least", "at_most")
-CLAIM_KINDS = ("into_suitable", "converged", "success_rate")
+CLAIM_KEYS = ("text", "part", "kind", "of", "suitable", "at_least", "at_most", "reference", "equivalence_margin")
+CLAIM_KINDS = ("into_suitable", "converged", "success_rate", "cycles")
+#: what a claim with ``reference = PART`` may compare: counts of runs (Fisher's test) or their
+#: times to convergence (log-rank), not success rates pooled over a run's many evaluations
+DIFFERENCE_KINDS = ("into_suitable", "converged", "cycles")
 
 
 # --------------------------------------------------------------------------- values
@@ -751,8 +754,59 @@ def _claims(raw: Any, parts: list[Part], src: str) -> tuple[Mapping[str, Any], .
         if not (of in ("all", "suitable", "unsuitable") or (isinstance(of, list) and of and all(
                 isinstance(k, int) and k >= 1 for k in of))):
             raise ScenarioError(src, f"{key}.of", f"expected all, suitable, unsuitable or a list of k, got {of!r}")
-        bounds = [b for b in ("at_least", "at_most") if b in c]
-        if len(bounds) != 1 or not isinstance(c[bounds[0]], (int, float)) or not 0 <= c[bounds[0]] <= 1:
-            raise ScenarioError(src, key, "expected exactly one of at_least / at_most, a fraction in [0, 1]")
+        problem = claim_problem(c)
+        if problem:
+            raise ScenarioError(src, key + problem[0], problem[1])
+        if "reference" in c and c["reference"] not in names:
+            raise ScenarioError(src, f"{key}.reference", f"unknown part {c['reference']!r} (parts: {', '.join(names)})")
         out.append({**c, "suitable": list(suitable) if suitable else None, "of": of})
     return tuple(out)
+
+
+def _real(v: Any) -> bool:
+    """An int or a finite float, not a bool (an int of any size: no conversion to float)."""
+    return isinstance(v, int) and not isinstance(v, bool) or isinstance(v, float) and math.isfinite(v)
+
+
+def _fraction(v: Any, low_open: bool = False) -> bool:
+    return _real(v) and (0 < v if low_open else 0 <= v) and v <= 1
+
+
+def claim_problem(c: Mapping[str, Any]) -> tuple[str, str] | None:
+    """What is wrong with a claim's bound, reference or margin, as (``.key`` or "", message);
+    None if nothing. The one rule for a study file and for the study.json a report reads:
+
+    * a claim on one part has exactly one of ``at_least`` / ``at_most``, a fraction in
+      [0, 1], and any kind but ``cycles``;
+    * a claim with ``reference = "PART"`` says its part *differs* from that part, in the
+      fraction converging (into the suitable set) or in cycles to convergence (kind
+      ``cycles``); it has no bound, and an optional ``equivalence_margin``: a difference of
+      rates in (0, 1], or for ``cycles`` a hazard ratio in (1, 1000]; with a margin the claim "does
+      not hold" when the difference's 95 % interval lies inside it."""
+    bounds = [b for b in ("at_least", "at_most") if b in c]
+    if "reference" not in c:
+        if "equivalence_margin" in c:
+            return (".equivalence_margin",
+                    "only a claim with a reference part (a difference) has an equivalence margin")
+        if c["kind"] == "cycles":
+            return (".kind", "a cycles claim compares two parts: give its reference part (reference = \"PART\")")
+        if len(bounds) != 1 or not _fraction(c[bounds[0]]):
+            return ("", "expected exactly one of at_least / at_most, a fraction in [0, 1]")
+        return None
+    ref = c["reference"]
+    if not isinstance(ref, str) or not ref:
+        return (".reference", f"expected the name of the part compared with, got {_shown(ref)}")
+    if ref == c["part"]:
+        return (".reference", f"a part is not compared with itself ({_shown(ref)})")
+    if c["kind"] not in DIFFERENCE_KINDS:
+        return (".kind", f"a difference (reference = {_shown(ref)}) compares one of {', '.join(DIFFERENCE_KINDS)}, "
+                         f"not {_shown(c['kind'])}")
+    if bounds:
+        return (f".{bounds[0]}", "a difference (a claim with a reference part) has no bound: it says the parts differ")
+    if "equivalence_margin" in c:
+        m = c["equivalence_margin"]
+        ok = _real(m) and 1 < m <= 1000 if c["kind"] == "cycles" else _fraction(m, low_open=True)
+        if not ok:
+            return (".equivalence_margin", f"expected a hazard ratio > 1 (at most 1000; kind cycles), got {_shown(m)}"
+                    if c["kind"] == "cycles" else f"expected a difference of rates in (0, 1], got {_shown(m)}")
+    return None
