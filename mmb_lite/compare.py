@@ -52,7 +52,12 @@ def compare_backends(sc: Scenario, backends: tuple[str, str] = ("planar", "dart"
     if setpoints is None:
         per_decision = sc.cpg.cycle_s + 1.0
         setpoints = command_stream(seed, max(1, int(seconds / per_decision)))
-    runs = [run_backend(sc, b, setpoints, seed) for b in backends]
+    return compare_runs([run_backend(sc, b, setpoints, seed) for b in backends], setpoints)
+
+
+def compare_runs(runs: Sequence[dict], setpoints: Sequence[float]) -> dict:
+    """Two :func:`run_backend` results of the same set-points: their traces and the
+    divergence over time (what :func:`compare_backends` returns)."""
     T = min(r["t"][-1] for r in runs)
     t = np.arange(0.0, T, 0.05)
     xy = [np.column_stack([np.interp(t, r["t"], r["pose"][:, 0]), np.interp(t, r["t"], r["pose"][:, 1])]) for r in runs]

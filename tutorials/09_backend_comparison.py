@@ -28,9 +28,9 @@ import matplotlib
 matplotlib.use("Agg")
 
 from mmb_lite import load  # noqa: E402
-from mmb_lite.compare import command_stream, compare_backends, summary  # noqa: E402
+from mmb_lite.compare import command_stream, compare_runs, run_backend, summary  # noqa: E402
 from mmb_lite.viz import figures  # noqa: E402
-from mmb_lite.course import scenario_path, show_file  # noqa: E402
+from mmb_lite.course import in_background, scenario_path, show_file  # noqa: E402
 
 SCENARIO = scenario_path("paper_exp1.toml", globals().get("__file__"))   # beside the lesson or the notebook
 SETPOINTS, FAST_SETPOINTS = 24, 6          # heading set-points (decisions) of the run and of --fast
@@ -47,7 +47,10 @@ def main(argv=None) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     sc = load(SCENARIO)
     setpoints = command_stream(sc.meta.seed, FAST_SETPOINTS if args.fast else SETPOINTS)
-    result = compare_backends(sc, ("planar", "dart"), seed=sc.meta.seed, setpoints=setpoints)
+    # the two robots do not depend on each other: the planar one walks in a second process
+    planar = in_background(run_backend, sc, "planar", setpoints, sc.meta.seed)
+    dart = run_backend(sc, "dart", setpoints, sc.meta.seed)
+    result = compare_runs([planar(), dart], setpoints)       # what compare_backends(sc, ...) returns
     s = summary(result)
     (out / "compare.json").write_text(json.dumps(s, indent=2) + "\n")
     print(json.dumps(s, indent=2))
