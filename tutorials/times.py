@@ -3,7 +3,9 @@
     python tutorials/times.py [--write] [--lessons 01 03 ...]
 
 Runs each lesson as its own process, as a student would (``python tutorials/NN_x.py
---out TMP``), and measures its wall time and CPU time (user + system of the process).
+--out TMP``, with Python's bytecode cache on: the package is compiled once first, as a
+student's first run does), and measures its wall time and CPU time (user + system of the
+process and of the processes it starts).
 It also times the GIF writing of the lessons that write one, on the lesson's own
 output, as a share of the lesson's CPU time, and the bare pymunk step (the planar
 engine alone, ``benchmarks/engine_overhead.py``) so that a reader can scale the times
@@ -65,6 +67,21 @@ def bare_pymunk_step_us(repeats: int = 3) -> float:
     return statistics.median(mod.bare("planar", log, dt) for _ in range(repeats))
 
 
+def student_env() -> dict:
+    """The environment a lesson runs in: this one, headless, with Python's bytecode cache
+    on as a student's Python has it (``PYTHONDONTWRITEBYTECODE`` removed)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env["MPLBACKEND"] = "Agg"
+    return env
+
+
+def compile_package() -> None:
+    """Compile mmb-lite's modules once (a student's first run does), so that every lesson
+    is timed as the runs after it are."""
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(ROOT / "mmb_lite")], check=True,
+                   env=student_env(), stdout=subprocess.DEVNULL)
+
+
 def cpu_children() -> float:
     r = resource.getrusage(resource.RUSAGE_CHILDREN)
     return r.ru_utime + r.ru_stime
@@ -75,7 +92,7 @@ def run_lesson(path: Path, out: Path) -> dict:
 
     c0, w0, b0 = cpu_children(), time.perf_counter(), busy_cpu_seconds()
     proc = subprocess.run([sys.executable, str(path), "--out", str(out)], capture_output=True, text=True,
-                          cwd=out.parent, env=dict(os.environ, MPLBACKEND="Agg"))
+                          cwd=out.parent, env=student_env())
     wall, cpu, b1 = time.perf_counter() - w0, cpu_children() - c0, busy_cpu_seconds()
     if proc.returncode != 0:
         raise SystemExit(f"error: {path.name} failed:\n{proc.stderr[-2000:]}")
@@ -141,6 +158,7 @@ def main(argv=None) -> int:
     info = {"machine": machine(), "date": time.strftime("%Y-%m-%d")}
     info["bare_pymunk_step_us"] = round(bare_pymunk_step_us(), 2)
     results = {}
+    compile_package()
     with tempfile.TemporaryDirectory(prefix="mmb-lite-times-") as tmp:
         for name in CONCEPTS:
             if args.lessons and name[:2] not in args.lessons:
