@@ -90,8 +90,10 @@ def in_background(fn, *args):
     daemon: it ends with the lesson, also when the lesson stops on an error. Where fork is
     not available (Windows), or in a notebook (whose kernel runs threads, which a fork
     does not copy), nothing is started and ``fn`` runs when the returned function is
-    called. If ``fn`` fails in the second process, its traceback is printed there and the
-    returned function raises :class:`RuntimeError`.
+    called. If ``fn`` fails in the second process, the returned function raises
+    :class:`RuntimeError` with its one-line message (an mmb-lite error, e.g. a run
+    directory that is not the lesson's, prints no traceback; any other error's traceback
+    is printed by the second process).
     """
     import multiprocessing
 
@@ -99,17 +101,34 @@ def in_background(fn, *args):
         return lambda: fn(*args)
     ctx = multiprocessing.get_context("fork")
     receive, send = ctx.Pipe(duplex=False)
-    child = ctx.Process(target=lambda: send.send(fn(*args)), daemon=True)
-    child.start()
+    name = getattr(fn, "__name__", repr(fn))
+
+    def child():
+        from .errors import MMBError
+
+        try:
+            send.send((True, fn(*args)))
+        except MMBError as exc:
+            send.send((False, str(exc)))
+        except BaseException as exc:
+            import traceback
+
+            traceback.print_exc()
+            send.send((False, f"{type(exc).__name__}: {exc}"))
+
+    process = ctx.Process(target=child, daemon=True)
+    process.start()
     send.close()                    # the child holds the only sending end: its death ends the pipe
 
     def result():
         try:
-            value = receive.recv()
+            ok, value = receive.recv()
         except EOFError:
-            raise RuntimeError(f"{getattr(fn, '__name__', fn)} failed in its process "
-                               f"(exit code {child.join() or child.exitcode})") from None
-        child.join()
+            process.join()
+            raise RuntimeError(f"{name} died in its process (exit code {process.exitcode})") from None
+        process.join()
+        if not ok:
+            raise RuntimeError(value)
         return value
     return result
 

@@ -206,6 +206,12 @@ def _fails():
     raise ValueError("boom")
 
 
+def _refuses():
+    from mmb_lite.errors import ScenarioError
+
+    raise ScenarioError("somewhere", "key", "not ours")
+
+
 def test_in_background_runs_in_a_second_process_and_returns_its_result():
     import multiprocessing
     import os
@@ -216,8 +222,10 @@ def test_in_background_runs_in_a_second_process_and_returns_its_result():
         pytest.skip("no fork on this system: in_background runs inline (the next test)")
     pid, value = in_background(_pid_and, 21)()
     assert value == 42 and pid != os.getpid()
-    with pytest.raises(RuntimeError, match="_fails failed in its process"):
+    with pytest.raises(RuntimeError, match="ValueError: boom"):
         in_background(_fails)()
+    with pytest.raises(RuntimeError, match="^somewhere: key: not ours$"):      # an mmb-lite error: its line
+        in_background(_refuses)()
 
 
 def test_in_background_runs_inline_in_a_notebook(monkeypatch):
