@@ -10,7 +10,8 @@ Start with ``mmb-lite run scenarios/paper_exp1.toml --plots`` or the lessons in
 ``tutorials/``. The public API:
 
 * :func:`load` a scenario, :class:`Experiment` to run it, :func:`resume` a killed run,
-  :func:`read_run` to read a run directory (docs/run-directory.md);
+  :func:`read_run` to read a run directory: a :class:`Run` with its :class:`Cycle` objects,
+  k 1-based (:mod:`mmb_lite.record`, docs/run-directory.md);
 * :mod:`mmb_lite.control` (CPGs, locomotion, Motor Map), :mod:`mmb_lite.learning`
   (reward set, automata, critic), :mod:`mmb_lite.world` (fields, detectors, the kinematic
   pursuit task);
@@ -40,7 +41,11 @@ def __getattr__(name: str):
         from .runlog import read_run
 
         return read_run
+    if name in ("Run", "Cycle"):
+        from . import record
+
+        return getattr(record, name)
     raise AttributeError(f"module 'mmb_lite' has no attribute {name!r}")
 
 
-__all__ = ["Experiment", "MMBError", "read_run", "resume", "Scenario", "ScenarioError", "SimulationError", "load", "loads", "__version__"]
+__all__ = ["Cycle", "Experiment", "MMBError", "Run", "read_run", "resume", "Scenario", "ScenarioError", "SimulationError", "load", "loads", "__version__"]

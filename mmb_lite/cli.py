@@ -201,7 +201,7 @@ def cmd_run(args) -> int:
         out = Path(args.resume)
         rec = read_run(out, load_arrays=False)
         if rec.status == "finished":
-            print(f"{out}: the run has finished ({rec.cycles} cycles); nothing to resume")
+            print(f"{out}: the run has finished ({len(rec.cycles)} cycles); nothing to resume")
             return 0
         if rec.live:
             raise RunDirError(f"--resume {out}", "the run is live (its process still holds the lock)")
@@ -211,10 +211,8 @@ def cmd_run(args) -> int:
                                     "is not the one the run was started with; resume without them")
         from .errors import _oneline
 
-        print(f"resuming {_oneline(out)} after cycle {rec.cycles} ({rec.status})", file=sys.stderr)
-        from .scenario import loads
-
-        units = loads(rec.scenario_text, source=str(out / "scenario.toml")).reward.units
+        print(f"resuming {_oneline(out)} after cycle {len(rec.cycles)} ({rec.status})", file=sys.stderr)
+        units = rec.scenario().reward.units
         run = lambda: resume(out, quiet=args.quiet)         # noqa: E731
     else:
         if not args.scenario:
@@ -338,10 +336,10 @@ def cmd_plot(args) -> int:
 
     rundir = Path(_nonempty(args.rundir, "RUNDIR", "a run directory"))
     rec = read_run(rundir)                   # refuses a corrupt, truncated or mixed directory
-    if rec.status != "finished" and rec.events:
+    if rec.status != "finished" and rec.cycles:
         from .errors import _oneline
 
-        print(f"note: {_oneline(rundir)}: {rec.status} after cycle {rec.cycles}; drawing what exists", file=sys.stderr)
+        print(f"note: {_oneline(rundir)}: {rec.status} after cycle {len(rec.cycles)}; drawing what exists", file=sys.stderr)
     for path in figures.draw_run(rundir, record=rec):
         print(f"wrote {path}")
     return 0

@@ -25,7 +25,10 @@ memory) — how a sensor fault is recovered from.
 
 This module is the protocol only. Recording a run into its directory, the progress bar and
 resuming a killed run are :mod:`mmb_lite.run` (``resume`` is importable from here too);
-the records a cycle and a run produce are :mod:`mmb_lite.outcome`.
+the records a cycle and a run produce are :mod:`mmb_lite.outcome` and :mod:`mmb_lite.record`.
+``k`` is 1-based (alpha_k) in everything a cycle returns and a user gives (``run_cycle(c,
+k=2)``, ``Experiment(..., force_k=2)``); only the automaton's index into p, which
+:meth:`Experiment.select` returns and ``train``/``update`` take, is 0-based.
 """
 
 from __future__ import annotations
@@ -38,8 +41,9 @@ import numpy as np
 
 from . import assembly, training
 from .errors import ScenarioError, SimulationError
-from .outcome import TRACE_EVERY, CycleResult
+from .outcome import TRACE_EVERY
 from .plugins import Registry, registry
+from .record import Cycle
 from .rng import Streams
 from .run import recording, resume  # noqa: F401  (resume: mmb_lite.experiment.resume, as the CLI imports it)
 from .runlog import RunWriter
@@ -52,7 +56,10 @@ class Experiment:
     An Experiment is one run: it owns the run's random streams and the components' state,
     so build a new one for another seed or backend. ``run(out=...)`` writes the run
     directory cycle by cycle; after a kill, :func:`resume` on that directory reaches the
-    uninterrupted result. ``run_cycle(c)`` runs one learning cycle alone (lessons, tests).
+    uninterrupted result. ``run_cycle(c)`` runs one learning cycle alone (lessons, tests) and
+returns its :class:`~mmb_lite.record.Cycle`; ``run_cycle(c, k=K)`` tries instantiation K
+(1-based) instead of drawing one, and ``force_k=K`` does so in every cycle of the run (the
+automaton still updates p by the verdicts: how a lesson looks at one reward function).
 
     >>> exp = Experiment(load("scenarios/paper_exp1.toml"), backend="planar", seed=3)  # doctest: +SKIP
     >>> summary = exp.run(out="runs/demo")                                            # doctest: +SKIP
@@ -60,7 +67,7 @@ class Experiment:
     """
 
     def __init__(self, scenario: Scenario, backend: str | None = None, seed: int | None = None,
-                 reg: Registry | None = None):
+                 reg: Registry | None = None, force_k: int | None = None):
         reg = reg or registry()
         self.scenario = scenario
         self.backend_name = backend or scenario.meta.backend
@@ -78,7 +85,8 @@ class Experiment:
         self._reward_chem = np.array([chem.index(c) for c in self.rewards.chemicals])
         self.target = np.asarray(scenario.world.target, dtype=float)
         self._probe_fields()
-        self.results: list[CycleResult] = []
+        self.results: list[Cycle] = []
+        self.forced_k = None if force_k is None else self._checked_k(force_k)   # 1-based, or None: drawn
         self.mode = "learning"          # or "converged": the winner is used (update)
         self.stopped = False            # the protocol stops after this cycle (update, run_cycle)
         self.wall_before = 0.0          # wall time of the run before a resume (s)
@@ -102,13 +110,15 @@ class Experiment:
                 record.cycle(self.run_cycle(len(self.results) + 1))
         return record.summary
 
-    def run_cycle(self, cycle: int) -> CycleResult:
+    def run_cycle(self, cycle: int, k: int | None = None) -> Cycle:
         """One learning step of the reward function (Sec. III-B): "select a reward function
-        form; train the Motor Map with [it]; evaluate the critic signal; update"."""
+        form; train the Motor Map with [it]; evaluate the critic signal; update". ``k``
+        (1-based; default ``forced_k``) tries that instantiation instead of selecting one."""
         wall0, sim0 = time.perf_counter(), self.cosim.time
         self.change_sensors(cycle)
         mode = self.mode
-        k = self.select()
+        forced = self.forced_k if k is None else self._checked_k(k)
+        k = self.select() if forced is None else forced - 1      # from here on the index into p
         start = self.draw_start()                      # this cycle's one learning example
         accepted = self.train(k, start, cycle)         # Motor Map reset, then N epochs with R_k, eq. (1)
         times, poses = self.evaluate(start, cycle)     # the trained map: no learning, no exploration
@@ -121,9 +131,14 @@ class Experiment:
         self.results.append(res)
         return res
 
+    def _checked_k(self, k: int) -> int:
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 1 <= k <= self.rewards.M:
+            raise ValueError(f"k = {k!r} is not an instantiation: expected 1..{self.rewards.M}")
+        return int(k)
+
     def select(self) -> int:
-        """Instantiation k (0-based) of this cycle: drawn with Pr(k) = p_k while learning; the
-        winner, argmax p, once learning has stopped (``mode`` converged)."""
+        """The index into p (k - 1) of this cycle's instantiation: drawn with Pr(k) = p_k while
+        learning; the winner, argmax p, once learning has stopped (``mode`` converged)."""
         return int(np.argmax(self.learner.p)) if self.mode == "converged" else self.learner.select()
 
     def update(self, k: int, success: bool) -> None:
@@ -217,14 +232,15 @@ class Experiment:
         """R of instantiation k (eq. 1) from the detectors' readings."""
         return self.rewards.reward(k, readings[self._reward_chem])
 
-    def _result(self, cycle, k, mode, success, start, accepted, times, poses, dist, sim_time, wall_time) -> CycleResult:
+    def _result(self, cycle, k, mode, success, start, accepted, times, poses, dist, sim_time, wall_time) -> Cycle:
         mm = self.behavior
-        return CycleResult(cycle, k, success, float(dist.min()), float(dist[-1]), start,
-                           poses[::TRACE_EVERY, :2].copy(), float(times[-1]), sim_time, wall_time, mode,
-                           int(accepted), _copy(getattr(mm, "input_weights", None)),
-                           _copy(getattr(mm, "output_weights", None)),
-                           tuple(int(a) for a in self.rewards.instantiations[k]), self.learner.p.copy(),
-                           self.senses.changes.get(cycle))
+        return Cycle(cycle=cycle, k=k + 1, alpha=tuple(int(a) for a in self.rewards.instantiations[k]), mode=mode,
+                     success=success, min_distance_m=float(dist.min()), final_distance_m=float(dist[-1]),
+                     eval_time_s=float(times[-1]), start=start, accepted_moves=int(accepted),
+                     probabilities=tuple(float(v) for v in self.learner.p), sim_time_s=sim_time,
+                     wall_time_s=wall_time, sensor_change=tuple(self.senses.changes.get(cycle) or ()),
+                     path=poses[::TRACE_EVERY, :2].copy(), input_weights=_copy(getattr(mm, "input_weights", None)),
+                     output_weights=_copy(getattr(mm, "output_weights", None)))
 
 
 def resolve(sc: Scenario, backend: str | None, seed: int | None) -> Scenario:

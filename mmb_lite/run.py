@@ -21,8 +21,9 @@ from pathlib import Path
 from typing import Iterator
 
 from . import checkpoint, runlog
-from .outcome import CycleResult, run_summary
+from .outcome import run_summary
 from .plugins import Registry
+from .record import Cycle
 from .runlog import RunWriter
 
 
@@ -37,14 +38,14 @@ class Recording:
     def wall(self) -> float:
         return time.perf_counter() - self.wall0
 
-    def cycle(self, res: CycleResult) -> None:
+    def cycle(self, res: Cycle) -> None:
         """Commit one completed cycle (with the state at its end) and advance the bar."""
         exp, w = self.exp, self.writer
         if w:
             w.commit_cycle(runlog.event_record(w.run_id, res), runlog.cycle_arrays(res), state(exp),
                            run_summary(exp, self.wall(), "running"))
         self.bar.update(1)
-        self.bar.set_postfix(k=res.k + 1, ok=res.success, max_p=f"{exp.learner.p.max():.2f}")
+        self.bar.set_postfix(k=res.k, ok=res.success, max_p=f"{exp.learner.p.max():.2f}")
 
 
 @contextmanager
@@ -96,9 +97,9 @@ def state(exp) -> str:
     })
 
 
-def restore(exp, saved: str, results: list[CycleResult]) -> None:
+def restore(exp, saved: str, results: list[Cycle]) -> None:
     """Continue ``exp`` after the cycle whose end ``saved`` (:func:`state`) was taken at;
-    ``results`` are the cycles done so far (:func:`~mmb_lite.outcome.cycle_results`)."""
+    ``results`` are the cycles done so far (:attr:`Run.cycles <mmb_lite.record.Run.cycles>`)."""
     s = checkpoint.loads(saved)
     exp.streams.restore(s["streams"])
     comps = components(exp)
@@ -120,7 +121,6 @@ def resume(path, quiet: bool = True, reg: Registry | None = None) -> dict:
     :class:`~mmb_lite.runlog.RunDirError` if the directory is live, finished, or damaged.
     """
     from .experiment import Experiment
-    from .outcome import cycle_results
     from .scenario import loads
 
     writer, rec = RunWriter.resume(path)
@@ -130,13 +130,13 @@ def resume(path, quiet: bool = True, reg: Registry | None = None) -> dict:
         sc = loads(rec.scenario_text, source=str(Path(path) / "scenario.toml"), reg=reg)
         exp = Experiment(sc, reg=reg)
         if rec.cycles:
-            full = runlog.read_run(path)
+            full = runlog.read_run(path)             # with the arrays: each cycle's exact simulated time
             try:
-                restore(exp, full.last_state, cycle_results(full))
+                restore(exp, full.last_state, list(full.cycles))
             except (KeyError, IndexError, TypeError, ValueError, AttributeError, OverflowError) as exc:
-                raise runlog.RunDirError(path, f"the state saved in cycles/{rec.cycles:06d}.npz is not a state of "
+                raise runlog.RunDirError(path, f"the state saved in cycles/{len(rec.cycles):06d}.npz is not a state of "
                                                f"this run ({type(exc).__name__}); it cannot be resumed") from None
-        exp.wall_before = float(rec.summary.get("wall_time_s", 0.0))
+        exp.wall_before = rec.wall_time_s
     except BaseException:
         writer.release()
         raise

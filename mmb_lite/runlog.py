@@ -46,7 +46,6 @@ import os
 import re
 import secrets
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable
 
@@ -54,7 +53,9 @@ import numpy as np
 
 from . import files
 from .files import LOCK, MANIFEST, FileError, Folder, MissingFile, npz_bytes, sha256
+from .record import Cycle, Run
 
+#: the statuses summary.json says; :func:`read_run` adds ``killed`` (:data:`mmb_lite.record.STATUSES`)
 STATUSES = ("running", "finished", "interrupted", "failed")
 SCENARIO_HEADER = "# mmb-lite run "
 RUN_FILES = ("summary.json", "scenario.toml", "events.jsonl", "arrays.npz")
@@ -106,33 +107,19 @@ def _open(path: str | Path, label: str, create: bool = False) -> Folder:
 
 # --------------------------------------------------------------------------- records
 
-def event_record(run_id: str, r) -> dict:
-    """The events.jsonl line of a :class:`~mmb_lite.experiment.CycleResult`."""
-    return {
-        "cycle": r.cycle,
-        "k": r.k + 1,
-        "alpha": list(r.alpha),
-        "mode": r.mode,
-        "success": r.success,
-        "min_distance_m": round(r.min_distance, 6),
-        "final_distance_m": round(r.final_distance, 6),
-        "eval_time_s": round(r.eval_time, 6),
-        "start": [round(v, 6) for v in r.start],
-        "accepted_moves": r.accepted,
-        "probabilities": [round(float(v), 12) for v in r.probabilities],
-        "sim_time_s": round(r.sim_time, 6),
-        "wall_time_s": round(r.wall_time, 4),
-        "run_id": run_id,
-    } | ({"sensor_change": list(r.sensor_change)} if getattr(r, "sensor_change", None) else {})
+def event_record(run_id: str, r: Cycle) -> dict:
+    """The events.jsonl line of a :class:`~mmb_lite.record.Cycle` (:meth:`Cycle.as_event
+    <mmb_lite.record.Cycle.as_event>`)."""
+    return r.as_event(run_id)
 
 
-def cycle_arrays(r) -> dict[str, np.ndarray]:
+def cycle_arrays(r: Cycle) -> dict[str, np.ndarray]:
     """The arrays of one cycle, as its cycles/NNNNNN.npz stores them."""
     out = {
-        "k": np.array(r.k + 1, dtype=int),
+        "k": np.array(r.k, dtype=int),
         "success": np.array(r.success, dtype=bool),
         "start": np.asarray(r.start, dtype=float),
-        "sim_time": np.array(r.sim_time, dtype=float),
+        "sim_time": np.array(r.sim_time_s, dtype=float),
         "path": np.asarray(r.path, dtype=float).reshape(-1, 2),
     }
     if r.input_weights is not None:
@@ -297,7 +284,7 @@ class RunWriter:
             raise
 
     @classmethod
-    def resume(cls, path: str | Path) -> tuple["RunWriter", "RunRecord"]:
+    def resume(cls, path: str | Path) -> tuple["RunWriter", Run]:
         """Lock the run at ``path`` for continuing it; the record of what is complete.
 
         The event lines and cycle files beyond the last complete cycle are removed, and the
@@ -315,12 +302,12 @@ class RunWriter:
             raise
         try:
             rec = _read(folder, load_arrays=False)       # again, now that nobody writes
-            w = cls(folder, rec.run_id, lock, rec.summary["scenario_sha256"])
-            w.cycles = rec.cycles
-            folder.write_atomic("events.jsonl", "".join(dumps(e) + "\n" for e in rec.events).encode())
+            w = cls(folder, rec.run_id, lock, rec.scenario_sha256)
+            w.cycles = len(rec.cycles)
+            folder.write_atomic("events.jsonl", "".join(dumps(e) + "\n" for e in rec.event_records()).encode())
             w._cycles_dir = folder.sub("cycles", create=True)
             for n in w._cycles_dir.names():
-                if CYCLE_FILE.fullmatch(n) and int(n[:6]) <= rec.cycles:
+                if CYCLE_FILE.fullmatch(n) and int(n[:6]) <= w.cycles:
                     continue
                 if not (CYCLE_FILE.fullmatch(n) or files._TMP.match(n)):
                     raise RunDirError(w._cycles_dir.where(n), "is not a cycle file of this run; it is left alone")
@@ -482,7 +469,7 @@ def check_copy(src: str | Path, dst: str | Path) -> bool:
     return True
 
 
-def _copyable(src: str | Path) -> tuple["RunRecord", dict[str, bytes], dict[str, bytes]]:
+def _copyable(src: str | Path) -> tuple[Run, dict[str, bytes], dict[str, bytes]]:
     """The finished run in ``src``, read whole once, and the bytes a copy takes from it:
     its layout files, and the figures it drew that its manifest vouches for."""
     with _open(src, f"--merge source {src}") as folder:
@@ -499,33 +486,6 @@ def _copyable(src: str | Path) -> tuple["RunRecord", dict[str, bytes], dict[str,
 
 
 # --------------------------------------------------------------------------- reading
-
-@dataclass
-class RunRecord:
-    """What :func:`read_run` returns: one run, consistent across its files.
-
-    ``status`` is the summary's (running, finished, interrupted, failed), except that a
-    run whose summary says running while no live process holds its lock is ``killed``.
-    ``events`` and ``arrays`` hold exactly the ``cycles`` complete cycles; ``last_state``
-    the checkpoint JSON of the last complete cycle of a run that has not finished.
-    """
-
-    path: Path
-    run_id: str
-    status: str
-    cycles: int
-    summary: dict
-    events: list[dict]
-    scenario_text: str
-    arrays: dict[str, np.ndarray] = field(default_factory=dict)
-    last_state: str | None = None
-    live: bool = False
-
-    @property
-    def scenario_body(self) -> str:
-        """The resolved scenario, without the run-id header line."""
-        return self.scenario_text.split("\n", 1)[1] if "\n" in self.scenario_text else ""
-
 
 def _bad(where: str | Path, what: str) -> RunDirError:
     return RunDirError(where, f"not a readable run directory: {what}")
@@ -578,16 +538,19 @@ def _check_cycle_arrays(d: dict) -> None:
             raise ValueError(f"{key} holds a value that is not finite")
 
 
-def read_run(path: str | Path, load_arrays: bool = True) -> RunRecord:
+def read_run(path: str | Path, load_arrays: bool = True) -> Run:
     """Read a run directory, checking that its files are one run; raise :class:`RunDirError`
     (one line, exit 2 in the CLI) for a missing, corrupt, truncated, mixed or edited
     directory, a link or special file where a file of it belongs, or a file over its bound.
 
-    Returns a :class:`RunRecord`: ``summary`` (dict), ``events`` (list of dicts, one per
-    complete cycle), ``arrays`` (the arrays.npz layout: ``k``, ``success``, ``start``,
-    ``sim_time``, ``path_lengths``, ``paths``, ``input_weights``, ``output_weights``),
-    ``scenario_text`` (the resolved TOML), ``status``, ``run_id``, ``cycles``. Every field
-    the package's readers use is checked for its type and range.
+    Returns a :class:`~mmb_lite.record.Run` with its complete cycles
+    (:class:`~mmb_lite.record.Cycle`, k 1-based), the summary's outcome as typed fields,
+    ``arrays`` (the arrays.npz layout: ``k``, ``success``, ``start``, ``sim_time``,
+    ``path_lengths``, ``paths``, ``input_weights``, ``output_weights``; each cycle's path and
+    Motor Map also on its :class:`~mmb_lite.record.Cycle`) unless ``load_arrays`` is False,
+    and ``scenario_text`` (the resolved TOML). ``status`` is the summary's (running,
+    finished, interrupted, failed), except that a run whose summary says running while no
+    live process holds its lock is ``killed``. Every field is checked for its type and range.
     """
     path = Path(path)
     if files.kind(path) == "missing":
@@ -596,7 +559,7 @@ def read_run(path: str | Path, load_arrays: bool = True) -> RunRecord:
         return _read(folder, load_arrays)
 
 
-def _read(folder: Folder, load_arrays: bool, raw: dict[str, bytes] | None = None) -> RunRecord:
+def _read(folder: Folder, load_arrays: bool, raw: dict[str, bytes] | None = None) -> Run:
     where = folder.label
     keep = raw if raw is not None else {}
 
@@ -679,8 +642,20 @@ def _read(folder: Folder, load_arrays: bool, raw: dict[str, bytes] | None = None
         _, last_state = _load_cycle(folder, cycles, run_id)
     if status != "finished" and cycles and last_state is None:
         raise _bad(where, f"cycles/{_cycle_name(cycles)} holds no saved state")
-    return RunRecord(folder.path, run_id, status, cycles, summary, events, scenario_text, arrays,
-                     last_state, live)
+    paths = split_paths(arrays) if arrays else [None] * len(events)
+    return Run(
+        path=folder.path, run_id=run_id, status=status, scenario_name=summary.get("scenario"),
+        backend=summary.get("backend"), seed=summary.get("seed"),
+        cycles=tuple(Cycle.from_event(e, arrays or None, i, paths[i]) for i, e in enumerate(events)),
+        instantiations=tuple(tuple(a) for a in summary.get("instantiations") or ()),
+        converged=bool(summary.get("converged")), winner=summary.get("winner"),
+        winner_alpha=None if summary.get("winner_alpha") is None else tuple(summary["winner_alpha"]),
+        successful=tuple(summary.get("successful") or ()), trials=tuple(summary.get("trials") or ()),
+        successes=tuple(summary.get("successes") or ()),
+        probabilities=tuple(float(v) for v in summary.get("probabilities") or ()),
+        sim_time_s=float(summary.get("sim_time_s", 0.0)), wall_time_s=float(summary.get("wall_time_s", 0.0)),
+        error=summary.get("error"), scenario_sha256=digest, scenario_text=scenario_text, arrays=arrays,
+        last_state=last_state, live=live)
 
 
 def _short(v: Any) -> str:
@@ -851,13 +826,13 @@ def arrays_whole(path: str | Path) -> bool:
 
 
 def read_events(path: str | Path) -> list[dict]:
-    """The complete cycles' events (through :func:`read_run`)."""
-    return read_run(path, load_arrays=False).events
+    """The complete cycles' events, as events.jsonl holds them (through :func:`read_run`)."""
+    return read_run(path, load_arrays=False).event_records()
 
 
 def read_summary(path: str | Path) -> dict:
-    """The summary (through :func:`read_run`)."""
-    return read_run(path, load_arrays=False).summary
+    """The summary, as summary.json holds it (through :func:`read_run`)."""
+    return read_run(path, load_arrays=False).summary_record()
 
 
 def strip_wall_times(events: Iterable[dict]) -> list[dict]:

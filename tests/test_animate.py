@@ -7,7 +7,7 @@ import json
 import pytest
 from PIL import Image
 
-from mmb_lite import Experiment, load
+from mmb_lite import Experiment, load, read_run
 from mmb_lite.cli import main
 from mmb_lite.viz import animate
 
@@ -48,8 +48,9 @@ def test_an_interrupted_run_is_animated_up_to_its_last_complete_cycle(tmp_path, 
     with pytest.raises(KeyboardInterrupt):
         exp.run(out=str(out))
     assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"
-    run = animate.read_run(out)
-    assert len(run.events) == 2 and len(run.paths) == 2 and all(len(p) > 1 for p in run.paths)
+    run = read_run(out)
+    assert run.status == "interrupted" and len(run.cycles) == 2
+    assert len(run.paths) == 2 and all(len(p) > 1 for p in run.paths)
     assert frames_of(animate.write(out)) == 3
 
 
@@ -59,7 +60,7 @@ def test_mp4_decodes_with_one_frame_per_cycle_plus_the_title(rundir, tmp_path):
 
     out = animate.write(rundir, tmp_path / "a.mp4", fps=4)
     frames, seconds = imageio_ffmpeg.count_frames_and_secs(str(out))
-    n = len(animate.read_run(rundir).events)
+    n = len(read_run(rundir).cycles)
     assert frames == frames_of(animate.write(rundir, tmp_path / "a.gif")) == n + 1
     assert seconds == pytest.approx((n + 1) / 4, abs=0.3)
 

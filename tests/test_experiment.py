@@ -109,7 +109,7 @@ def test_converged_winner_is_used_until_it_fails_then_learning_resumes(exp1_path
     rs = exp.results
     first = next(i for i, r in enumerate(rs) if r.mode == "converged")
     assert first < broken_at
-    assert all(r.k == 4 and r.success for r in rs[first:broken_at])
+    assert all(r.k == 5 and r.success for r in rs[first:broken_at])      # a Cycle's k is 1-based
     assert [r.mode for r in rs[first:broken_at + 1]] == ["converged"] * (broken_at + 1 - first)
     assert not rs[broken_at].success
     assert rs[broken_at + 1].mode == "learning"          # learning resumed after the failure
@@ -178,3 +178,36 @@ def test_fields():
     assert p(2.0, 0.0) > 0.3 > p(-2.0, 0.0)            # downwind ridge, nothing upwind
     assert p(2.0, 0.0) > p(2.0, 0.5) > p(2.0, 1.0)       # decays across the wind
     assert Constant(value=0.5)(np.zeros(3), np.zeros(3)).tolist() == [0.5] * 3
+
+
+TINY_CYCLES = ["protocol.epochs=1", "protocol.leg_cycles_per_epoch=1", "protocol.t_max_s=2", "protocol.max_cycles=2"]
+
+
+def test_a_cycle_is_one_type_in_memory_and_on_disk_with_k_1_based(exp1_path, tmp_path):
+    from mmb_lite import Cycle, Run, read_run
+
+    exp = Experiment(load(exp1_path, overrides=TINY_CYCLES), seed=1)
+    exp.run(out=str(tmp_path / "run"))
+    run = read_run(tmp_path / "run")
+    assert isinstance(run, Run) and run.status == "finished" and len(run.cycles) == 2
+    assert all(type(c) is Cycle for c in (*exp.results, *run.cycles))
+    for mine, read in zip(exp.results, run.cycles):
+        assert mine.as_event(run.run_id) == read.as_event(run.run_id)     # the same cycle, the same record
+        assert mine.start == read.start and mine.sim_time_s == read.sim_time_s    # exact: from the arrays
+        assert np.array_equal(mine.path, read.path) and np.array_equal(mine.input_weights, read.input_weights)
+        assert 1 <= read.k <= 8 and read.alpha == run.instantiations[read.k - 1]
+    assert run.trials == tuple(sum(c.k == k for c in run.cycles) for k in range(1, 9))
+
+
+def test_an_instantiation_is_forced_by_its_1_based_k(exp1_path):
+    sc = load(exp1_path, overrides=TINY_CYCLES)
+    drawn = Experiment(sc, seed=1)
+    drawn.learner.select = lambda: 2                      # the automaton's own index into p: k = 3
+    forced = Experiment(sc, seed=1, force_k=3)
+    a = strip_wall_times([drawn.run_cycle(c).as_event("r") for c in (1, 2)])
+    b = strip_wall_times([forced.run_cycle(c).as_event("r") for c in (1, 2)])
+    assert a == b and all(e["k"] == 3 for e in b)
+    assert Experiment(sc, seed=1).run_cycle(1, k=8).k == 8
+    for bad in (0, 9, True):
+        with pytest.raises(ValueError, match="instantiation"):
+            Experiment(sc, seed=1, force_k=bad)

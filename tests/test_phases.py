@@ -6,6 +6,7 @@ import json
 
 import pytest
 
+from mmb_lite.record import Cycle
 from mmb_lite.scenario import Fault, Sensor
 from mmb_lite.study.phase_report import Arm, median_is_exact, paired_differences, study_arms, summary_markdown
 from mmb_lite.study.phases import Phase, RunPhases, changes, main, phases, run_phases
@@ -18,8 +19,9 @@ TINY = ["protocol.epochs=1", "protocol.leg_cycles_per_epoch=1", "protocol.t_max_
 def ev(c, top, k=1, change=None, success=False, sim=10.0):
     p = [(1 - top) / 7] * 8
     p[k - 1] = top
-    return {"cycle": c, "k": k, "success": success, "probabilities": p, "sim_time_s": sim} | (
-        {"sensor_change": change} if change else {})
+    return Cycle(cycle=c, k=k, alpha=(0,) * 8, mode="learning", success=success, min_distance_m=1.0,
+                 final_distance_m=1.0, eval_time_s=1.0, start=(0.0, 0.0, 0.0), accepted_moves=0,
+                 probabilities=tuple(p), sim_time_s=sim, wall_time_s=0.0, sensor_change=tuple(change or ()))
 
 
 def test_phases_count_cycles_from_each_change_to_reconvergence():

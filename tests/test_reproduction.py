@@ -26,7 +26,7 @@ def _run(args):
 
     exp = Experiment(load(SCENARIOS / name, overrides=overrides), seed=seed)
     summary = exp.run(quiet=True)
-    return summary, [(r.k + 1, r.success) for r in exp.results]
+    return summary, [(r.k, r.success) for r in exp.results]
 
 
 def _runs(name, seeds, overrides=()):

@@ -33,8 +33,8 @@ def _cycles_done(out) -> int:
 def _same_run(a, b):
     ra, rb = read_run(a), read_run(b)
     assert ra.status == rb.status == "finished"
-    assert strip_wall_times(ra.events) == strip_wall_times(rb.events)
-    sa, sb = ({k: v for k, v in r.summary.items() if not k.startswith("wall") and k != "run_id"}
+    assert strip_wall_times(ra.event_records()) == strip_wall_times(rb.event_records())
+    sa, sb = ({k: v for k, v in r.summary_record().items() if not k.startswith("wall") and k != "run_id"}
               for r in (ra, rb))
     assert sa == sb
     for key in ("k", "start", "paths", "sim_time", "input_weights", "output_weights"):
@@ -68,7 +68,7 @@ def test_interrupted_run_resumes_to_the_same_result(reference, tmp_path, monkeyp
     with pytest.raises(KeyboardInterrupt):
         Experiment(sc, seed=4).run(out=str(out))
     rec = read_run(out)
-    assert rec.status == "interrupted" and rec.cycles == stop_after
+    assert rec.status == "interrupted" and len(rec.cycles) == stop_after
     monkeypatch.setattr(Experiment, "run_cycle", real)
     resume(out)
     _same_run(ref, out)
@@ -97,7 +97,7 @@ def test_sigkill_at_a_random_instant_then_resume(exp1_path, tmp_path):
     proc.wait()
     rec = read_run(out)                               # parses; consistent
     assert rec.status in ("killed", "finished")
-    assert len(rec.events) == rec.cycles == len(rec.arrays["k"])
+    assert len(rec.cycles) == len(rec.arrays["k"])
     if rec.status == "killed":
         assert cli.main(["plot", str(out)]) == 0      # draws what exists
         assert cli.main(["run", "--resume", str(out), "--quiet"]) == 0
@@ -123,7 +123,7 @@ def test_sigterm_is_recorded_as_interrupted(exp1_path, tmp_path):
         return
     assert proc.returncode == 143 and rec.status == "interrupted", (proc.returncode, err)
     assert f"mmb-lite run --resume {out}" in err and "Traceback" not in err
-    assert (out / "arrays.npz").is_file() and len(read_run(out).arrays["k"]) == rec.cycles
+    assert (out / "arrays.npz").is_file() and len(read_run(out).arrays["k"]) == len(rec.cycles)
 
 
 def test_resume_refuses_another_scenario_and_a_finished_run_says_so(reference, tmp_path, exp1_path, capsys):

@@ -41,13 +41,14 @@ def test_every_file_carries_the_run_id_and_the_reader_agrees(finished_run):
     out = finished_run
     rec = read_run(out)
     rid = rec.run_id
-    assert rec.status == "finished" and rec.cycles == 3
+    assert rec.status == "finished" and len(rec.cycles) == 3 and [c.cycle for c in rec.cycles] == [1, 2, 3]
     assert (out / "scenario.toml").read_text().splitlines()[0] == f"# mmb-lite run {rid}"
-    assert all(e["run_id"] == rid for e in rec.events)
+    assert all(e["run_id"] == rid for e in rec.event_records())
     assert json.loads((out / "summary.json").read_text())["run_id"] == rid
     with np.load(out / "arrays.npz") as z:
         assert str(z["run_id"]) == rid
-        assert z["k"].tolist() == [e["k"] for e in rec.events]
+        assert z["k"].tolist() == [c.k for c in rec.cycles]            # k 1-based in the record and on disk
+    assert all(c.path is not None and len(c.path) > 1 for c in rec.cycles)
     assert not (out / "cycles").exists()              # merged into arrays.npz at the end
     assert int(rec.arrays["path_lengths"].sum()) == len(rec.arrays["paths"])
 
@@ -65,8 +66,8 @@ def test_saved_scenario_is_the_run_that_was_done(exp1_path, tmp_path, monkeypatc
     assert "seed = 7" in text and 'backend = "planar_alias"' in text and "beta = 0.4" in text
     assert cli.main(["run", str(a / "scenario.toml"), "--out", str(b), "--quiet"]) == 0
     ra, rb = read_run(a), read_run(b)
-    assert strip_wall_times(ra.events) == strip_wall_times(rb.events)
-    assert rb.summary["seed"] == 7 and rb.summary["backend"] == "planar_alias"
+    assert strip_wall_times(ra.event_records()) == strip_wall_times(rb.event_records())
+    assert rb.seed == 7 and rb.backend == "planar_alias"
 
 
 def test_a_live_directory_is_refused_naming_its_holder(exp1_path, tmp_path, capsys):
@@ -101,7 +102,7 @@ def test_an_earlier_run_is_replaced_as_a_whole(exp1_path, tmp_path):
     (out / "cycles" / "000009.npz").write_bytes(b"left by a kill")
     assert _run(exp1_path, out, "--seed", "2", "--set", "protocol.max_cycles=2") == 0
     new = read_run(out)
-    assert new.run_id != old.run_id and new.cycles == 2
+    assert new.run_id != old.run_id and len(new.cycles) == 2
     assert not (out / "probabilities.png").exists()      # figures of the old run went with it
     assert not (out / "cycles").exists()
 

@@ -254,8 +254,9 @@ def test_the_reproduction_study_file(tmp_path):
     count = {}
     for c in cells:
         count[(c.part, c.backend)] = count.get((c.part, c.backend), 0) + 1
-    assert count == {("exp1", "planar"): 20, ("exp1", "dart"): 5, ("exp1_learning_off", "planar"): 20,
-                     ("exp2", "planar"): 20, ("exp2", "dart"): 5}
+    assert count == {("exp1", "planar"): 60, ("exp1", "dart"): 10, ("exp1_learning_off", "planar"): 20,
+                     ("exp2", "planar"): 60, ("exp2", "dart"): 10}      # held-out seeds 21 onward
+    assert min(c.seed for c in cells) == 21
     planar = study.with_options(backends=["planar"], seeds=(1, 2))
     assert {(c.part, c.backend) for c in planar.cells()} == {("exp1", "planar"), ("exp1_learning_off", "planar"),
                                                              ("exp2", "planar")}
@@ -370,26 +371,26 @@ def test_a_reduced_reproduction_end_to_end(tmp_path, capsys):
 
 
 def test_the_run_directory_reader_knows_every_state(tmp_path):
-    """finished, incomplete (interrupted, killed, never started, unreadable), failed."""
+    """finished, missing (never started, unreadable), failed; a readable unfinished run has its own status."""
     from mmb_lite.study.rundirs import read_run, write_error
 
     d = tmp_path / "r"
-    assert read_run(d).status == "incomplete"                  # never started
+    assert read_run(d).status == "missing"                     # never started
     assert cli.main(["run", str(ROOT / "scenarios/paper_exp1.toml"), "--seed", "3", "--out", str(d),
                      "--quiet", *_sets()]) == 0
     rec = read_run(d)
-    assert rec.status == "finished" and [e["cycle"] for e in rec.events] == [1, 2]
+    assert rec.status == "finished" and [c.cycle for c in rec.run.cycles] == [1, 2]
     assert rec.scenario["scenario"]["seed"] == 3                # the run's own seed
     arrays = (d / "arrays.npz").read_bytes()
     (d / "arrays.npz").write_bytes(arrays[: len(arrays) // 2])   # a finished run whose arrays were cut
-    assert read_run(d).status == "incomplete"
+    assert read_run(d).status == "missing"
     (d / "arrays.npz").write_bytes(arrays)
     summary = (d / "summary.json").read_text()
-    for status in ("interrupted", "running"):                  # running with nobody holding the lock: killed
+    for status in ("interrupted", "running"):                  # an unfinished run without its cycle files
         (d / "summary.json").write_text(summary.replace('"status": "finished"', f'"status": "{status}"'))
-        assert read_run(d).status == "incomplete"
+        assert read_run(d).status == "missing"
     (d / "summary.json").write_text(summary[: len(summary) // 2])   # cut by a kill
-    assert read_run(d).status == "incomplete"
+    assert read_run(d).status == "missing"
     write_error(d, "Traceback ...\nSimulationError: non-finite torso pose\n")
     rec = read_run(d)
     assert rec.status == "failed" and rec.error == "SimulationError: non-finite torso pose"

@@ -189,9 +189,9 @@ def fault_run(seed, out):
     lesson = load_lesson("07_experiment2_and_faults")
     sc = load(lesson.FAULT_SCENARIO, overrides=lesson.PART_B)          # what the lesson runs
     Experiment(sc, seed=seed).run(out=str(out))
-    from mmb_lite.viz import animate
+    from mmb_lite import read_run
 
-    return lesson.before_and_after(animate.read_run(out).events, lesson.fault_cycle(sc))
+    return lesson.before_and_after(read_run(out).cycles, lesson.fault_cycle(sc))
 
 
 @pytest.mark.slow
@@ -205,8 +205,8 @@ def test_lesson07_fault_recovery_converges_before_and_after_in_4_of_5_seeds(tmp_
 
 def lrp_moved_p_the_right_way(res):
     c = res["cycle"]
-    assert c.k + 1 == 2 and res["p_before"] == 1 / 8             # the draw is fixed to k = 2, p starts uniform
-    assert c.success == (c.min_distance <= res["threshold_m"])
+    assert c.k == 2 and res["p_before"] == 1 / 8                 # the draw is fixed to k = 2, p starts uniform
+    assert c.success == (c.min_distance_m <= res["threshold_m"])
     assert (res["p_after"] > res["p_before"]) == c.success       # eq. (2) raises p_2 on success, eq. (3) lowers it
 
 
@@ -259,12 +259,12 @@ def test_lesson07_part_a_names_the_right_instantiations():
 def test_lesson07_fast_smoke_marks_the_fault(tmp_path_factory):
     res = fast_run("07_experiment2_and_faults", tmp_path_factory)
     assert all(0 <= w <= res["trials"] for w in res["wins"].values())
-    assert res["fault"] == 7 and len(res["events"]) == 8       # the short run reaches past the fault
+    assert res["fault"] == 7 and len(res["cycles"]) == 8       # the short run reaches past the fault
     # the fault is what the run saw: the old winner, used in converged mode, fails from cycle 7 on
     old = res["before"][1]
-    fault = res["fault"]                                         # events[fault - 1] is the fault's cycle
-    assert all(e["success"] for e in res["events"][fault - 3:fault - 1] if e["k"] == old and e["mode"] == "converged")
-    assert not res["events"][fault - 1]["success"] and res["events"][fault - 1]["k"] == old
+    fault, cycles = res["fault"], res["cycles"]                  # cycles[fault - 1] is the fault's cycle
+    assert all(c.success for c in cycles[fault - 3:fault - 1] if c.k == old and c.mode == "converged")
+    assert not cycles[fault - 1].success and cycles[fault - 1].k == old
 
 
 EXERCISE_FILES = sorted(EXERCISES.glob("ex[0-9]_*.py"))

@@ -34,9 +34,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-from mmb_lite import Experiment, load  # noqa: E402
+from mmb_lite import Experiment, load, read_run  # noqa: E402
 from mmb_lite.errors import ScenarioError  # noqa: E402
-from mmb_lite.runlog import read_run  # noqa: E402
 from mmb_lite.viz import animate, figures  # noqa: E402
 from mmb_lite.course import in_background, save_figure, scenario_path, show_file  # noqa: E402
 
@@ -79,12 +78,12 @@ def main(argv=None) -> dict:
     # the animation reads the run directory on its own: it is drawn in a second process
     # while this one draws the figures
     gif = in_background(animate.write, out, out / "learning.gif", 2)
-    rec = read_run(out)
-    fig2_panel(rec.events, len(rec.summary["instantiations"]), rec.summary.get("winner"), out / "probabilities.png",
+    run = read_run(out)                      # a Run: its cycles (k 1-based), outcome and arrays
+    fig2_panel(run.event_records(), len(run.instantiations), run.winner, out / "probabilities.png",
                f"experiment 1, seed {exp.seed}: p_k before each cycle")
     print(f"wrote {out / 'probabilities.png'}")
-    print(f"wrote {show_file(figures.trajectories(sc, rec.arrays, out / 'trajectories.png'))}")
-    print(f"wrote {show_file(figures.motor_map(sc, rec.arrays, out / 'motor_map.png'))}")
+    print(f"wrote {show_file(figures.trajectories(sc, run.arrays, out / 'trajectories.png'))}")
+    print(f"wrote {show_file(figures.motor_map(sc, run.arrays, out / 'motor_map.png'))}")
     print(f"wrote {show_file(gif())}")
     if summary["converged"]:
         k = summary["winner"]

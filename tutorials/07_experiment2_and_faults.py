@@ -53,7 +53,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from mmb_lite import Experiment, load  # noqa: E402
+from mmb_lite import Experiment, load, read_run  # noqa: E402
 from mmb_lite.viz import animate, figures  # noqa: E402
 from mmb_lite import assembly  # noqa: E402
 from mmb_lite.errors import ScenarioError  # noqa: E402
@@ -83,8 +83,7 @@ def success_rates(trials, epochs, ks=(2, 4, 5)):
     wins = {}
     for k in ks:
         exp = Experiment(sc, seed=k)
-        exp.learner.select = lambda k=k: k - 1          # force the instantiation
-        wins[k] = sum(exp.run_cycle(c).success for c in range(1, trials + 1))
+        wins[k] = sum(exp.run_cycle(c, k=k).success for c in range(1, trials + 1))   # k forced
     return wins
 
 
@@ -97,21 +96,22 @@ def fault_cycle(scenario) -> int:
     return min(f.start_cycle for s in scenario.sensors for f in s.faults)
 
 
-def before_and_after(events, fault, stop=0.9):
+def before_and_after(cycles, fault, stop=0.9):
     """(cycle where some p_k first passed ``stop`` before the fault, its k;
     the same from the fault on) — None where it did not happen. After the fault only a
     new convergence counts: p must have dropped to ``stop`` or below first (a lucky
-    success of the old winner at the fault cycle is not a re-convergence)."""
-    def first(cycles, dropped):
-        for e in events:
-            if e["cycle"] not in cycles:
+    success of the old winner at the fault cycle is not a re-convergence). ``cycles``: a
+    run's :class:`~mmb_lite.record.Cycle` objects."""
+    def first(numbers, dropped):
+        for c in cycles:
+            if c.cycle not in numbers:
                 continue
-            if max(e["probabilities"]) <= stop:
+            if max(c.probabilities) <= stop:
                 dropped = True
             elif dropped:
-                return e["cycle"], int(np.argmax(e["probabilities"])) + 1
+                return c.cycle, int(np.argmax(c.probabilities)) + 1
         return None
-    last = max(e["cycle"] for e in events)
+    last = max(c.cycle for c in cycles)
     return first(range(1, fault), True), first(range(fault, last + 1), False)
 
 
@@ -122,9 +122,9 @@ def fig2_panel(events, M, winner, path, title, mark=None):
     return before
 
 
-def recovery_figure(events, fault, path, title):
-    cycles = np.array([e["cycle"] for e in events])
-    p = np.array([e["probabilities"] for e in events])
+def recovery_figure(run_cycles, fault, path, title):
+    cycles = np.array([c.cycle for c in run_cycles])
+    p = np.array([c.probabilities for c in run_cycles])
     fig, ax = plt.subplots(figsize=(10, 3.8), layout="constrained")
     if fault <= cycles.max():
         ax.axvspan(fault - 0.5, cycles.max() + 0.5, color="#fee0d2", label=f"I1 detector dead (from cycle {fault})")
@@ -133,9 +133,9 @@ def recovery_figure(events, fault, path, title):
         title += f" (the run ended before the fault at cycle {fault})"
     for j, (color, name) in enumerate([("#2166ac", "k = 1: -(1/I1)^2"), ("#b2182b", "k = 2: -I1^2 - (1/I2)^2")]):
         ax.plot(cycles, p[:, j], "-", color=color, lw=1.5, label=f"p after the cycle, {name}")
-        mine = [e for e in events if e["k"] == j + 1]
-        for e in mine:
-            ax.plot(e["cycle"], 1.06 + 0.05 * j, "o" if e["success"] else "x", color=color, ms=5, mew=1.5)
+        for c in run_cycles:
+            if c.k == j + 1:
+                ax.plot(c.cycle, 1.06 + 0.05 * j, "o" if c.success else "x", color=color, ms=5, mew=1.5)
     ax.axhline(0.9, color="k", lw=0.6, ls=":", label="stop probability 0.9")
     ax.set(xlabel="learning cycle", ylabel="probability", ylim=(0, 1.15), xlim=(0.5, cycles.max() + 0.5),
            xticks=range(1, cycles.max() + 1, 2 if cycles.max() > 12 else 1))
@@ -172,24 +172,24 @@ def main(argv=None) -> dict:
         print(f"error: {exc}", file=sys.stderr)
         raise SystemExit(2) from None
     gif = in_background(animate.write, rundir, rundir / "learning.gif", 2)     # drawn meanwhile
-    run = animate.read_run(rundir)                  # the run directory, as a reader sees it
-    events = run.events                             # one line per cycle, as events.jsonl has it
+    run = read_run(rundir)                          # the run directory, as a reader sees it
+    cycles = run.cycles                             # one Cycle per learning cycle (k 1-based)
     fault = fault_cycle(sc)
-    fig2_panel(events, len(run.summary["instantiations"]), run.summary.get("winner"), rundir / "probabilities.png",
+    fig2_panel(run.event_records(), len(run.instantiations), run.winner, rundir / "probabilities.png",
                f"fault recovery, seed {exp.seed}: p_k before each cycle", mark=(fault, f"I1 detector dead from cycle {fault}"))
     print(f"wrote {rundir / 'probabilities.png'}")
-    before, after = before_and_after(events, fault, sc.learner.stop_probability)
+    before, after = before_and_after(cycles, fault, sc.learner.stop_probability)
     print("cycle: k, + success / - failure, (c) converged mode:")
-    print("  " + "  ".join(f"{e['cycle']}:{e['k']}{'+' if e['success'] else '-'}{'c' if e['mode'] == 'converged' else ''}"
-                         for e in events))
+    print("  " + "  ".join(f"{c.cycle}:{c.k}{'+' if c.success else '-'}{'c' if c.mode == 'converged' else ''}"
+                         for c in cycles))
     print(f"before the fault (cycles 1-{fault - 1}): "
           + (f"p_{before[1]} passed 0.9 at cycle {before[0]}" if before else "no convergence"))
-    if fault > len(events):
-        print(f"the run ended at cycle {len(events)}, before the fault at cycle {fault}")
+    if fault > len(cycles):
+        print(f"the run ended at cycle {len(cycles)}, before the fault at cycle {fault}")
     else:
-        print(f"from the fault on (cycles {fault}-{len(events)}): "
+        print(f"from the fault on (cycles {fault}-{len(cycles)}): "
               + (f"p_{after[1]} passed 0.9 at cycle {after[0]}" if after else "no re-convergence"))
-    print(f"wrote {recovery_figure(events, fault, rundir / 'recovery.png', f'fault recovery, seed {exp.seed}')}")
+    print(f"wrote {recovery_figure(cycles, fault, rundir / 'recovery.png', f'fault recovery, seed {exp.seed}')}")
     print(f"wrote {show_file(gif())}")
 
     wins = part_a()
@@ -214,7 +214,7 @@ def main(argv=None) -> dict:
     save_figure(fig, out / "noise.png", dpi=100)
     plt.close(fig)
 
-    return {"out": out, "wins": wins, "trials": trials, "epochs": epochs, "events": events, "fault": fault,
+    return {"out": out, "wins": wins, "trials": trials, "epochs": epochs, "cycles": cycles, "fault": fault,
             "before": before, "after": after, "summary": summary}
 
 

@@ -37,9 +37,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-from mmb_lite import Experiment, load  # noqa: E402
+from mmb_lite import Experiment, load, read_run  # noqa: E402
 from mmb_lite.robot import LEGS  # noqa: E402
-from mmb_lite.runlog import read_run  # noqa: E402
 from mmb_lite.viz import animate, figures, walk  # noqa: E402
 from mmb_lite.course import in_background, scenario_path, show_file  # noqa: E402
 
@@ -54,9 +53,8 @@ def learning_cycle(out, epochs):
     """One learning cycle on the 3-D robot, its draw fixed to k = K, into run directory
     ``out``; what the lesson prints of it."""
     sc = load(SCENARIO, overrides=[f"protocol.epochs={epochs}", "protocol.max_cycles=1"])
-    exp = Experiment(sc, backend="dart", seed=1)
+    exp = Experiment(sc, backend="dart", seed=1, force_k=K)    # k = 2 tried; the update is the automaton's own
     p0 = exp.learner.p[K - 1]
-    exp.learner.select = lambda: K - 1              # fix the draw to k = 2; the update is the automaton's own
     summary = exp.run(out=str(out), quiet=True)
     return {"summary": summary, "cycle": exp.results[-1], "formula": exp.rewards.formula(K - 1),
             "p_before": float(p0), "p_after": float(exp.learner.p[K - 1])}
@@ -97,8 +95,8 @@ def main(argv=None) -> dict:
     print(f"wrote {show_file(figures.trajectories(sc, run.arrays, out / 'run' / 'trajectories.png'))}")
     print(f"wrote {show_file(motor_map())}")
     res, summary = done["cycle"], done["summary"]
-    print(f"one cycle on dart, k = {res.k + 1}, R = {done['formula']}, Motor Map trained {epochs} epochs: "
-          f"closest approach to the target {res.min_distance:.3f} m (success within {sc.protocol.d_threshold_m:g} m): "
+    print(f"one cycle on dart, k = {res.k}, R = {done['formula']}, Motor Map trained {epochs} epochs: "
+          f"closest approach to the target {res.min_distance_m:.3f} m (success within {sc.protocol.d_threshold_m:g} m): "
           f"{'success' if res.success else 'failure'}; p_{K} {done['p_before']:.4f} -> {done['p_after']:.4f} "
           f"(sim {summary['sim_time_s']:.0f} s in {summary['wall_time_s']:.1f} s wall)")
     return {"out": out, "stance": rec["stance"], "commanded": rec["commanded"], "cycle": res, "agree": agree,

@@ -44,6 +44,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from ..errors import ScenarioError
+from ..record import Cycle
 
 
 @dataclass(frozen=True)
@@ -93,16 +94,16 @@ class RunPhases:
                 "phases": [p.to_dict() for p in self.phases]}
 
 
-def changes(events: Sequence[dict], sensors: Sequence = ()) -> dict[int, list[str]]:
+def changes(cycles: Sequence[Cycle], sensors: Sequence = ()) -> dict[int, list[str]]:
     """Cycle -> what changed at its start: each fault of ``sensors`` (a scenario's
-    ``[[sensors]]``) placed at a fixed cycle or time ("I1 dead"), and each event's
+    ``[[sensors]]``) placed at a fixed cycle or time ("I1 dead"), and each cycle's
     ``sensor_change`` ("I1 begin", "I1 end"). A fault active from the first reading is no
     change; one that never acted in the run is none either."""
     out: dict[int, list[str]] = {}
     ends, t = [], 0.0
-    for e in events:                     # the simulated time at the end of each cycle
-        t += e.get("sim_time_s", 0.0)
-        ends.append((e["cycle"], t))
+    for c in cycles:                     # the simulated time at the end of each cycle
+        t += c.sim_time_s
+        ends.append((c.cycle, t))
     for s in sensors:
         for f in s.faults:
             if f.after_convergence_cycles >= 0 or (f.start_cycle == 1 and f.start_time_s == 0):
@@ -110,47 +111,47 @@ def changes(events: Sequence[dict], sensors: Sequence = ()) -> dict[int, list[st
             first = next((c for c, end in ends if c >= f.start_cycle and end >= f.start_time_s), None)
             if first is not None and first > 1:
                 out.setdefault(first, []).append(f"{s.chemical} {f.kind}")
-    for e in events:
-        if e.get("sensor_change"):
-            out.setdefault(e["cycle"], []).extend(e["sensor_change"])
+    for c in cycles:
+        if c.sensor_change:
+            out.setdefault(c.cycle, []).extend(c.sensor_change)
     return dict(sorted(out.items()))
 
 
-def phases(events: Sequence[dict], stop_probability: float = 0.9, suitable: Sequence[Sequence[int]] | None = None,
+def phases(cycles: Sequence[Cycle], stop_probability: float = 0.9, suitable: Sequence[Sequence[int]] | None = None,
            sensors: Sequence = ()) -> list[Phase]:
-    """The learning phases of one run's events (see the module docstring); ``suitable``:
-    the suitable set of each phase, k 1-based; ``sensors``: the run's ``[[sensors]]``."""
-    last = events[-1]["cycle"] if events else 0
-    starts = [(1, None)] + [(c, what) for c, what in changes(events, sensors).items() if c > 1]
+    """The learning phases of one run's cycles (:attr:`Run.cycles <mmb_lite.record.Run.cycles>`;
+    see the module docstring); ``suitable``: the suitable set of each phase, k 1-based;
+    ``sensors``: the run's ``[[sensors]]``."""
+    last = cycles[-1].cycle if cycles else 0
+    starts = [(1, None)] + [(c, what) for c, what in changes(cycles, sensors).items() if c > 1]
     out: list[Phase] = []
     for j, (start, change) in enumerate(starts):
         end = starts[j + 1][0] - 1 if j + 1 < len(starts) else last
-        mine = [e for e in events if start <= e["cycle"] <= end]
+        mine = [c for c in cycles if start <= c.cycle <= end]
         converged, winner, left = None, None, start == 1
-        for e in mine:
-            top = max(e["probabilities"])
+        for c in mine:
+            top = max(c.probabilities)
             if top <= stop_probability:
                 left = True
             elif left:
-                converged, winner = e["cycle"], 1 + e["probabilities"].index(top)
+                converged, winner = c.cycle, 1 + c.probabilities.index(top)
                 break
         previous = out[-1].winner if out else None
-        old = [e for e in mine if e["k"] == previous]
-        out.append(Phase(start, end, change, converged, winner, len(mine), sum(bool(e["success"]) for e in mine),
-                         previous, len(old), sum(bool(e["success"]) for e in old),
+        old = [c for c in mine if c.k == previous]
+        out.append(Phase(start, end, change, converged, winner, len(mine), sum(c.success for c in mine),
+                         previous, len(old), sum(c.success for c in old),
                          None if suitable is None or j >= len(suitable) or winner is None else winner in suitable[j]))
     return out
 
 
 def run_phases(run_dir: str | Path, suitable: Sequence[Sequence[int]] | None = None) -> RunPhases:
-    """The phases of the run directory ``run_dir`` (read with :func:`mmb_lite.runlog.read_run`)."""
+    """The phases of the run directory ``run_dir`` (read with :func:`mmb_lite.read_run`)."""
     from ..runlog import read_run
-    from ..scenario import loads
 
-    rec = read_run(run_dir, load_arrays=False)
-    sc = loads(rec.scenario_text, source=str(Path(run_dir) / "scenario.toml"))
-    return RunPhases(str(run_dir), rec.summary.get("seed"), rec.cycles, sc.to_dict(),
-                     phases(rec.events, sc.learner.stop_probability, suitable, sc.sensors))
+    run = read_run(run_dir, load_arrays=False)
+    sc = run.scenario()
+    return RunPhases(str(run_dir), run.seed, len(run.cycles), sc.to_dict(),
+                     phases(run.cycles, sc.learner.stop_probability, suitable, sc.sensors))
 
 
 def parse_suitable(texts: Sequence[str]) -> list[list[int]]:

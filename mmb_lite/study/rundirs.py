@@ -1,41 +1,52 @@
-"""The one place a study reads a run directory.
+"""The one place a study reads a run directory: a cell's run, as the sweep sees it.
 
 Everything the sweep needs to know about ``DIR/runs/<cell-id>/`` — did the run finish,
-with which resolved scenario, what did it log — comes from :func:`read_run`. The files
-are those of DESIGN §6 (``summary.json``, ``events.jsonl``, ``scenario.toml``); a run the
-sweep saw fail also has ``error.txt`` (the worker's traceback), written by
-:func:`write_error`.
+with which resolved scenario, what did it log — comes from :func:`read_run`, a thin use of
+:func:`mmb_lite.read_run` (the one reader; docs/run-directory.md). A run the sweep saw fail
+also has ``error.txt`` (the worker's traceback), written by :func:`write_error`.
 """
 
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ..record import MISSING, Run
 from ..runlog import ERROR_FILE, arrays_whole, read_error, write_error  # noqa: F401 (re-exported)
 
 
 @dataclass
-class RunRecord:
-    """What a run directory says about its run."""
+class CellRun:
+    """What a study's cell directory holds: its :class:`~mmb_lite.record.Run` (None if it
+    holds no readable run) and the sweep's view of it.
+
+    ``status`` is the run's (:data:`mmb_lite.record.STATUSES`: running, finished,
+    interrupted, failed, killed), ``failed`` also when the sweep saw the run fail
+    (``error.txt``, kept in ``error``), and ``missing`` when the cell holds no readable run
+    (never started, damaged, unreadable, or finished with a damaged ``arrays.npz``). Only a
+    ``finished`` cell is tabulated and kept; every other is run again.
+    """
 
     path: Path
-    status: str                         # finished | failed | incomplete (killed, running, never started, damaged)
-    summary: dict[str, Any] = field(default_factory=dict)
-    events: list[dict] = field(default_factory=list)
+    status: str
+    run: Run | None = None
     scenario: dict[str, Any] | None = None   # the resolved scenario, with the run's seed and backend
     error: str = ""
 
 
-def read_run(path: str | Path, events: bool = True) -> RunRecord:
-    """Read the run directory ``path`` (which may not exist, or be half-written).
+#: the name study/sweep.py imports (it will move to :class:`CellRun`)
+RunRecord = CellRun
 
-    The run's own files go through :func:`mmb_lite.runlog.read_run` (the one reader, which
-    checks that they are one run); this adds the sweep's view: ``finished``, ``failed``
-    (the run said so, or the sweep saw it fail: ``error.txt``) or ``incomplete`` (killed,
-    interrupted, running, never started, or unreadable).
+
+def read_run(path: str | Path, events: bool = True) -> CellRun:
+    """Read the cell directory ``path`` (which may not exist, or be half-written).
+
+    The run's own files go through :func:`mmb_lite.runlog.read_run` (which checks that they
+    are one run); this adds the sweep's ``error.txt`` and the status ``missing`` (see
+    :class:`CellRun`). ``events`` is accepted for study/sweep.py and has no effect: the
+    run's cycles are always read (its reader checks every event line).
     """
     from ..runlog import RunDirError
     from ..runlog import read_run as read_rundir
@@ -45,27 +56,23 @@ def read_run(path: str | Path, events: bool = True) -> RunRecord:
     try:
         run = read_rundir(path, load_arrays=False)
     except (RunDirError, OSError):              # OSError: a directory this process may not read
-        return RunRecord(path, "failed" if error else "incomplete", error=error)
-    summary = run.summary
+        return CellRun(path, "failed" if error else MISSING, error=error)
     if run.status == "finished" and not arrays_whole(path):
-        status, error = "incomplete", "arrays.npz is damaged or missing"     # run again, not tabulated
+        status, error = MISSING, "arrays.npz is damaged or missing"        # run again, not tabulated
     elif run.status == "finished":
         status = "finished"
     elif error or run.status == "failed":
         status = "failed"
-        error = error or str(summary.get("error", "failed"))
+        error = error or (run.error or "failed")
     else:
-        status = "incomplete"
-    rec = RunRecord(path, status, summary, list(run.events) if events else [], error=error)
+        status = run.status                     # running, interrupted or killed
     try:
         scen = tomllib.loads(run.scenario_text)
     except tomllib.TOMLDecodeError:
         scen = None
     if scen is not None:
-        # with the run's own seed and backend (a legacy scenario.toml kept the file's defaults)
-        scen = _resolved_today(scen, path / "scenario.toml", summary.get("seed"), summary.get("backend"))
-    rec.scenario = scen
-    return rec
+        scen = _resolved_today(scen, path / "scenario.toml", run.seed, run.backend)
+    return CellRun(path, status, run, scen, error)
 
 
 def _resolved_today(scen: dict[str, Any], source: Path, seed, backend) -> dict[str, Any] | None:

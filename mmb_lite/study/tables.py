@@ -7,7 +7,8 @@ options; :func:`read_table` reads them back with the standard library.
 
 ``results.csv`` columns after the run columns::
 
-    status                 finished | failed
+    status                 finished | failed (every status but finished: the cell's run is tabulated
+                           only once finished, or the sweep saw it fail)
     converged, winner      winner is k (1-based), empty if none
     winner_alpha           the winner's alpha, e.g. "0 0 1 0"
     cycles                 learning cycles run
@@ -31,7 +32,7 @@ from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 from ..files import read_text, write_output
-from .rundirs import RunRecord
+from .rundirs import CellRun
 from .spec import Cell, display_value
 
 RUN_COLUMNS = ("study", "part", "cell", "scenario", "backend", "seed")
@@ -39,14 +40,9 @@ CYCLE_FIELDS = ("cycle", "k", "mode", "success", "min_distance_m", "final_distan
                 "sim_time_s", "wall_time_s")
 
 
-def instantiation_count(records: Iterable[RunRecord]) -> int:
+def instantiation_count(records: Iterable[CellRun]) -> int:
     """The largest number of instantiations of any run (the width of the per-k columns)."""
-    m = 0
-    for r in records:
-        m = max(m, len(r.summary.get("instantiations") or []), len(r.summary.get("trials") or []))
-        for e in r.events[:1]:
-            m = max(m, len(e.get("probabilities") or []))
-    return m
+    return max((len(r.run.instantiations) for r in records if r.run is not None), default=0)
 
 
 def results_columns(grid_keys: Sequence[str], m: int) -> list[str]:
@@ -66,30 +62,31 @@ def _run_part(study: str, cell: Cell) -> dict[str, Any]:
     return row
 
 
-def result_row(study: str, cell: Cell, rec: RunRecord, run_dir: str) -> dict[str, Any]:
-    s = rec.summary
+def result_row(study: str, cell: Cell, rec: CellRun, run_dir: str) -> dict[str, Any]:
+    run = rec.run
     row = _run_part(study, cell)
     row.update(status="finished" if rec.status == "finished" else "failed", run_dir=run_dir,
                error=rec.error if rec.status != "finished" else "",
                epochs=cell.resolved.get("protocol", {}).get("epochs"))      # training epochs per cycle
-    if s:
-        alpha = s.get("winner_alpha")
-        row.update(converged=bool(s.get("converged")), winner=s.get("winner"),
-                   winner_alpha=" ".join(str(a) for a in alpha) if alpha else None,
-                   cycles=s.get("cycles"), sim_time_s=s.get("sim_time_s"), wall_time_s=s.get("wall_time_s"))
-        for name in ("successes", "trials"):
-            for k, n in enumerate(s.get(name) or [], start=1):
+    if run is not None:
+        row.update(converged=run.converged, cycles=len(run.cycles))
+    if run is not None and run.instantiations:         # its first cycle has begun
+        alpha = run.winner_alpha
+        row.update(winner=run.winner, winner_alpha=" ".join(str(a) for a in alpha) if alpha else None,
+                   sim_time_s=run.sim_time_s, wall_time_s=run.wall_time_s)
+        for name, counts in (("successes", run.successes), ("trials", run.trials)):
+            for k, n in enumerate(counts, start=1):
                 row[f"{name}_k{k}"] = n
     return row
 
 
-def cycle_rows(study: str, cell: Cell, rec: RunRecord) -> list[dict[str, Any]]:
+def cycle_rows(study: str, cell: Cell, rec: CellRun) -> list[dict[str, Any]]:
     base = _run_part(study, cell)
     rows = []
-    for e in rec.events:
+    for c in rec.run.cycles if rec.run is not None else ():
         row = dict(base)
-        row.update({f: e.get(f) for f in CYCLE_FIELDS})
-        for k, p in enumerate(e.get("probabilities") or [], start=1):
+        row.update({f: getattr(c, f) for f in CYCLE_FIELDS})
+        for k, p in enumerate(c.probabilities, start=1):
             row[f"p_k{k}"] = p
         rows.append(row)
     return rows

@@ -22,11 +22,10 @@ Usage::
 or ``mmb_lite.viz.animate.write(rundir, "learning.gif")``. The figure is drawn once and
 only its artists are updated per frame, so a 30-cycle run takes about a second.
 
-Reading the run directory goes through :func:`read_run` alone, which reads it with
-:func:`mmb_lite.runlog.read_run`: an interrupted or killed run is animated up to its last
-complete cycle, paths included (they are saved with every cycle). A directory without
-recorded paths (an old run whose arrays were lost) still animates from ``events.jsonl``:
-the robot panel then says that no paths were recorded.
+The run directory is read with :func:`mmb_lite.read_run` (a :class:`~mmb_lite.record.Run`):
+an interrupted or killed run is animated up to its last complete cycle, paths included
+(they are saved with every cycle). :func:`frames` takes a :class:`~mmb_lite.record.Run`
+read without its arrays too: the robot panel then says that no paths were recorded.
 """
 
 from __future__ import annotations
@@ -35,47 +34,18 @@ import io
 import math
 import shutil
 import subprocess
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import ScenarioError
-from ..runlog import split_paths
+from ..record import Run
 from .canvas import new_figure
 from .figures import FAIL, GREY, OK, VIOLET
 
 #: the --fps range: a GIF frame's duration is a 16-bit count of 10 ms (at most 655 s), and
 #: below 10 ms a frame is not shown by most viewers
 MIN_FPS, MAX_FPS = 0.01, 100.0
-
-
-@dataclass
-class RunData:
-    """What an animation needs from a run directory."""
-
-    scenario: object              # the resolved Scenario
-    summary: dict
-    events: list[dict]
-    paths: list[np.ndarray] | None   # evaluation path (n, 2) per cycle, None if not recorded
-    starts: np.ndarray | None        # (cycles, 3) start poses
-
-
-def read_run(rundir: str | Path) -> RunData:
-    """The run directory as an animation needs it, through :func:`mmb_lite.runlog.read_run`
-    (the one reader: it refuses a directory whose files belong to different runs)."""
-    from ..runlog import read_run as read_rundir
-    from ..scenario import loads
-
-    rundir = Path(rundir)
-    rec = read_rundir(rundir)
-    scenario = loads(rec.scenario_text, source=str(rundir / "scenario.toml"))
-    paths = starts = None
-    arrays = rec.arrays
-    if arrays and len(arrays.get("path_lengths", [])) >= len(rec.events):
-        paths = split_paths(arrays)[:len(rec.events)]
-        starts = arrays["start"][:len(rec.events)]
-    return RunData(scenario, rec.summary, rec.events, paths, starts)
 
 
 def _faults_active(scenario, cycle: int) -> list[str]:
@@ -87,12 +57,13 @@ def _faults_active(scenario, cycle: int) -> list[str]:
     return out
 
 
-def frames(run: RunData, dpi: int = 80):
+def frames(run: Run, dpi: int = 80):
     """Yield the animation's frames as RGB arrays, shape (h, w, 3), one per cycle + the final."""
     from .. import assembly
 
-    sc, events, summary = run.scenario, run.events, run.summary
-    M = len(summary["instantiations"])
+    sc, cycles = run.scenario(), run.cycles
+    paths = run.paths if len(run.paths) == len(cycles) else None   # None: read without its arrays
+    M = len(run.instantiations)
     ks = np.arange(1, M + 1)
     fig = new_figure(figsize=(10, 4.4), dpi=dpi, layout="constrained")
     from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -105,8 +76,8 @@ def frames(run: RunData, dpi: int = 80):
     field = assembly.fields(sc)[name]
     tx, ty = sc.world.target
     pts = [np.array([[tx, ty]]), np.array([sc.protocol.start[:2]])]
-    if run.paths:
-        pts += run.paths
+    if paths:
+        pts += paths
     pts = np.concatenate(pts)
     lo, hi = pts.min(axis=0) - 0.8, pts.max(axis=0) + 0.8
     gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], 120), np.linspace(lo[1], hi[1], 120))
@@ -118,11 +89,11 @@ def frames(run: RunData, dpi: int = 80):
     ax1.plot([tx], [ty], marker="*", color="gold", mec="k", ms=14)
     ax1.set_aspect("equal")
     ax1.set(xlim=(lo[0], hi[0]), ylim=(lo[1], hi[1]), xlabel="x (m)", ylabel="y (m)")
-    old = [ax1.plot([], [], color="0.45", lw=0.6, alpha=0.5)[0] for _ in range(len(events))]
+    old = [ax1.plot([], [], color="0.45", lw=0.6, alpha=0.5)[0] for _ in range(len(cycles))]
     path_line, = ax1.plot([], [], lw=2.0)
     start_dot, = ax1.plot([], [], "ko", ms=5)
-    if not run.paths:
-        ax1.text(0.5, 0.5, "no evaluation paths recorded\n(arrays.npz missing)", transform=ax1.transAxes,
+    if not paths:
+        ax1.text(0.5, 0.5, "no evaluation paths recorded\n(the run was read without its arrays)", transform=ax1.transAxes,
                  ha="center", va="center", fontsize=10, color="0.3")
     ax1.set_title(f"{name} field, evaluation path", fontsize=10)
 
@@ -140,7 +111,8 @@ def frames(run: RunData, dpi: int = 80):
     dynamic = [*bars, *old, path_line, start_dot, star, label, title, subtitle]
     # Solve the layout once with representative texts, then draw everything static once
     # and per frame only the artists that change (blitting): ~20 ms a frame.
-    title.set_text(f"{summary['scenario']} ({summary['backend']}, seed {summary['seed']}) - cycle 00")
+    who = f"{run.scenario_name} ({run.backend}, seed {run.seed})"
+    title.set_text(f"{who} - cycle 00")
     canvas.draw()
     fig.set_layout_engine("none")
     for a in dynamic:
@@ -155,39 +127,36 @@ def frames(run: RunData, dpi: int = 80):
         return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
     before = np.full(M, 1.0 / M)
-    for i, e in enumerate(events):
-        k, ok = e["k"], e["success"]
+    for i, c in enumerate(cycles):
+        k, ok = c.k, c.success
         for j, b in enumerate(bars):
             b.set_height(before[j])
             b.set_color(VIOLET if j + 1 == k else GREY)
             b.set_edgecolor((OK if ok else FAIL) if j + 1 == k else "none")
-        if run.paths:
+        if paths:
             if i > 0:
-                old[i - 1].set_data(run.paths[i - 1][:, 0], run.paths[i - 1][:, 1])
-            p = run.paths[i]
+                old[i - 1].set_data(paths[i - 1][:, 0], paths[i - 1][:, 1])
+            p = paths[i]
             path_line.set_data(p[:, 0], p[:, 1])
             path_line.set_color(OK if ok else FAIL)
-            start_dot.set_data([run.starts[i][0]], [run.starts[i][1]])
-        faults = _faults_active(sc, e["cycle"])
-        title.set_text(f"{summary['scenario']} ({summary['backend']}, seed {summary['seed']}) — cycle {e['cycle']}"
-                       + (f"   [fault: {', '.join(faults)}]" if faults else ""))
-        label.set_text(f"k = {k} selected ({e.get('mode', 'learning')}): "
-                       f"{'success' if ok else 'failure'}, closest {e['min_distance_m']:.2f} m")
+            start_dot.set_data([c.start[0]], [c.start[1]])
+        faults = _faults_active(sc, c.cycle)
+        title.set_text(f"{who} — cycle {c.cycle}" + (f"   [fault: {', '.join(faults)}]" if faults else ""))
+        label.set_text(f"k = {k} selected ({c.mode}): {'success' if ok else 'failure'}, closest {c.min_distance_m:.2f} m")
         yield grab()
-        before = np.asarray(e["probabilities"], dtype=float)
+        before = np.asarray(c.probabilities, dtype=float)
 
     # the final frame: the vector after the last update
     for j, b in enumerate(bars):
         b.set_height(before[j])
         b.set_color(GREY)
         b.set_edgecolor("none")
-    w = summary.get("winner")
+    w = run.winner
     if w:
         bars[w - 1].set_color(VIOLET)
         star.set_data([w], [min(before[w - 1] + 0.05, 1.03)])
     label.set_text(f"final: winner k = {w}" if w else "final: not converged")
-    title.set_text(f"{summary['scenario']} ({summary['backend']}, seed {summary['seed']}) — after "
-                   f"{len(events)} cycles")
+    title.set_text(f"{who} — after {len(cycles)} cycles")
     subtitle.set_text("final probability vector")
     yield grab()
 
@@ -209,8 +178,10 @@ def write(rundir: str | Path, out: str | Path | None = None, fps: float = 2.0) -
     if suffix == ".mp4" and ffmpeg is None:
         raise ScenarioError("--out", "", 'writing .mp4 needs ffmpeg: on PATH, or pip install "mmb-lite[course]"; '
                             "or write a .gif")
+    from ..runlog import read_run
+
     run = read_run(rundir)
-    if not run.events:
+    if not run.cycles:
         raise ScenarioError(str(rundir), "events.jsonl", "the run has no complete cycle to animate")
     if suffix == ".gif":
         from PIL import Image

@@ -208,22 +208,20 @@ def motor_map(scenario, arrays, path: Path, cycle: int | None = None) -> Path:
 def draw_run(rundir, record=None) -> list[Path]:
     """Draw every figure of a run directory into it; returns the paths written.
 
-    Reads the directory through :func:`mmb_lite.runlog.read_run` (or takes its ``record``):
-    the complete cycles of an unfinished or killed run are drawn too."""
+    Reads the directory through :func:`mmb_lite.read_run` (or takes that :class:`~mmb_lite.record.Run`
+    as ``record``): the complete cycles of an unfinished or killed run are drawn too."""
     from ..runlog import read_run
-    from ..scenario import loads
 
     rundir = Path(rundir)
-    rec = record if record is not None else read_run(rundir)
-    events, summary = rec.events, rec.summary
-    if not events and "instantiations" not in summary:     # killed before its first cycle
+    run = record if record is not None else read_run(rundir)
+    if not run.instantiations:                              # killed before its first cycle
         from ..errors import ScenarioError
 
-        raise ScenarioError(str(rundir), "", f"the run is {rec.status} before its first cycle: nothing to draw yet")
-    scenario = loads(rec.scenario_text, source=str(rundir / "scenario.toml"))
-    out = [probabilities(events, summary, rundir / "probabilities.png")]
-    arrays = rec.arrays
-    if arrays and events:
+        raise ScenarioError(str(rundir), "", f"the run is {run.status} before its first cycle: nothing to draw yet")
+    scenario = run.scenario()
+    out = [probabilities(run.event_records(), run.summary_record(), rundir / "probabilities.png")]
+    arrays = run.arrays
+    if arrays and run.cycles:
         out.append(trajectories(scenario, arrays, rundir / "trajectories.png"))
         if "input_weights" in arrays:
             out.append(motor_map(scenario, arrays, rundir / "motor_map.png"))
