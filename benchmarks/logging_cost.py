@@ -30,15 +30,17 @@ from pathlib import Path
 
 import numpy as np
 
-from mmb_lite.experiment import CycleResult
+from mmb_lite.record import Cycle
 from mmb_lite.files import Folder
 from mmb_lite.runlog import RunWriter, cycle_arrays, dumps, event_record
 
 
-def fake_cycle(i: int, rng: np.random.Generator) -> CycleResult:
-    return CycleResult(i, int(rng.integers(8)), bool(rng.random() < 0.3), 1.2, 2.3, (0.1, 0.2, 0.3),
-                       rng.normal(size=(1000, 2)), 25.0, 880.0, 1.7, "learning", 231,
-                       rng.normal(size=(12, 2)), rng.normal(size=12), (0, 0, 1, 0), np.full(8, 0.125))
+def fake_cycle(i: int, rng: np.random.Generator) -> Cycle:
+    return Cycle(cycle=i, k=int(rng.integers(1, 9)), alpha=(0, 0, 1, 0), mode="learning",
+                 success=bool(rng.random() < 0.3), min_distance_m=1.2, final_distance_m=2.3, eval_time_s=25.0,
+                 start=(0.1, 0.2, 0.3), accepted_moves=231, probabilities=tuple(np.full(8, 0.125)),
+                 sim_time_s=880.0, wall_time_s=1.7, path=rng.normal(size=(1000, 2)),
+                 input_weights=rng.normal(size=(12, 2)), output_weights=rng.normal(size=12))
 
 
 def summary(i: int) -> dict:

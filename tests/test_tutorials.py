@@ -2,6 +2,7 @@
 numbers a docstring states are checked here on the data behind the figures."""
 
 import importlib.util
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -309,3 +310,20 @@ def test_at_least_four_exercises_with_solutions():
     for p in EXERCISE_FILES:
         assert (EXERCISES / "solutions" / p.name).is_file()
         assert ">>> EXERCISE" in p.read_text()
+
+
+@pytest.mark.parametrize("lesson, run", [("06_paper_experiment1", ""), ("07_experiment2_and_faults", "fault"),
+                                         ("08_dart_backend", "run")])
+def test_a_lesson_whose_out_holds_another_file_stops_with_one_line(lesson, run, tmp_path):
+    """The run folder a lesson writes holds a file it did not write: one error line, exit 2, the file kept."""
+    if lesson.startswith("08"):
+        pytest.importorskip("dartpy")
+    foreign = tmp_path / "out" / run / "notes.txt"
+    foreign.parent.mkdir(parents=True)
+    foreign.write_text("mine")
+    proc = subprocess.run([sys.executable, str(TUTORIALS / f"{lesson}.py"), "--fast", "--out", str(tmp_path / "out")],
+                          capture_output=True, text=True, timeout=300, env=dict(os.environ, MPLBACKEND="Agg"))
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    err = proc.stderr.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and "notes.txt" in err[0], err
+    assert foreign.read_text() == "mine"

@@ -88,7 +88,7 @@ def main(argv=None) -> dict:
     try:
         done = cycle()
     except RuntimeError as exc:                      # e.g. --out DIR/run holds files of something else
-        print(f"error: {exc} (its message is above)", file=sys.stderr)
+        print(f"error: {exc}", file=sys.stderr)
         raise SystemExit(2) from None
     run = read_run(out / "run")              # its paths and map (a Fig. 2 of one cycle is the line printed below)
     motor_map = in_background(figures.motor_map, sc, run.arrays, out / "run" / "motor_map.png")   # meanwhile
