@@ -55,7 +55,7 @@ FAULT_PARAMS = (
     Param("start_cycle", int, 1, "first learning cycle (1-based) with the fault", low=1),
     Param("start_time_s", float, 0.0, "simulated experiment time from which the fault acts", low=0.0),
     Param("value", float, 0.0, "bias offset, drift rate per second, or invert's background level", low=-1e6, high=1e6),
-    # issue 14 (memory): faults placed relative to convergence; -1 = off
+    # faults placed relative to the learner's convergence (what the memory study needs); -1 = off
     Param("after_convergence_cycles", int, -1, "begin N cycles after the learner first converged (-1: off)", low=-1),
     Param("end_after_reconvergence_cycles", int, -1,
           "end N cycles after the learner converged again after the fault began (-1: never)", low=-1),

@@ -3,7 +3,7 @@
 The paper trains a Motor Map on "one learning example": from one start configuration,
 ``epochs`` epochs (paper: N = 100) of ``decisions`` decisions (paper: 4), the robot put
 back at the start before each epoch; then the trained map is evaluated from the same
-start without exploration and without learning. Per decision (DESIGN §4)::
+start without exploration and without learning. Per decision::
 
     x = inputs(z)                     z: the sensors' reading at the robot
     y, c = map.act(x)                 heading set-point: winner's output + exploration

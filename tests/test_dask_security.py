@@ -1,5 +1,5 @@
 """`--scheduler local` is a TLS cluster on loopback that only its own driver can use
-(issue 19, "trust boundaries"); `--tls-ca-file/--tls-cert/--tls-key` take a real cluster's
+(a trust boundary); `--tls-ca-file/--tls-cert/--tls-key` take a real cluster's
 credentials, and bad ones are bad input (exit 2, one `error:` line).
 
 One LocalCluster of one worker serves the module. Each refused connection is followed by

@@ -1,4 +1,4 @@
-"""Every command against a hostile corpus (issue 19): no traceback, the right exit code, one
+"""Every command against a hostile corpus: no traceback, the right exit code, one
 ``error:`` line, and nothing outside the paths given touched.
 
 The corpus lives in one temporary tree that also holds *canaries*: ``canary/secret.txt``,
@@ -7,7 +7,7 @@ user's own files. After every case each canary must be byte-identical, with the 
 and modification time (so not replaced by a copy either), and no file may have appeared or
 vanished in the canary folders.
 
-Cases are grouped by the classes of issue 19 (``CLASS:case`` in the test ids). Each asserts:
+Cases are grouped by classes of hostile input (``CLASS:case`` in the test ids). Each asserts:
 no traceback; the case's exit code (2 for bad input; 0 where the input is refused in part by
 design, e.g. a damaged run a ``--merge`` leaves out with a ``warning:``); on exit 2 stderr
 ends in exactly one ``error:`` line (notes before it are one line each) with no raw control

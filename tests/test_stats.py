@@ -1,4 +1,4 @@
-"""The statistics behind a report's verdicts (issue #22), each checked against hand-worked
+"""The statistics behind a report's verdicts, each checked against hand-worked
 values and, where installed, against scipy and lifelines (the ``[test]`` extra has both):
 
 * three-valued verdicts of a claim with a bound, and the n that would decide it, recomputed;
@@ -160,7 +160,7 @@ def test_logrank_by_hand_and_its_hazard_ratio():
 # --------------------------------------------------------------------------- Fisher, power, Newcombe, Holm
 
 def test_fisher_by_hand():
-    """6/10 against 10/10 (issue #22's map_kept against the default): 16 successes in 20; the
+    """6/10 against 10/10 (the readings study's map_kept against the default): 16 successes in 20; the
     first group's count x in 6..10 has weight C(10, x) C(10, 16 - x) = 210, 1200, 2025, 1200,
     210 of C(20, 16) = 4845. As or less likely than x = 6: x = 6 and x = 10, p = 420/4845."""
     assert fisher_exact(6, 10, 10, 10) == pytest.approx(420 / 4845, rel=1e-15)

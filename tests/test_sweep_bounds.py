@@ -1,4 +1,4 @@
-"""A sweep's costs are bounded before any work, and every cell is a distinct run (issue 19).
+"""A sweep's costs are bounded before any work, and every cell is a distinct run.
 
 * seeds are ranges, counted without being expanded; a study's runs are counted (seeds x
   backends x grid product, summed over parts) before a cell is made, and more than
