@@ -289,3 +289,93 @@ def test_the_stored_settled_states_are_where_settling_arrives(gait):
     assert np.allclose(stored, fresh, rtol=0, atol=1e-12), \
         f"SETTLED[{gait!r}] is stale; now {tuple(float(v) for v in fresh)}"
     assert cnn_cpg._defaults() == (0.5, 0.0, 1.0, -0.3, 0.3, 0.5)
+
+
+# -- the fast paths of the exact integrator, the read-out and the replay, against plain ones --
+
+def _halving_rule(exact, x, h, region, depth):
+    """The exact step as integrate.py's docstring states it, written plainly: propagate
+    ``x`` by ``h`` in ``region``; a step that ends in another region is redone as two half
+    steps, at most ``max_halvings`` deep. The state and its region."""
+    phi, gamma = exact.propagator(region, h)
+    y = phi @ x + gamma
+    end = exact.region(y)
+    if end == region or depth >= exact.max_halvings:
+        return y, end
+    y, middle = _halving_rule(exact, x, 0.5 * h, region, depth + 1)
+    return _halving_rule(exact, y, 0.5 * h, middle, depth + 1)
+
+
+@pytest.mark.parametrize("max_halvings", [0, 1, 2, 3])
+def test_exact_step_and_trajectory_are_the_halving_rule_bit_for_bit(max_halvings):
+    from mmb_lite.control.cell_template import output_pieces, read_template
+    from mmb_lite.control.integrate import PiecewiseAffine
+
+    net = CNNCPG(gait="wave", cycle_s=0.5)
+    A, i = read_template(cnn_cell, **CHECKED)
+    rng = np.random.default_rng(max_halvings)
+    crossings = 0
+    for W, b, tau in ((net.W, net.b, net.tau), (A, i, 1.0)):
+        exact = PiecewiseAffine(W, b, tau, output_pieces(cnn_cell), max_halvings=max_halvings)
+        for h in (net.dt, 0.05, 0.4):
+            for x0 in rng.uniform(-2.5, 2.5, (4, len(b))):
+                x = x0
+                for y in exact.trajectory(x0, h, 60):
+                    want = _halving_rule(exact, x, h, exact.region(x), 0)[0]
+                    assert exact.step(x, h).tobytes() == want.tobytes() == y.tobytes()
+                    crossings += exact.region(want) != exact.region(x)
+                    x = want
+    assert crossings > 100                      # many steps crossed into another region
+
+
+def test_readout_of_one_state_and_of_a_stack_are_the_phase_table_look_up_bit_for_bit():
+    cpg = CNNCPG(gait="ripple", cycle_s=0.6667)
+    cpg.reset(np.random.default_rng(4))
+    xs = np.array(cpg.trajectory(cpg.x, cpg.dt, 500))
+    cycle = cpg.locked
+    phases, swings = cpg.readouts(xs)
+    assert phases.shape == swings.shape == (500, 6)
+    for x, p, s in zip(xs, phases, swings):
+        st = x.reshape(6, 2) - cycle.centre                 # the read-out written plainly
+        angle = (np.arctan2(st[:, 1], st[:, 0]) - cycle.angles[0]) % (2 * np.pi)
+        want = np.interp(angle, cycle.angles - cycle.angles[0], cycle.phases, right=0.0)
+        one_p, one_s = cpg.readout(x)
+        assert one_p.tobytes() == p.tobytes() == want.tobytes()
+        assert one_s.tobytes() == s.tobytes() == (x[0::2] > 0.0).tobytes()
+
+
+@pytest.mark.parametrize("make", [lambda: CNNCPG(cycle_s=2 / 3), lambda: CNNCPG(cycle_s=2 / 3, integrator="rk4"),
+                                  lambda: PhaseCPG(cycle_s=2 / 3)], ids=["exact", "rk4", "phase-cpg"])
+def test_integrating_ahead_serves_what_plain_integration_gives(make):
+    """From a cold start: single steps, chunks, half steps, a new state, a reset, a gait
+    switch, the state set behind the layer's back; the phases and swing asked for or not."""
+    rng = np.random.default_rng(11)
+    fast, plain = OrbitReplay(make()), make()
+    fast.reset(np.random.default_rng(1))
+    plain.reset(np.random.default_rng(1))
+    dt = plain.dt
+    for k in range(1500):
+        r = rng.random()
+        if r < 0.01:
+            fast.x = plain.x = plain.x + 0.01
+            continue
+        if r < 0.015:
+            fast.reset(np.random.default_rng(k))
+            plain.reset(np.random.default_rng(k))
+            continue
+        if r < 0.02 and isinstance(plain, CNNCPG):
+            gait = ("tripod", "ripple", "wave")[k % 3]
+            fast.set_gait(gait)
+            plain.set_gait(gait)
+            continue
+        if r < 0.025:
+            fast.cpg.x = np.array(fast.x)           # the same state, another array
+        d = dt * int(rng.integers(2, 50)) if r < 0.06 else dt / 2 if r < 0.07 else dt
+        fast.advance(d)
+        plain.advance(d)
+        assert fast.x.tobytes() == plain.x.tobytes() and fast.time == plain.time, k
+        if rng.random() < 0.7:
+            for _ in range(1 + (rng.random() < 0.1)):
+                assert fast.phase().tobytes() == plain.phase().tobytes(), k
+                assert fast.swing().tobytes() == plain.swing().tobytes(), k
+    assert not fast.replaying

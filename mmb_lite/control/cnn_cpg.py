@@ -63,6 +63,7 @@ from .gaits import EDGES, GAITS, template
 from .integrate import PiecewiseAffine, fixed_steps, rk4_step, rk4_trajectory
 
 CELL_PARAMS = ("mu", "eps", "s", "i1", "i2")
+_TWO_PI = 2 * np.pi
 
 
 def _rotation(angle: float) -> np.ndarray:
@@ -267,7 +268,8 @@ class CNNCPG:
         self.W, self.b = network_matrix(*self.cell_params.values(), self.coupling, gait, self.cell)
         self.exact = (PiecewiseAffine(self.W, self.b, self.tau, output_pieces(self.cell))
                       if self.integrator == "exact" else None)     #: the exact integrator (None with rk4)
-        self._angles_from_first = cycle.angles - cycle.angles[0]
+        # _phase_at's table: the cycle's centre for every cell, its first angle, angles from the first, phases
+        self._phase_table = (np.tile(cycle.centre, 6), cycle.angles[0], cycle.angles - cycle.angles[0], cycle.phases)
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
         """Start from a random state drawn from ``rng`` (a fixed one if None)."""
@@ -280,9 +282,23 @@ class CNNCPG:
     # -- dynamics ---------------------------------------------------------------------
     def step(self, x: np.ndarray, h: float) -> np.ndarray:
         """The state ``h`` seconds after ``x`` (one step of the chosen integrator)."""
-        if self.integrator == "exact":
-            return self.exact.step(x, h)
+        exact = self.exact
+        if exact is not None:
+            return exact.step(x, h)
         return rk4_step(lambda z: derivative(z, self.W, self.b, self.cell.output), x, self.tau * h)
+
+    def trajectory(self, x: np.ndarray, h: float, n: int) -> list[np.ndarray]:
+        """The ``n`` states after ``x``, each :meth:`step` ``h`` after the one before (the
+        exact integrator takes them in one loop: :meth:`PiecewiseAffine.trajectory
+        <mmb_lite.control.integrate.PiecewiseAffine.trajectory>`)."""
+        exact = self.exact
+        if exact is not None:
+            return exact.trajectory(x, h, n)
+        states = []
+        for _ in range(n):
+            x = self.step(x, h)
+            states.append(x)
+        return states
 
     def advance(self, duration: float) -> None:
         """Integrate for ``duration`` seconds in equal steps of about ``dt``."""
@@ -295,15 +311,30 @@ class CNNCPG:
 
     # -- read-out ---------------------------------------------------------------------
     def readout(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Each leg's phase in [0, 1) (0 at swing onset) and swing (x1 > 0) at state ``x``."""
-        cycle = self.locked
-        st = x.reshape(6, 2) - cycle.centre
-        angle = (np.arctan2(st[:, 1], st[:, 0]) - cycle.angles[0]) % (2 * np.pi)
-        return np.interp(angle, self._angles_from_first, cycle.phases, right=0.0), x[0::2] > 0.0
+        """Each leg's phase in [0, 1) (0 at swing onset) and swing (x1 > 0) at state ``x``;
+        shapes (12,) in, (6,) and (6,) out."""
+        return self._phase_at(x), x[0::2] > 0.0
+
+    def readouts(self, xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`readout` of each state of a stack ``xs`` (k, 12) at once: phases (k, 6),
+        swings (k, 6), row for row the same numbers."""
+        return self._phase_at(xs), xs[..., 0::2] > 0.0
+
+    def _phase_at(self, x: np.ndarray) -> np.ndarray:
+        """Each leg's phase at state(s) ``x`` (..., 12), shape (..., 6): the angle of its
+        cell's state about the locked cycle's centre c, from the cycle's first angle a_0,
+        looked up in the cycle's table of (angle - a_0, phase)::
+
+            phase_i = interp((atan2(x2_i - c2, x1_i - c1) - a_0) mod 2 pi, angles - a_0, phases)
+        """
+        centres, first, angles, phases = self._phase_table
+        st = x - centres                    # x.reshape(6, 2) - centre, as one flat subtraction
+        angle = (np.arctan2(st[..., 1::2], st[..., 0::2]) - first) % _TWO_PI
+        return np.interp(angle, angles, phases, right=0.0)
 
     def phase(self) -> np.ndarray:
         """Each leg's phase in [0, 1), 0 at swing onset; shape (6,)."""
-        return self.readout(self.x)[0]
+        return self._phase_at(self.x)
 
     def swing(self) -> np.ndarray:
         """True for legs in swing (x1 > 0); shape (6,)."""

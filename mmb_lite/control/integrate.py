@@ -31,6 +31,8 @@ import numpy as np
 
 Derivative = Callable[[np.ndarray], np.ndarray]
 
+_dot = np.dot      # of a matrix and a vector: the BLAS gemv ``@`` calls (the same sums), with less dispatch
+
 
 def rk4_step(f: Derivative, x: np.ndarray, h: float) -> np.ndarray:
     """One classical Runge-Kutta step of ``x' = f(x)`` of size ``h``."""
@@ -141,8 +143,14 @@ class PiecewiseAffine:
     """Exact steps of ``x' = tau (W y(x) + b - x)`` with ``y`` given by its ``pieces``
     (:class:`AffinePieces`, applied to each state); shapes: W (n, n), b (n,).
 
-    ``step(x, h)`` is the map; propagators are cached per (h, region), so a run that
-    always steps by the same ``h`` computes each region's matrix exponential once.
+    ``step(x, h)`` is the map and ``trajectory(x, h, n)`` the states of ``n`` such steps;
+    propagators are cached per (h, region), so a run that always steps by the same ``h``
+    computes each region's matrix exponential once. A step is then one region look-up of
+    ``x`` (in a trajectory: where the step before ended), one matrix-vector product and
+    one region look-up of the result; a step that crosses into another region adds two
+    half steps. That is :meth:`region`, :meth:`propagator` and the halving rule of the
+    module docstring with the look-ups hoisted out of the recursion
+    (``tests/test_cpg.py`` checks both against the rule written plainly, bit for bit).
     """
 
     def __init__(self, W: np.ndarray, b: np.ndarray, tau: float, pieces: AffinePieces,
@@ -151,6 +159,7 @@ class PiecewiseAffine:
         self.pieces = pieces
         self.max_halvings = max_halvings
         self._propagators: dict[float, dict[bytes, tuple[np.ndarray, np.ndarray]]] = {}
+        self._levels: dict[float, tuple[tuple[float, dict], ...]] = {}   # h -> (h / 2^d, its propagators) per depth d
 
     def region(self, x: np.ndarray) -> bytes:
         """Per state the index of its piece of ``y`` (:class:`AffinePieces`), as bytes."""
@@ -182,14 +191,74 @@ class PiecewiseAffine:
 
     def step(self, x: np.ndarray, h: float) -> np.ndarray:
         """The state one exact step of ``h`` after ``x``."""
-        return self._step(x, h, self.region(x), 0)[0]
+        levels = self._levels.get(h)
+        if levels is None:
+            levels = self._levels_of(h)
+        search = self.pieces.kinks.searchsorted
+        region = search(x).tobytes()
+        h0, by_region = levels[0]
+        hit = by_region.get(region)
+        phi, gamma = self.propagator(region, h0) if hit is None else hit
+        y = _dot(phi, x)
+        y += gamma                          # phi @ x + gamma, into the product's array
+        if self.max_halvings > 0 and search(y).tobytes() != region:
+            return self._halves(x, region, levels, 1, False)[0]
+        return y
 
-    def _step(self, x: np.ndarray, h: float, region: bytes, depth: int) -> tuple[np.ndarray, bytes]:
-        phi, gamma = self.propagator(region, h)
-        y = phi @ x + gamma
-        end = self.region(y)
-        if end == region or depth >= self.max_halvings:
-            return y, end
-        half = 0.5 * h
-        y, middle = self._step(x, half, region, depth + 1)
-        return self._step(y, half, middle, depth + 1)
+    def trajectory(self, x: np.ndarray, h: float, n: int) -> list[np.ndarray]:
+        """The ``n`` states after ``x``, each :meth:`step` ``h`` after the one before (each
+        step starts in the region where the one before ended, so it is looked up once)."""
+        levels = self._levels.get(h)
+        if levels is None:
+            levels = self._levels_of(h)
+        search = self.pieces.kinks.searchsorted
+        region = search(x).tobytes()
+        h0, by_region = levels[0]
+        halving = self.max_halvings > 0
+        states: list[np.ndarray] = []
+        append = states.append
+        for _ in range(n):
+            hit = by_region.get(region)
+            phi, gamma = self.propagator(region, h0) if hit is None else hit
+            y = _dot(phi, x)
+            y += gamma
+            end = search(y).tobytes()
+            if halving and end != region:
+                y, end = self._halves(x, region, levels, 1, True)
+            append(y)
+            x, region = y, end
+        return states
+
+    def _levels_of(self, h: float) -> tuple[tuple[float, dict], ...]:
+        """Per halving depth d its step ``h / 2^d`` (each the half of the one before) and
+        that step's propagators (the dictionaries :meth:`propagator` fills)."""
+        levels, hd = [], h
+        for _ in range(self.max_halvings + 1):
+            levels.append((hd, self._propagators.setdefault(hd, {})))
+            hd = 0.5 * hd
+        self._levels[h] = levels = tuple(levels)
+        return levels
+
+    def _halves(self, x: np.ndarray, region: bytes, levels: tuple, depth: int,
+                end_wanted: bool) -> tuple[np.ndarray, bytes | None]:
+        """The two half steps that redo a step at ``depth - 1`` which left ``region``: from
+        ``x``, then from where the first ends, with the step and propagators of ``levels`` at
+        ``depth``; either is halved again while ``depth < max_halvings`` and it leaves its
+        region. The end state and its region (None unless ``end_wanted``: it is looked up
+        only to decide on halving, or for the caller)."""
+        search = self.pieces.kinks.searchsorted
+        hd, by_region = levels[depth]
+        deeper = depth < self.max_halvings
+        for half in (0, 1):
+            hit = by_region.get(region)
+            phi, gamma = self.propagator(region, hd) if hit is None else hit
+            y = _dot(phi, x)
+            y += gamma
+            if deeper:
+                end = search(y).tobytes()
+                if end != region:
+                    y, end = self._halves(x, region, levels, depth + 1, half == 0 or end_wanted)
+            else:
+                end = search(y).tobytes() if half == 0 or end_wanted else None
+            x, region = y, end
+        return x, region

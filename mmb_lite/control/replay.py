@@ -13,6 +13,13 @@ numbers integration would give, bit for bit (``tests/test_cpg.py`` checks it), a
 cost of an index increment.
 How soon the CNN CPG's orbit repeats: docs/performance.md.
 
+Until then, because the future of an autonomous system is fixed by its present, the
+layer integrates *ahead*: at each checkpoint the states up to the next one (one cycle),
+and their phases and swing at once when they are first asked for; each step then serves
+the next of them. Same states, same read-outs (each is what ``step`` and ``readout``
+give, in the same order); what it saves is the per-step overhead of reading out one
+state at a time.
+
 What the wrapped CPG must provide (beyond the :class:`~mmb_lite.control.cpg.CPG`
 interface), see :class:`~mmb_lite.control.cpg.FixedStepCPG`:
 
@@ -20,6 +27,17 @@ interface), see :class:`~mmb_lite.control.cpg.FixedStepCPG`:
 * ``step(x, h)`` — the pure one-step map (the state ``h`` seconds after ``x``);
 * ``readout(x)`` — ``(phase, swing)`` at state ``x``, a pure function;
 * ``dt``, ``cycle_s``, ``time`` — its step, its cycle and its clock.
+
+and, if it can do them faster than one state at a time (the CNN CPG can):
+
+* ``trajectory(x, h, n)`` — the ``n`` states after ``x``, each ``step(., h)`` of the one
+  before;
+* ``readouts(xs)`` — ``(phases, swings)`` of a stack of states ``xs`` (k, ...), each row
+  ``readout`` of that state.
+
+The wrapped CPG is driven through this layer (its state is set with :attr:`OrbitReplay.x`,
+:meth:`~OrbitReplay.reset`, :meth:`~OrbitReplay.restore`, :meth:`~OrbitReplay.set_gait`),
+since what it integrated ahead or recorded assumes the dynamics stay as they are.
 
 Usage::
 
@@ -83,21 +101,19 @@ class Orbit:
         self._checkpoints[key] = n
         return 0
 
-    def record(self, x: np.ndarray, period: int, step: Callable[[np.ndarray], np.ndarray],
-               readout: Callable[[np.ndarray], tuple]) -> bool:
-        """Record one period starting at ``x`` and what ``readout`` derives from each state.
+    def record(self, x: np.ndarray, period: int, trajectory: Callable[[np.ndarray, int], list],
+               readouts: Callable[[list], list]) -> bool:
+        """Record one period starting at ``x`` and what ``readouts`` derives from its states.
 
-        Returns False (and records nothing) if the orbit does not close after ``period``
-        steps, which cannot happen for a deterministic ``step``.
+        ``trajectory(x, n)`` gives the ``n`` states after ``x``; ``readouts(states)`` a
+        ``(phase, swing)`` per state. Returns False (and records nothing) if the orbit
+        does not close after ``period`` steps, which cannot happen for a deterministic step.
         """
-        states = [x]
-        y = x
-        for _ in range(period - 1):
-            y = step(y)
-            states.append(y)
-        if step(y).tobytes() != x.tobytes():
+        after = trajectory(x, period)
+        if after[-1].tobytes() != x.tobytes():
             return False
-        readouts = [readout(s) for s in states]
+        states = [x, *after[:-1]]
+        readouts = readouts(states)
         for arrays in zip(states, *zip(*readouts)):
             for a in arrays:
                 a.flags.writeable = False     # a caller cannot change what is replayed
@@ -113,12 +129,15 @@ class OrbitReplay:
 
     Everything not defined here (``gait``, ``swing_fraction``, ``tau``, ``state`` ...) is
     the wrapped CPG's, which is kept in step: its ``x`` and ``time`` are always current.
+    While integrating, the phase and swing arrays of a step are shared by the calls of
+    that step (as a replayed step's are, which are read-only).
     """
 
     def __init__(self, cpg, max_period: int = MAX_PERIOD):
         self.cpg = cpg
         self._orbit = Orbit(max(1, int(round(cpg.cycle_s / cpg.dt))), max_period)
         self._steps = (None, 0, 0.0)         # (duration, n, h) of the last advance
+        self._drop_ahead()
 
     def __getattr__(self, name: str):
         if name == "cpg":                    # not set yet (e.g. while unpickling)
@@ -143,10 +162,12 @@ class OrbitReplay:
     def x(self, value) -> None:
         self.cpg.x = np.array(value, dtype=float).reshape(np.shape(self.cpg.x))
         self._orbit.clear()
+        self._drop_ahead()
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
         self.cpg.reset(rng)
         self._orbit.clear()
+        self._drop_ahead()
 
     def checkpoint(self) -> dict | None:
         """The wrapped CPG's declared state (:mod:`mmb_lite.checkpoint`); the record is not saved."""
@@ -161,10 +182,12 @@ class OrbitReplay:
 
         checkpoint.restore(self.cpg, state)
         self._orbit.clear()
+        self._drop_ahead()
 
     def set_gait(self, gait: str) -> None:
         self.cpg.set_gait(gait)
         self._orbit.clear()
+        self._drop_ahead()
 
     def advance(self, duration: float) -> None:
         """Advance ``duration`` seconds: replayed if the orbit is known for this step."""
@@ -180,16 +203,30 @@ class OrbitReplay:
             return
         if h != orbit.h:
             orbit.clear(h)
-        step, x, stride = cpg.step, cpg.x, orbit.stride
+            self._drop_ahead()
+        x, stride, count = cpg.x, orbit.stride, orbit.count
+        ahead, i = self._ahead, self._ahead_index
+        if i and ahead[i - 1] is not x and not self._served(x):   # not the state this layer left
+            self._drop_ahead()
+            ahead, i = self._ahead, 0
         for k in range(n):
-            x = step(x, h)
-            orbit.count += 1
-            if orbit.count == stride:
+            if i == len(ahead):              # integrate up to the next checkpoint
+                ahead, i = self._trajectory(x, h, stride - count), 0
+                self._ahead, self._ahead_index, self._ahead_readouts = ahead, 0, None
+            x = ahead[i]
+            i += 1
+            count += 1
+            if count == stride:
+                count = 0                    # what checkpoint sets
                 period = orbit.checkpoint(x)
-                if period and orbit.record(x, period, lambda y: step(y, h), cpg.readout):
-                    orbit.index = i = (n - 1 - k) % period
-                    x = orbit.states[i]
+                if period and orbit.record(x, period, lambda y, m: self._trajectory(y, h, m), self._readouts):
+                    orbit.index = j = (n - 1 - k) % period
+                    x = orbit.states[j]
+                    self._drop_ahead()
+                    ahead, i = self._ahead, 0
                     break
+        orbit.count = count
+        self._ahead_index = i
         cpg.x = x
 
     def phase(self) -> np.ndarray:
@@ -197,6 +234,9 @@ class OrbitReplay:
         orbit = self._orbit
         if orbit.period:
             return orbit.readouts[orbit.index][0]
+        i, x = self._ahead_index, self.cpg.x
+        if i and (self._ahead[i - 1] is x or self._served(x)):
+            return (self._ahead_readouts or self._read_ahead())[i - 1][0]
         return self.cpg.phase()
 
     def swing(self) -> np.ndarray:
@@ -204,4 +244,53 @@ class OrbitReplay:
         orbit = self._orbit
         if orbit.period:
             return orbit.readouts[orbit.index][1]
+        i, x = self._ahead_index, self.cpg.x
+        if i and (self._ahead[i - 1] is x or self._served(x)):
+            return (self._ahead_readouts or self._read_ahead())[i - 1][1]
         return self.cpg.swing()
+
+    # -- integrating ahead ------------------------------------------------------------
+    def _drop_ahead(self) -> None:
+        """Forget the states integrated ahead (the state or the dynamics changed)."""
+        self._ahead: list[np.ndarray] = []   # the states up to the next checkpoint ...
+        self._ahead_index = 0                # ... of which this many are served
+        self._ahead_readouts: list[tuple] | None = None    # their (phase, swing), once asked for
+
+    def _served(self, x: np.ndarray) -> bool:
+        """Whether ``x`` is the state integrated ahead that was served last (the wrapped
+        CPG's state after an advance, unless it was changed behind this layer's back)."""
+        i = self._ahead_index
+        if not i:
+            return False
+        last = self._ahead[i - 1]
+        return last is x or (isinstance(x, np.ndarray) and x.dtype == last.dtype and x.shape == last.shape
+                             and x.tobytes() == last.tobytes())
+
+    def _read_ahead(self) -> list[tuple]:
+        """``(phase, swing)`` of every state integrated ahead, read out at once (the first
+        time one of them is asked for)."""
+        self._ahead_readouts = readouts = self._readouts(self._ahead)
+        return readouts
+
+    def _trajectory(self, x: np.ndarray, h: float, n: int) -> list[np.ndarray]:
+        """The ``n`` states after ``x`` in steps of ``h``: the wrapped CPG's ``trajectory``,
+        or its ``step`` ``n`` times."""
+        cpg = self.cpg
+        many = getattr(cpg, "trajectory", None)
+        if many is not None:
+            return many(x, h, n)
+        step, states = cpg.step, []
+        for _ in range(n):
+            x = step(x, h)
+            states.append(x)
+        return states
+
+    def _readouts(self, states: list[np.ndarray]) -> list[tuple]:
+        """``(phase, swing)`` of each state: the wrapped CPG's ``readouts`` of them stacked,
+        or its ``readout`` of each."""
+        cpg = self.cpg
+        many = getattr(cpg, "readouts", None)
+        if many is None:
+            return [cpg.readout(x) for x in states]
+        phases, swings = many(np.array(states))
+        return list(zip(phases, swings))
