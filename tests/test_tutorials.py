@@ -99,6 +99,8 @@ def test_lesson02_gaits_lock_and_swing_longer_than_the_lone_cell(tmp_path_factor
         assert gait["swing_fraction"] > 0.31                   # longer than lesson 1's lone cell
     assert res["tripod"]["most_in_swing"] == 3
     assert res["wave"]["most_in_swing"] > 1                    # "more than one leg in the air"
+    relock = fast_run("02_cpg_gaits", tmp_path_factory)["relock_cycles"]
+    assert set(relock) == {"wave", "ripple"} and max(relock.values()) <= 5   # "within a few cycles"
 
 
 @same_worker("02")

@@ -5,8 +5,9 @@ The idea. One CNN cell per leg (L1 L2 L3 R1 R2 R3). Each cell is pulled toward a
 gait wants between the two legs. The network then locks into the gait: tripod ({L1, R2,
 L3} against {R1, L2, R3}), ripple, or wave (a metachronal wave: the legs of a side lift
 one after the other, back to front, the two sides half a cycle apart). Changing the
-phase template at run time switches the gait; the network re-locks within ten
-cycles (tests/test_cpg.py checks it). The cell's time unit is scaled so one oscillation lasts the scenario's ``cycle_s``.
+phase template at run time switches the gait, and the network locks to the new template
+within a few cycles: the lesson counts them (``mmb_lite.control.gaits.relock_cycles``) and
+prints the count. The cell's time unit is scaled so one oscillation lasts the scenario's ``cycle_s``.
 
 How many legs swing at once follows from the swing fraction: in the coupled network
 each leg swings for a larger part of its cycle than the lone cell of lesson 1 does, so
@@ -15,7 +16,8 @@ every gait, the swing fraction, the most legs in swing at once and the lock erro
 prints them (they are in the diagrams' titles too).
 
 What to look at. ``gaits.png``: one gait diagram per gait (black = swing), then a live
-switch tripod -> wave -> ripple in one run (dashed lines: the switches).
+switch tripod -> wave -> ripple in one run (dashed lines: the switches; its title says
+from which cycle after each switch the legs keep the new template).
 ``compare_cpgs.png``: the CNN CPG beside the simpler phase-oscillator CPG
 (``cpg.plugin = "phase"``) — same interface, same gait.
 
@@ -43,7 +45,8 @@ import numpy as np  # noqa: E402
 
 from mmb_lite.control.cell_template import load_cell  # noqa: E402
 from mmb_lite.control.cnn_cpg import CNNCPG  # noqa: E402
-from mmb_lite.control.gaits import lag_error, measure_lags  # noqa: E402
+from mmb_lite.control.gaits import (lag_error, lag_history, measure_lags, relative_lags,  # noqa: E402
+                                    relock_cycles, template)
 from mmb_lite.control.phase_cpg import PhaseCPG  # noqa: E402
 from mmb_lite.robot import LEGS  # noqa: E402
 from mmb_lite.course import save_figure  # noqa: E402
@@ -81,6 +84,22 @@ def diagram(ax, t, swing, title):
     ax.set_xlabel("time (s)")
 
 
+def lag_panel(ax, t, swing, windows):
+    """Every cycle's lag of each leg behind L1 (dots), and each window's template (lines)."""
+    starts, lags = lag_history(t, swing)
+    for leg in range(1, 6):
+        color = f"C{leg}"
+        ax.plot(starts, lags[:, leg], "o", ms=3.5, color=color, label=LEGS[leg])
+        for a, b, gait in windows:
+            ax.hlines(relative_lags(template(gait))[leg],
+                      a, b, color=color, lw=1, alpha=0.6)
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_ylabel("lag behind L1 (cycles)")
+    ax.set_xlabel("time (s)")
+    ax.set_title("each cycle's measured lags (dots) and the template of the gait asked for (lines)", fontsize=9)
+    ax.legend(ncol=5, fontsize=8, loc="upper right")
+
+
 def gait_numbers(swing):
     """(swing fraction averaged over the legs, the most legs in swing at the same time)."""
     return float(swing.mean()), int(swing.sum(axis=1).max())
@@ -105,11 +124,13 @@ def main(argv=None) -> dict:
             print(f"error: --cell {args.cell}: {type(exc).__name__}: {exc}", file=sys.stderr)
             raise SystemExit(2) from None
         print(f"the CPG's cells: {args.cell}")
-    seconds, phase = (8.0, 3.0) if args.fast else (10.0, 3.5)
+    seconds = 8.0 if args.fast else 10.0
+    switch = (5.0, 11.0, 17.0) if args.fast else (6.0, 15.0, 24.0)   # wave at, ripple at, end
 
-    fig, axes = plt.subplots(2, 2, figsize=(12, 6.5), layout="constrained")
+    fig, axes = plt.subplot_mosaic([["tripod", "ripple", "wave"], ["switch"] * 3, ["lags"] * 3],
+                                   figsize=(13, 9), layout="constrained", height_ratios=[1, 0.9, 0.9])
     numbers = {}
-    for ax, gait in zip(axes.flat[:3], ("tripod", "ripple", "wave")):
+    for gait in ("tripod", "ripple", "wave"):
         cpg = CNNCPG(gait=gait, cycle_s=1.0, cell=cell)
         cpg.reset(np.random.default_rng(0))
         t, sw = record(cpg, seconds)
@@ -119,15 +140,23 @@ def main(argv=None) -> dict:
         numbers[gait] = {"lock_error": err, "swing_fraction": fraction, "most_in_swing": most}
         print(f"{gait:6s}: locked within {err:.3f} cycle; swing fraction {fraction:.2f}; "
               f"up to {most} legs in swing at once")
-        diagram(ax, t[keep], sw[keep], f"{gait}: locked within {err:.3f} cycle; swing {100 * fraction:.0f}% "
-                                       f"of the cycle, up to {most} legs at once")
+        diagram(axes[gait], t[keep], sw[keep], f"{gait}: locked within {err:.3f} cycle\nswing "
+                                               f"{100 * fraction:.0f}% of the cycle, up to {most} legs at once")
     cpg = CNNCPG(gait="tripod", cycle_s=1.0, cell=cell)
     cpg.reset(np.random.default_rng(1))
-    t, sw = record(cpg, 3 * phase, switches={phase: "wave", 2 * phase: "ripple"})
-    ax = axes.flat[3]
-    diagram(ax, t, sw, f"live switch: tripod -> wave (t = {phase:g} s) -> ripple (t = {2 * phase:g} s)")
-    for at in (phase, 2 * phase):
-        ax.axvline(at, color="#d73027", ls="--", lw=1.2)
+    wave_at, ripple_at, end = switch
+    t, sw = record(cpg, end, switches={wave_at: "wave", ripple_at: "ripple"})
+    relock = {"wave": relock_cycles(t, sw, "wave", wave_at, ripple_at),
+              "ripple": relock_cycles(t, sw, "ripple", ripple_at, end)}
+    said = "; ".join(f"{g} from its cycle {n:.0f}" for g, n in relock.items())
+    print(f"live switch: the legs keep the new template (within 0.03 cycle) — {said} after the switch")
+    ax = axes["switch"]
+    diagram(ax, t, sw, f"live switch: tripod -> wave (t = {wave_at:g} s) -> ripple (t = {ripple_at:g} s); "
+                       f"within 0.03 cycle of the new template: {said} after the switch")
+    lag_panel(axes["lags"], t, sw, [(0.0, wave_at, "tripod"), (wave_at, ripple_at, "wave"), (ripple_at, end, "ripple")])
+    for ax in (axes["switch"], axes["lags"]):
+        for at in (wave_at, ripple_at):
+            ax.axvline(at, color="#d73027", ls="--", lw=1.2)
     fig.suptitle("gait diagrams (black = swing)", fontsize=10)
     save_figure(fig, out / "gaits.png", dpi=100)
 
@@ -140,7 +169,7 @@ def main(argv=None) -> dict:
     save_figure(fig, out / "compare_cpgs.png", dpi=100)
     plt.close("all")
     print(f"lesson 2: figures in {out}")
-    return {"out": out, "gaits": numbers}
+    return {"out": out, "gaits": numbers, "relock_cycles": relock}
 
 
 # %%

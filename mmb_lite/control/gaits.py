@@ -63,3 +63,42 @@ def measure_lags(times: np.ndarray, swing: np.ndarray) -> tuple[float, np.ndarra
         later = t[t >= t0 - 1e-12]
         lags[leg] = ((later[0] - t0) / period) % 1.0 if len(later) else np.nan
     return period, lags
+
+
+def lag_history(times: np.ndarray, swing: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Every cycle's lags, from a record of swing states.
+
+    A cycle runs from one swing onset of the reference leg (L1) to its next; its lags are each
+    leg's first swing onset at or after the cycle's start, as a fraction of that cycle.
+
+    Returns ``(starts, lags)``: the start time of every complete cycle, shape (n,), and its
+    lags, shape (n, 6) (NaN for a leg with no onset left in the record).
+    """
+    onsets = [times[np.flatnonzero(~swing[:-1, leg] & swing[1:, leg]) + 1] for leg in range(swing.shape[1])]
+    ref = onsets[0]
+    lags = np.full((max(len(ref) - 1, 0), swing.shape[1]), np.nan)
+    for i, (t0, t1) in enumerate(zip(ref[:-1], ref[1:])):
+        for leg, t in enumerate(onsets):
+            later = t[t >= t0 - 1e-12]
+            if len(later):
+                lags[i, leg] = ((later[0] - t0) / (t1 - t0)) % 1.0
+    return ref[:-1], lags
+
+
+def relock_cycles(times: np.ndarray, swing: np.ndarray, gait: str, since: float, until: float,
+                  tol: float = 0.03) -> float:
+    """Cycles from ``since`` (a switch to ``gait``) until every later cycle before ``until``
+    matches the template within ``tol`` of a cycle (:func:`lag_error`); ``inf`` if none does.
+
+    Only the record before ``until`` counts, and only complete cycles (:func:`lag_history`)
+    started at or after ``since``: the count is the number of those up to and including the
+    first of the run of matching cycles that lasts to ``until``.
+    """
+    before = times < until                              # the record up to the next switch
+    starts, lags = lag_history(times[before], swing[before])
+    keep = (starts >= since) & ~np.isnan(lags).any(axis=1)
+    ok = np.array([lag_error(x, gait).max() < tol for x in lags[keep]], dtype=bool)
+    if not ok.size or not ok[-1]:
+        return float("inf")
+    bad = np.flatnonzero(~ok)
+    return float(bad[-1] + 2 if bad.size else 1)
