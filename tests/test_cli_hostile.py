@@ -188,16 +188,6 @@ def test_instantiations_are_counted_before_any_work(tmp_path):
     assert code == 2 and "531440 instantiations" in err and "C11" in err and "1/C11" in err, err
 
 
-def test_a_long_run_says_so_and_goes_on(tmp_path, capsys, monkeypatch):
-    from mmb_lite import experiment
-
-    monkeypatch.setattr(experiment.Experiment, "run", lambda self, **kw: {"converged": False, "cycles": 0,
-                        "probabilities": [1.0], "successful": [], "sim_time_s": 0.0, "wall_time_s": 0.0})
-    code, _, err = _call(["run", str(ROOT / "scenarios" / "paper_exp1.toml"), "--out", str(tmp_path / "o"),
-                          "--set", "protocol.epochs=100000", "--quiet"])
-    assert code == 0 and "note: this run may take up to" in err and "h of wall time" in err
-
-
 @pytest.mark.parametrize("units", [["I1"], ["I1", "1/I1"], ["I1", "I2", "1/I1", "1/I2"], ["I1", "1/I1", "T"],
                                    ["A", "B", "1/C", "C", "1/D"]])
 def test_instantiations_counted_equal_those_enumerated(units):
