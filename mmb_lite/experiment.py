@@ -125,7 +125,8 @@ automaton still updates p by the verdicts: how a lesson looks at one reward func
         dist = np.hypot(poses[:, 0] - self.target[0], poses[:, 1] - self.target[1])
         success = bool(self.critic(times, dist))       # the critic's verdict
         self.update(k, success)                        # eqs. (2)-(3)
-        self.stopped |= self.senses.settled(self.learner.converged)   # every scheduled change re-learnt
+        self.stopped |= self.senses.settled(self.learner.converged,    # every scheduled change re-learnt,
+                                            self.scenario.protocol.stop_after_change_cycles)  # or observed N cycles
         res = self._result(cycle, k, mode, success, start, accepted, times, poses, dist,
                            self.cosim.time - sim0, time.perf_counter() - wall0)
         self.results.append(res)

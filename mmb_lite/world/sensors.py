@@ -167,12 +167,16 @@ class Senses:
             self._left_since_change = False
         return out
 
-    def settled(self, converged: bool) -> bool:
+    def settled(self, converged: bool, window: int = 0) -> bool:
         """After a cycle: True when there are convergence-relative faults, every one has
         begun and (if it ends) ended, and the learner has left convergence and converged
-        again since the last change — nothing more will happen in this run."""
+        again since the last change — nothing more will happen in this run. With ``window``
+        N > 0 instead: True once N cycles have run from the last change, its own cycle
+        counted, whatever the learner did (a fixed observation window after the change)."""
         if not any(d._relative for d in self.detectors) or not self.changes:
             return False
         if not all(d.relative_faults_done(self._cycle) for d in self.detectors):
             return False
+        if window > 0:
+            return self._cycle >= max(self.changes) + window - 1
         return self._left_since_change and converged
