@@ -11,13 +11,17 @@ a third-party package declares its own, e.g.::
 A plugin is a class with a ``PARAMS`` tuple of :class:`mmb_lite.params.Param` (what its
 scenario table accepts) and a one-line docstring. Loading is lazy: nothing is imported
 until a name is resolved, so a planar run never imports dartpy.
+
+To try a plugin without packaging it (a test's fake backend, a notebook's new field),
+:func:`registered` adds it to the process-wide registry for the length of a ``with`` block.
 """
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 from importlib import metadata
-from typing import Any, Iterable
+from typing import Any, Iterable, Iterator
 
 from .errors import UnknownPluginError
 from .params import Param
@@ -99,3 +103,34 @@ def registry() -> Registry:
     if _default is None:
         _default = Registry()
     return _default
+
+
+@contextlib.contextmanager
+def registered(group: str, name: str, target: str) -> Iterator[PluginInfo]:
+    """Within the ``with`` block, ``name`` is a plugin of ``group`` (a short name of
+    :data:`GROUPS`) whose class is ``target`` (``"module:attr"``, importable), exactly as if
+    an installed package declared that entry point; on leaving the block the process-wide
+    registry is again what it was (the plugin is unregistered)::
+
+        with plugins.registered("backends", "nanbot", "nan_backend:NaNBackend"):
+            cli.main(["run", "scenarios/paper_exp1.toml", "--backend", "nanbot", "--out", "nan"])
+
+    A process forked inside the block (the workers of ``mmb-lite sweep --jobs N``) has the
+    plugin too; one started afresh (a subprocess) does not. Raises
+    :class:`UnknownPluginError` for a group that does not exist and :class:`ValueError` for
+    a name the group already has (an installed plugin is never shadowed).
+    """
+    global _default
+    before = _default
+    current = registry()
+    if group not in GROUPS:
+        raise UnknownPluginError("plugins.registered", "",
+                                 f"unknown plugin group {group!r} (groups: {', '.join(GROUPS)})")
+    if name in current.names(group):
+        raise ValueError(f"{group} plugin {name!r} is already registered ({current.info(group, name).target})")
+    extra = metadata.EntryPoint(name=name, value=target, group=f"mmb_lite.{group}")
+    _default = Registry([ep for g in GROUPS for ep in current._eps[g].values()] + [extra])
+    try:
+        yield _default.info(group, name)
+    finally:
+        _default = before

@@ -170,6 +170,32 @@ def test_third_party_plugin_through_an_entry_point(exp1_path, tmp_path, monkeypa
         load(exp1_path, overrides=["learner.plugin=toy"])
 
 
+def test_a_plugin_registered_for_a_block_is_there_only_in_the_block(exp1_path, tmp_path, monkeypatch):
+    from mmb_lite import plugins
+
+    (tmp_path / "toy_plugin.py").write_text(TOY_MODULE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    before = plugins.registry()
+    with plugins.registered("learners", "toy", "toy_plugin:ToyLearner") as info:
+        assert info.target == "toy_plugin:ToyLearner" and "toy" in plugins.registry().names("learners")
+        sc = load(exp1_path, overrides=["learner={plugin = 'toy', patience = 5}"])     # the default registry
+        assert dict(sc.learner.params) == {"beta": 0.2, "patience": 5}
+        assert plugins.registry().names("backends") == before.names("backends")       # the installed ones stay
+    assert plugins.registry() is before and "toy" not in before.names("learners")
+    with pytest.raises(UnknownPluginError, match="unknown learners plugin 'toy'"):
+        load(exp1_path, overrides=["learner.plugin=toy"])
+    with pytest.raises(RuntimeError), plugins.registered("learners", "toy", "toy_plugin:ToyLearner"):
+        raise RuntimeError                                  # unregistered when the block fails too
+    assert plugins.registry() is before
+    with pytest.raises(ValueError, match="'lrp' is already registered"):
+        with plugins.registered("learners", "lrp", "toy_plugin:ToyLearner"):    # an installed one is not shadowed
+            pass
+    with pytest.raises(UnknownPluginError, match="unknown plugin group 'learner'"):
+        with plugins.registered("learner", "toy", "toy_plugin:ToyLearner"):
+            pass
+    assert plugins.registry() is before
+
+
 def test_import_does_not_load_dartpy_or_physics():
     code = "import mmb_lite, sys; import mmb_lite.scenario; assert 'dartpy' not in sys.modules; assert 'pymunk' not in sys.modules"
     subprocess.run([sys.executable, "-c", code], check=True)
