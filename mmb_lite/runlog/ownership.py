@@ -15,7 +15,7 @@ from .layout import (CYCLE_FILE, DRAWN, ERROR_FILE, RUN_FILES, RUN_ID, SCENARIO_
 
 
 def _own_temporary(name: str, outputs: Iterable[str] = ()) -> bool:
-    m = files._TMP.match(name)
+    m = files.TEMPORARY.match(name)
     return bool(m) and m.group("name") in {*RUN_FILES, ERROR_FILE, MANIFEST, *outputs}
 
 

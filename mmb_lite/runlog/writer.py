@@ -90,7 +90,7 @@ class RunWriter:
             for n in w._cycles_dir.names():
                 if CYCLE_FILE.fullmatch(n) and int(n[:6]) <= w.cycles:
                     continue
-                if not (CYCLE_FILE.fullmatch(n) or files._TMP.match(n)):
+                if not (CYCLE_FILE.fullmatch(n) or files.TEMPORARY.match(n)):
                     raise RunDirError(w._cycles_dir.where(n), "is not a cycle file of this run; it is left alone")
                 w._cycles_dir.remove(n)
             manifest = folder.manifest()

@@ -18,6 +18,7 @@ exceed), :mod:`.loading` (a file or text with overrides) and :mod:`.writing` (ba
 plain data and TOML).
 """
 
+from ..errors import ScenarioError
 from .limits import MAX_FILE_BYTES, MAX_INSTANTIATIONS, MAX_SEED, check_limits, check_seed
 from .loading import from_dict, load, loads
 from .tables import (BEHAVIOR_COMMON, CHEMICAL_COMMON, CPG_COMMON, CRITIC_COMMON, FAULT_PARAMS, LEARNER_COMMON,
@@ -26,7 +27,7 @@ from .tables import (BEHAVIOR_COMMON, CHEMICAL_COMMON, CPG_COMMON, CRITIC_COMMON
                      Protocol, RewardSpec, Scenario, Sensor, World)
 
 __all__ = [
-    "Scenario", "load", "loads", "from_dict", "check_seed", "check_limits",
+    "Scenario", "ScenarioError", "load", "loads", "from_dict", "check_seed", "check_limits",
     "MAX_FILE_BYTES", "MAX_SEED", "MAX_INSTANTIATIONS",
     "Meta", "World", "Chemical", "Sensor", "Fault", "CPGSpec", "Locomotion", "BehaviorSpec", "RewardSpec",
     "LearnerSpec", "CriticSpec", "Protocol",

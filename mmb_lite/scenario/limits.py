@@ -37,9 +37,10 @@ def check_limits(meta: "Meta", reward: "RewardSpec", source: str) -> None:
     fits TOML's integers, and the reward set is not larger than ``MAX_INSTANTIATIONS``
     (counted, not enumerated)."""
     from ..learning.reward import count_instantiations, parse_unit
+    from . import check_seed as check       # the package's: every seed goes through mmb_lite.scenario.check_seed
 
     check_name(meta.name, source, "scenario.name")
-    check_seed(meta.seed, source, "scenario.seed")
+    check(meta.seed, source, "scenario.seed")
     if reward.instantiations is None:
         m = count_instantiations(reward.units)
     else:

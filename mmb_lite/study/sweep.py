@@ -385,7 +385,7 @@ def check_study_dir(out: Path) -> None:
 
 
 def _check_study_names(folder: Folder) -> None:
-    names = [n for n in folder.names() if n not in (files.LOCK, files.MANIFEST) and not files._TMP.match(n)]
+    names = [n for n in folder.names() if n not in (files.LOCK, files.MANIFEST) and not files.TEMPORARY.match(n)]
     if names and "study.json" not in names:
         raise FileError(folder.where(names[0]), "is not a file of a study mmb-lite wrote: --out must be a "
                                                 "new or empty folder, or a study folder of mmb-lite sweep")
