@@ -1,23 +1,15 @@
+"""Fixtures and hooks only; what tests share otherwise is in ``helpers.py`` (a test never
+imports this file)."""
+
 import os
 from pathlib import Path
 
 import matplotlib
 import pytest
 
+from helpers import SCENARIOS
+
 matplotlib.use("Agg")
-
-ROOT = Path(__file__).resolve().parent.parent
-
-
-def run_cli(scenario, out, overrides, *extra) -> int:
-    """``mmb-lite run SCENARIO --out OUT --quiet --set O ...`` plus ``extra``; the exit code."""
-    from mmb_lite import cli
-
-    args = ["run", str(scenario), "--out", str(out), "--quiet"]
-    for ov in overrides:
-        args += ["--set", ov]
-    return cli.main(args + list(extra))
-SCENARIOS = ROOT / "scenarios"
 
 
 @pytest.fixture(autouse=True)

@@ -13,7 +13,7 @@ import venv
 
 import pytest
 
-from conftest import ROOT
+from helpers import ROOT
 from mmb_lite.cli import main
 
 LESSONS = sorted(p.stem for p in (ROOT / "tutorials").glob("[0-9][0-9]_*.py"))

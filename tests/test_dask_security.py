@@ -19,7 +19,7 @@ distributed = pytest.importorskip("distributed")
 from mmb_lite import cli                                    # noqa: E402
 from mmb_lite.study.engines import DaskCluster              # noqa: E402
 
-from conftest import ROOT                                   # noqa: E402
+from helpers import ROOT                                   # noqa: E402
 
 
 def _canary_of(path):

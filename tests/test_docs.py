@@ -4,7 +4,7 @@ import re
 
 from mmb_lite.reference import MARKER, reference_markdown
 
-from conftest import ROOT
+from helpers import ROOT
 
 
 def test_scenario_reference_is_generated_from_the_declarations():

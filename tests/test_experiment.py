@@ -3,7 +3,6 @@ physics, the converged mode (memory), sensors and fields."""
 
 import json
 import math
-from importlib import metadata
 
 import numpy as np
 import pytest
@@ -16,7 +15,7 @@ from mmb_lite.scenario import Sensor, Fault, load
 from mmb_lite.world.fields import Constant, Gaussian, InverseDistance, Plume
 from mmb_lite.world.sensors import Detector
 
-from conftest import run_cli
+from helpers import run_cli
 
 SMALL = ["protocol.epochs=3", "protocol.leg_cycles_per_epoch=2", "protocol.t_max_s=6",
          "protocol.max_cycles=3"]
@@ -62,12 +61,10 @@ def test_same_seed_same_events_and_other_seed_differs(exp1_path, tmp_path):
     assert ea != ec
 
 
-def test_non_finite_physics_stops_the_run_with_complete_files(exp1_path, tmp_path, monkeypatch, capsys):
-    installed = [ep for g in plugins.GROUPS for ep in metadata.entry_points(group=f"mmb_lite.{g}")]
-    fake = metadata.EntryPoint(name="nanbot", value="nan_backend:NaNBackend", group="mmb_lite.backends")
-    monkeypatch.setattr(plugins, "_default", plugins.Registry(installed + [fake]))
+def test_non_finite_physics_stops_the_run_with_complete_files(exp1_path, tmp_path, capsys):
     out = tmp_path / "nan"
-    code = _run(exp1_path, out, "--backend", "nanbot", "--set", "protocol.max_cycles=20")
+    with plugins.registered("backends", "nanbot", "nan_backend:NaNBackend"):
+        code = _run(exp1_path, out, "--backend", "nanbot", "--set", "protocol.max_cycles=20")
     err = capsys.readouterr().err
     assert code == 1
     assert "non-finite torso pose at sim time" in err

@@ -16,7 +16,7 @@ import types
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from helpers import ROOT
 
 EXERCISES = ROOT / "tutorials" / "exercises"
 GRADE = EXERCISES / "grade.py"

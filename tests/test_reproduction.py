@@ -17,7 +17,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import pytest
 
-from conftest import SCENARIOS
+from helpers import SCENARIOS
 
 
 def _run(args):

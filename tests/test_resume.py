@@ -44,7 +44,7 @@ def _same_run(a, b):
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
     """The uninterrupted run (noisy sensor and a stuck fault, so their state matters too)."""
-    from conftest import SCENARIOS
+    from helpers import SCENARIOS
 
     out = tmp_path_factory.mktemp("ref") / "run"
     sc = load(SCENARIOS / "paper_exp1.toml", overrides=TINY + [

@@ -5,7 +5,6 @@ import json
 import os
 import shutil
 import socket
-from importlib import metadata
 
 import numpy as np
 import pytest
@@ -13,7 +12,7 @@ import pytest
 from mmb_lite import cli, plugins
 from mmb_lite.runlog import RunDirError, RunWriter, read_run, strip_wall_times
 
-from conftest import run_cli
+from helpers import run_cli
 
 TINY = ["protocol.epochs=1", "protocol.leg_cycles_per_epoch=2", "protocol.t_max_s=3",
         "protocol.max_cycles=3"]
@@ -30,7 +29,7 @@ def _err_lines(capsys):
 
 @pytest.fixture(scope="module")
 def finished_run(tmp_path_factory):
-    from conftest import SCENARIOS
+    from helpers import SCENARIOS
 
     out = tmp_path_factory.mktemp("finished") / "run"
     assert _run(SCENARIOS / "paper_exp1.toml", out) == 0
@@ -53,21 +52,18 @@ def test_every_file_carries_the_run_id_and_the_reader_agrees(finished_run):
     assert int(rec.arrays["path_lengths"].sum()) == len(rec.arrays["paths"])
 
 
-def test_saved_scenario_is_the_run_that_was_done(exp1_path, tmp_path, monkeypatch):
+def test_saved_scenario_is_the_run_that_was_done(exp1_path, tmp_path):
     # a second backend name (the planar class under another entry point), so that
     # --backend really changes what the file says
-    installed = [ep for g in plugins.GROUPS for ep in metadata.entry_points(group=f"mmb_lite.{g}")]
-    alias = metadata.EntryPoint(name="planar_alias", value="mmb_lite.backends.planar:PlanarBackend",
-                                group="mmb_lite.backends")
-    monkeypatch.setattr(plugins, "_default", plugins.Registry(installed + [alias]))
-    a, b = tmp_path / "a", tmp_path / "b"
-    assert _run(exp1_path, a, "--seed", "7", "--backend", "planar_alias", "--set", "learner.beta=0.4") == 0
-    text = (a / "scenario.toml").read_text()
-    assert "seed = 7" in text and 'backend = "planar_alias"' in text and "beta = 0.4" in text
-    assert cli.main(["run", str(a / "scenario.toml"), "--out", str(b), "--quiet"]) == 0
-    ra, rb = read_run(a), read_run(b)
-    assert strip_wall_times(ra.event_records()) == strip_wall_times(rb.event_records())
-    assert rb.seed == 7 and rb.backend == "planar_alias"
+    with plugins.registered("backends", "planar_alias", "mmb_lite.backends.planar:PlanarBackend"):
+        a, b = tmp_path / "a", tmp_path / "b"
+        assert _run(exp1_path, a, "--seed", "7", "--backend", "planar_alias", "--set", "learner.beta=0.4") == 0
+        text = (a / "scenario.toml").read_text()
+        assert "seed = 7" in text and 'backend = "planar_alias"' in text and "beta = 0.4" in text
+        assert cli.main(["run", str(a / "scenario.toml"), "--out", str(b), "--quiet"]) == 0
+        ra, rb = read_run(a), read_run(b)
+        assert strip_wall_times(ra.event_records()) == strip_wall_times(rb.event_records())
+        assert rb.seed == 7 and rb.backend == "planar_alias"
 
 
 def test_a_live_directory_is_refused_naming_its_holder(exp1_path, tmp_path, capsys):
@@ -109,7 +105,7 @@ def test_an_earlier_run_is_replaced_as_a_whole(exp1_path, tmp_path):
 
 @pytest.fixture(scope="module")
 def plotted_run(tmp_path_factory):
-    from conftest import SCENARIOS
+    from helpers import SCENARIOS
 
     out = tmp_path_factory.mktemp("plotted") / "run"
     assert _run(SCENARIOS / "paper_exp1.toml", out, "--plots") == 0

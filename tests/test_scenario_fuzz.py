@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from mmb_lite.errors import ScenarioError
 from mmb_lite.scenario import Scenario, from_dict
 
-from conftest import SCENARIOS
+from helpers import SCENARIOS
 
 BASE = tomllib.loads((SCENARIOS / "paper_exp1.toml").read_text())
 

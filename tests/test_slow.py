@@ -2,7 +2,7 @@
 
 import pytest
 
-from conftest import SCENARIOS
+from helpers import SCENARIOS
 
 pytestmark = pytest.mark.slow
 

@@ -19,7 +19,6 @@ import signal
 import subprocess
 import sys
 import time
-from importlib import metadata
 
 import pytest
 
@@ -29,7 +28,7 @@ from mmb_lite.runlog import read_events, strip_wall_times
 from mmb_lite.study import load_study, parse_grid, parse_seeds, study_from_scenario, sweep
 from mmb_lite.study.stats import bootstrap_median, bootstrap_median_difference, wilson
 
-from conftest import ROOT
+from helpers import ROOT
 
 TINY = ["protocol.epochs=2", "protocol.max_cycles=2"]
 
@@ -192,13 +191,11 @@ def test_unreachable_scheduler_is_bad_input_within_its_timeout():
     assert time.perf_counter() - t < 8
 
 
-def test_a_failed_run_is_recorded_and_the_others_go_on(tmp_path, monkeypatch, capsys):
-    installed = [ep for g in plugins.GROUPS for ep in metadata.entry_points(group=f"mmb_lite.{g}")]
-    fake = metadata.EntryPoint(name="nanbot", value="nan_backend:NaNBackend", group="mmb_lite.backends")
-    monkeypatch.setattr(plugins, "_default", plugins.Registry(installed + [fake]))   # inherited by fork
+def test_a_failed_run_is_recorded_and_the_others_go_on(tmp_path, capsys):
     out = tmp_path / "f"
-    code = cli.main(["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "1", "--backend", "nanbot,planar",
-                     "--out", str(out), "--jobs", "2", "--quiet", *_sets("protocol.max_cycles=3")])
+    with plugins.registered("backends", "nanbot", "nan_backend:NaNBackend"):        # inherited by fork
+        code = cli.main(["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "1", "--backend",
+                         "nanbot,planar", "--out", str(out), "--jobs", "2", "--quiet", *_sets("protocol.max_cycles=3")])
     assert code == 1
     rows = {r["backend"]: r for r in _csv(out / "results.csv")}
     assert rows["planar"]["status"] == "finished"

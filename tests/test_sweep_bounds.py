@@ -21,7 +21,7 @@ from mmb_lite import cli, scenario
 from mmb_lite.study import load_study, parse_grid, parse_seeds, study_from_scenario, sweep
 from mmb_lite.study.spec import Seeds
 
-from conftest import ROOT
+from helpers import ROOT
 
 sweep_module = importlib.import_module("mmb_lite.study.sweep")     # not the function
 EXP1 = str(ROOT / "scenarios/paper_exp1.toml")

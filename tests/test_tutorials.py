@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from helpers import ROOT
 
 TUTORIALS = ROOT / "tutorials"
 EXERCISES = TUTORIALS / "exercises"

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from conftest import ROOT
+from helpers import ROOT
 from mmb_lite import load
 from mmb_lite.viz import figures
 

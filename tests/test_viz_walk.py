@@ -5,7 +5,7 @@ footfall data behind the figure."""
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from helpers import ROOT
 from mmb_lite import load
 from mmb_lite.control.gaits import template
 from mmb_lite.viz import walk
