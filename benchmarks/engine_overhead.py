@@ -61,7 +61,7 @@ class ClosedLoop:
         cosim, senses, mm, rewards = self.cosim, self.senses, self.mm, self.rewards
         z = self.z
         steps0, t = cosim.time, time.perf_counter()
-        r = rewards.reward(1, z)
+        r = rewards.reward(2, z)
         while cosim.time - steps0 < sim_seconds:
             x = z / senses.scales
             y, c = mm.act(x)
@@ -71,7 +71,7 @@ class ClosedLoop:
                 cosim.place((0.0, 0.0, float(y)))
                 px, py, _ = cosim.backend.pose()
             z = senses.read(px, py)
-            r_new = rewards.reward(1, z)
+            r_new = rewards.reward(2, z)
             mm.learn(x, c, y, r_new - r)
             r = r_new
         self.z = z

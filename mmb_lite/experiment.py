@@ -26,9 +26,10 @@ memory) — how a sensor fault is recovered from.
 This module is the protocol only. Recording a run into its directory, the progress bar and
 resuming a killed run are :mod:`mmb_lite.run` (``resume`` is importable from here too);
 the records a cycle and a run produce are :mod:`mmb_lite.outcome` and :mod:`mmb_lite.record`.
-``k`` is 1-based (alpha_k) in everything a cycle returns and a user gives (``run_cycle(c,
-k=2)``, ``Experiment(..., force_k=2)``); only the automaton's index into p, which
-:meth:`Experiment.select` returns and ``train``/``update`` take, is 0-based.
+``k`` is 1-based (alpha_k, the paper's numbering) in everything a cycle returns and every
+method takes or returns (``run_cycle(c, k=2)``, ``Experiment(..., force_k=2)``, ``select``,
+``train``, ``update``, ``reward``); only inside the learner plugin is it an index into p,
+k - 1.
 """
 
 from __future__ import annotations
@@ -118,7 +119,7 @@ automaton still updates p by the verdicts: how a lesson looks at one reward func
         self.change_sensors(cycle)
         mode = self.mode
         forced = self.forced_k if k is None else self._checked_k(k)
-        k = self.select() if forced is None else forced - 1      # from here on the index into p
+        k = self.select() if forced is None else forced
         start = self.draw_start()                      # this cycle's one learning example
         accepted = self.train(k, start, cycle)         # Motor Map reset, then N epochs with R_k, eq. (1)
         times, poses = self.evaluate(start, cycle)     # the trained map: no learning, no exploration
@@ -138,20 +139,21 @@ automaton still updates p by the verdicts: how a lesson looks at one reward func
         return int(k)
 
     def select(self) -> int:
-        """The index into p (k - 1) of this cycle's instantiation: drawn with Pr(k) = p_k while
-        learning; the winner, argmax p, once learning has stopped (``mode`` converged)."""
-        return int(np.argmax(self.learner.p)) if self.mode == "converged" else self.learner.select()
+        """This cycle's instantiation k (1-based): drawn with Pr(k) = p_k while learning; the
+        winner, argmax p, once learning has stopped (``mode`` converged)."""
+        return 1 + (int(np.argmax(self.learner.p)) if self.mode == "converged" else self.learner.select())
 
     def update(self, k: int, success: bool) -> None:
-        """Update p by the critic's verdict: eq. (2) on a success, eq. (3) on a failure. Once
+        """Update p by the critic's verdict on instantiation k (1-based): eq. (2) on a success,
+        eq. (3) on a failure. Once
         some p_k > stop_probability "the reward function learning stops and will start again
         only if a failure happens": the run stops, or with ``continue_after_convergence`` the
         winner is used, not updated while it succeeds; its first failure updates p by eq. (3)
         and learning resumes from the current p (the paper's memory)."""
         if self.mode == "learning":
-            self.learner.update(k, success)
+            self.learner.update(k - 1, success)          # the learner's index into p
         elif not success:
-            self.learner.update(k, False)
+            self.learner.update(k - 1, False)
             self.mode = "learning"
         if self.mode == "learning" and self.learner.converged:
             if self.scenario.protocol.continue_after_convergence:
@@ -182,7 +184,7 @@ automaton still updates p by the verdicts: how a lesson looks at one reward func
         return (p.start[0] + dx, p.start[1] + dy, math.radians(p.start[2] + dh))
 
     def train(self, k: int, start, cycle: int) -> int:
-        """Reset the Motor Map at the start's input and train it with R_k for ``epochs`` epochs of
+        """Reset the Motor Map at the start's input and train it with R_k (k 1-based) for ``epochs`` epochs of
         ``leg_cycles_per_epoch`` decisions (:func:`mmb_lite.training.train`); the accepted moves."""
         p = self.scenario.protocol
         world = training.RobotWorld(self.cosim, lambda: self.read(cycle), self.inputs)
@@ -230,12 +232,12 @@ automaton still updates p by the verdicts: how a lesson looks at one reward func
         return readings[self._inputs] / self.senses.scales[self._inputs]
 
     def reward(self, k: int, readings: np.ndarray) -> float:
-        """R of instantiation k (eq. 1) from the detectors' readings."""
+        """R of instantiation k (1-based; eq. 1) from the detectors' readings."""
         return self.rewards.reward(k, readings[self._reward_chem])
 
     def _result(self, cycle, k, mode, success, start, accepted, times, poses, dist, sim_time, wall_time) -> Cycle:
         mm = self.behavior
-        return Cycle(cycle=cycle, k=k + 1, alpha=tuple(int(a) for a in self.rewards.instantiations[k]), mode=mode,
+        return Cycle(cycle=cycle, k=k, alpha=tuple(int(a) for a in self.rewards.alpha(k)), mode=mode,
                      success=success, min_distance_m=float(dist.min()), final_distance_m=float(dist[-1]),
                      eval_time_s=float(times[-1]), start=start, accepted_moves=int(accepted),
                      probabilities=tuple(float(v) for v in self.learner.p), sim_time_s=sim_time,

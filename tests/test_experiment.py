@@ -98,8 +98,8 @@ def test_converged_winner_is_used_until_it_fails_then_learning_resumes(exp1_path
     broken_at = 40
 
     def outcomes(i, k):
-        # only k = 5 (0-based 4) succeeds, until its sensor "breaks" at cycle 41
-        return k == 4 and i < broken_at
+        # only k = 5 succeeds (Experiment.train gets k 1-based), until its sensor "breaks" at cycle 41
+        return k == 5 and i < broken_at
 
     exp = _Scripted(sc, outcomes)
     exp.run(quiet=True)

@@ -46,8 +46,8 @@ def test_reward_matches_eq_1_by_hand():
     I = {"I1": 0.5, "I2": 2.0}
     by_hand = {1: -0.25, 2: -4.0, 3: -4.0, 4: -0.25, 5: -4.0 - 0.25, 6: -4.0 - 4.0, 7: -0.25 - 0.25, 8: -0.25 - 4.0}
     for k, want in by_hand.items():
-        assert rs.reward(k - 1, I) == pytest.approx(want)
-    assert rs.formula(5) == "-I2^2 - (1/I1)^2"
+        assert rs.reward(k, I) == pytest.approx(want)          # k 1-based, the paper's numbering
+    assert rs.formula(6) == "-I2^2 - (1/I1)^2" and rs.label(6) == "(0,1,1,0)" and rs.index((0, 1, 1, 0)) == 6
 
 
 def test_reward_is_finite_at_zero_and_negative_readings():

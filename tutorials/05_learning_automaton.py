@@ -61,10 +61,10 @@ PAPER_ORDER = [(1, 0, 0, 0), (0, 0, 1, 0), (0, 1, 0, 0), (0, 0, 0, 1),
 def run(automaton, critic_rng, max_cycles=150):
     events = []
     for cycle in range(1, max_cycles + 1):
-        k = automaton.select()
-        ok = bool(critic_rng.random() < SUCCESS[k])
-        automaton.update(k, ok)
-        events.append({"cycle": cycle, "k": k + 1, "success": ok, "probabilities": automaton.p.tolist()})
+        i = automaton.select()                     # an index into p: instantiation k = i + 1
+        ok = bool(critic_rng.random() < SUCCESS[i])
+        automaton.update(i, ok)
+        events.append({"cycle": cycle, "k": i + 1, "success": ok, "probabilities": automaton.p.tolist()})
         if automaton.converged:
             break
     return events

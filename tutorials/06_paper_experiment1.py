@@ -87,7 +87,7 @@ def main(argv=None) -> dict:
     print(f"wrote {show_file(gif())}")
     if summary["converged"]:
         k = summary["winner"]
-        print(f"winner: k = {k} {exp.rewards.label(k - 1)}, R = {exp.rewards.formula(k - 1)}, "
+        print(f"winner: k = {k} {exp.rewards.label(k)}, R = {exp.rewards.formula(k)}, "
               f"after {summary['cycles']} cycles")
     else:
         print(f"not converged after {summary['cycles']} cycles")

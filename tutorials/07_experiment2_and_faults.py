@@ -195,7 +195,7 @@ def main(argv=None) -> dict:
     wins = part_a()
     rewards = assembly.reward_set(part_a_scenario(epochs))
     for k, w in wins.items():
-        print(f"k = {k} {rewards.formula(k - 1):>18s}: {w}/{trials} evaluations reached the target")
+        print(f"k = {k} {rewards.formula(k):>18s}: {w}/{trials} evaluations reached the target")
     exp2 = load(EXP2_SCENARIO)
     print(f"the paper's automaton on experiment 2: mmb-lite run scenarios/{EXP2_SCENARIO.name} "
           f"(up to {exp2.protocol.max_cycles} cycles of {exp2.protocol.epochs} epochs)")

@@ -56,7 +56,7 @@ def learning_cycle(out, epochs):
     exp = Experiment(sc, backend="dart", seed=1, force_k=K)    # k = 2 tried; the update is the automaton's own
     p0 = exp.learner.p[K - 1]
     summary = exp.run(out=str(out), quiet=True)
-    return {"summary": summary, "cycle": exp.results[-1], "formula": exp.rewards.formula(K - 1),
+    return {"summary": summary, "cycle": exp.results[-1], "formula": exp.rewards.formula(K),
             "p_before": float(p0), "p_after": float(exp.learner.p[K - 1])}
 
 

@@ -137,7 +137,7 @@ def _formula(summary: dict, units) -> str:
     from ..learning.reward import RewardSet
 
     rs = RewardSet(units, summary["instantiations"])
-    return rs.formula(summary["winner"] - 1)
+    return rs.formula(summary["winner"])
 
 
 COMMANDS = {"run": cmd_run}

@@ -19,6 +19,11 @@ experiment keeps using the winner; if it fails, learning resumes from the curren
 Also here, for comparison: L_R-I (gamma = 0: failures leave p alone), L_R-epsilonP
 (gamma = epsilon beta: a small penalty) and a pursuit automaton (p moves toward the
 instantiation with the best estimated success rate).
+
+*Numbering*: an automaton knows M actions and nothing of reward functions; its action
+``i`` is an index into ``p`` (0-based, ``p[i]``). The protocol tries instantiation
+k = i + 1 (:class:`~mmb_lite.experiment.Experiment` translates), and k is what every
+record, file, figure and message shows.
 """
 
 from __future__ import annotations
@@ -49,7 +54,7 @@ class LearningAutomaton(ABC):
         self.p = np.full(self.M, 1.0 / self.M)
 
     def select(self) -> int:
-        """Draw an instantiation (0-based) according to p.
+        """Draw an action i (an index into p: instantiation k = i + 1) according to p.
 
         The draw ``rng.choice(M, p=p)`` makes, without its argument checks (p is this
         automaton's own distribution): one uniform number placed on p's cumulative sum.
@@ -65,12 +70,12 @@ class LearningAutomaton(ABC):
 
     @property
     def winner(self) -> int | None:
-        """The converged instantiation (0-based), or None."""
+        """The converged action i (an index into p: instantiation k = i + 1), or None."""
         return int(np.argmax(self.p)) if self.converged else None
 
     @abstractmethod
-    def update(self, k: int, success: bool) -> None:
-        """Update p after instantiation ``k`` (0-based) got the critic's verdict."""
+    def update(self, i: int, success: bool) -> None:
+        """Update p after action ``i`` (an index into p) got the critic's verdict."""
 
     def _renormalise(self) -> None:
         # guards against round-off drift over thousands of updates
@@ -81,16 +86,16 @@ class LearningAutomaton(ABC):
 _BETA = Param("beta", float, 0.5, "reward step of eq. (2)", low=0.0, high=1.0, low_open=True, high_open=True)
 
 
-def lrp_update(p: np.ndarray, k: int, success: bool, beta: float, gamma: float) -> np.ndarray:
-    """One L_R-P step, eqs. (2)-(3), on a copy of ``p``."""
+def lrp_update(p: np.ndarray, i: int, success: bool, beta: float, gamma: float) -> np.ndarray:
+    """One L_R-P step, eqs. (2)-(3), on a copy of ``p``, after action ``i`` (an index into p)."""
     M = len(p)
     new = np.empty_like(p, dtype=float)
-    others = np.arange(M) != k
+    others = np.arange(M) != i
     if success:
-        new[k] = p[k] + beta * (1.0 - p[k])
+        new[i] = p[i] + beta * (1.0 - p[i])
         new[others] = (1.0 - beta) * p[others]
     else:
-        new[k] = (1.0 - gamma) * p[k]
+        new[i] = (1.0 - gamma) * p[i]
         new[others] = gamma / (M - 1) + (1.0 - gamma) * p[others]
     return new
 
@@ -108,8 +113,8 @@ class LinearRewardPenalty(LearningAutomaton):
         super().__init__(M, rng, stop_probability)
         self.beta, self.gamma = float(p["beta"]), float(p["gamma"])
 
-    def update(self, k: int, success: bool) -> None:
-        self.p = lrp_update(self.p, k, success, self.beta, self.gamma)
+    def update(self, i: int, success: bool) -> None:
+        self.p = lrp_update(self.p, i, success, self.beta, self.gamma)
         self._renormalise()
 
 
@@ -170,9 +175,9 @@ class Pursuit(LearningAutomaton):
             d = self.successes / self.trials
         return np.where(self.trials > 0, d, self.optimism)
 
-    def update(self, k: int, success: bool) -> None:
-        self.trials[k] += 1
-        self.successes[k] += bool(success)
+    def update(self, i: int, success: bool) -> None:
+        self.trials[i] += 1
+        self.successes[i] += bool(success)
         d = self.estimates
         best = int(np.flatnonzero(d == d.max())[0])
         target = np.zeros(self.M)

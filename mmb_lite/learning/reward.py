@@ -11,12 +11,13 @@ vector carries no signal and is excluded too. Intensities are floored at
 ``intensity_floor`` before r or 1/r is formed, so R stays finite when a reading
 approaches (or, with noise, passes) zero.
 
-Order of instantiations. A scenario may list them explicitly (the paper's files do, so
+Order of instantiations. The paper numbers them k = 1..M, and so does every method here
+that takes or returns a k. A scenario may list them explicitly (the paper's files do, so
 that k matches its Fig. 2). Otherwise :func:`enumerate_instantiations` orders them by
 the number of active units, then by the vector read as a binary number, largest first::
 
-    S = (I1, I2, 1/I1, 1/I2)  ->  (1,0,0,0) (0,1,0,0) (0,0,1,0) (0,0,0,1)
-                                   (1,1,0,0) (1,0,0,1) (0,1,1,0) (0,0,1,1)
+    S = (I1, I2, 1/I1, 1/I2)  ->  k = 1 (1,0,0,0)  2 (0,1,0,0)  3 (0,0,1,0)  4 (0,0,0,1)
+                                      5 (1,1,0,0)  6 (1,0,0,1)  7 (0,1,1,0)  8 (0,0,1,1)
 """
 
 from __future__ import annotations
@@ -81,15 +82,19 @@ def enumerate_instantiations(units: Sequence[str]) -> list[tuple[int, ...]]:
 class RewardSet:
     """The reward set R of a behaviour: its units, instantiations and eq. (1).
 
+    ``k`` is 1-based, as in the paper: instantiation k is ``instantiations[k - 1]``.
+
     >>> rs = RewardSet(["I1", "I2", "1/I1", "1/I2"])
     >>> rs.M
     8
-    >>> rs.reward(rs.index((0, 0, 1, 0)), {"I1": 0.5, "I2": 2.0})
+    >>> k = rs.index((0, 0, 1, 0)); k, rs.label(k), rs.formula(k)
+    (3, '(0,0,1,0)', '-(1/I1)^2')
+    >>> rs.reward(k, {"I1": 0.5, "I2": 2.0})
     -4.0
     """
 
     def __init__(self, units: Sequence[str], instantiations: Sequence[Sequence[int]] | None = None,
-                 intensity_floor: float = 1e-3):
+                 intensity_floor: float = 1e-3) -> None:
         self.units = tuple(units)
         parsed = [parse_unit(u) for u in self.units]
         self.chemicals = tuple(dict.fromkeys(name for name, _ in parsed))
@@ -98,7 +103,7 @@ class RewardSet:
         rows = enumerate_instantiations(self.units) if instantiations is None else instantiations
         self.instantiations = np.array([tuple(int(a) for a in r) for r in rows], dtype=int)
         for r in self.instantiations:
-            if not r.any() or exclusivity_violation(self.units, r):
+            if not r.any() or exclusivity_violation(self.units, r.tolist()):
                 raise ValueError(f"invalid instantiation {r.tolist()}")
         self.intensity_floor = float(intensity_floor)
 
@@ -108,11 +113,17 @@ class RewardSet:
         return len(self.instantiations)
 
     def index(self, alpha: Sequence[int]) -> int:
-        """0-based index of instantiation ``alpha``."""
-        for k, r in enumerate(self.instantiations):
+        """The k (1-based) of instantiation ``alpha``."""
+        for i, r in enumerate(self.instantiations):
             if tuple(r) == tuple(alpha):
-                return k
+                return i + 1
         raise KeyError(f"{tuple(alpha)} is not an instantiation of this set")
+
+    def alpha(self, k: int) -> np.ndarray:
+        """alpha_k, the 0/1 vector of instantiation ``k`` (1-based), shape (len(units),)."""
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 1 <= k <= self.M:
+            raise IndexError(f"k = {k!r} is not an instantiation: expected 1..{self.M}")
+        return self.instantiations[k - 1]
 
     def basic_units(self, intensities: Mapping[str, float] | np.ndarray) -> np.ndarray:
         """r_j for every unit, from intensities by chemical name (or in ``chemicals`` order)."""
@@ -123,17 +134,17 @@ class RewardSet:
         values = np.maximum(values, self.intensity_floor)[self._chem_index]
         return np.where(self._inverse, 1.0 / values, values)
 
-    def reward(self, k: int, intensities) -> float:
-        """R of instantiation ``k`` (0-based): eq. (1)."""
+    def reward(self, k: int, intensities: Mapping[str, float] | np.ndarray) -> float:
+        """R of instantiation ``k`` (1-based): eq. (1)."""
         r = self.basic_units(intensities)
-        return float(-np.dot(self.instantiations[k], r * r))
+        return float(-np.dot(self.alpha(k), r * r))
 
     def label(self, k: int) -> str:
-        """``(0,0,1,0)``."""
-        return "(" + ",".join(str(a) for a in self.instantiations[k]) + ")"
+        """alpha_k written as the paper does: ``(0,0,1,0)``."""
+        return "(" + ",".join(str(a) for a in self.alpha(k)) + ")"
 
     def formula(self, k: int) -> str:
-        """The reward of instantiation ``k`` written out, e.g. ``-(1/I1)^2 - I2^2``."""
+        """The reward of instantiation ``k`` (1-based) written out, e.g. ``-I2^2 - (1/I1)^2``."""
         terms = [f"({u})^2" if "/" in u else f"{u}^2"
-                 for u, a in zip(self.units, self.instantiations[k]) if a]
+                 for u, a in zip(self.units, self.alpha(k)) if a]
         return "-" + " - ".join(terms)
