@@ -14,6 +14,7 @@ import csv
 import hashlib
 import json
 import math
+import os
 import shutil
 import signal
 import subprocess
@@ -24,6 +25,7 @@ import pytest
 
 from mmb_lite import cli, plugins
 from mmb_lite.errors import ScenarioError
+from mmb_lite.files import Folder
 from mmb_lite.runlog import read_events, strip_wall_times
 from mmb_lite.study import load_study, parse_grid, parse_seeds, study_from_scenario, sweep
 from mmb_lite.study.stats import bootstrap_median, bootstrap_median_difference, wilson
@@ -120,6 +122,33 @@ def test_resume_skips_finished_runs_and_reruns_the_others(tmp_path):
     other = study_from_scenario(ROOT / "scenarios/paper_exp2.toml", (1,), sets=TINY)
     with pytest.raises(ScenarioError, match="holds the study 'paper_exp1'"):
         sweep(other, out, quiet=True)
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="no fork: pool workers do not inherit descriptors")
+def test_a_forked_worker_does_not_keep_the_lock_its_parent_released(tmp_path):
+    """A sweep's pool workers are forked while the sweep holds its folder's lock; one still
+    shutting down when the sweep returns must not hold that lock for the next sweep (what
+    made the resume test above fail now and then on a loaded machine: "in use")."""
+    folder = Folder.open(tmp_path / "s", create=True)
+    lock = folder.lock({"doing": "a sweep"})
+    r, w = os.pipe()
+    pid = os.fork()
+    if pid == 0:                                    # the worker: alive until the parent has looked
+        try:
+            os.close(w)
+            os.read(r, 1)
+        finally:
+            os._exit(0)
+    os.close(r)
+    try:
+        lock.release()
+        assert not folder.held()
+        with folder.lock({"doing": "the next sweep"}):       # taken while the child still lives
+            assert folder.held()
+    finally:
+        os.close(w)
+        os.waitpid(pid, 0)
+        folder.close()
 
 
 @pytest.mark.slow

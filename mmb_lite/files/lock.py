@@ -10,6 +10,7 @@ import os
 import socket
 import stat
 import time
+import weakref
 from typing import TYPE_CHECKING
 
 from .bounded import loads_json
@@ -26,7 +27,12 @@ class Lock:
     process is held by nobody and is taken over (``previous`` is its record). ``.lock``
     must be a regular file that is empty or holds such a record: anything else there is
     not ours and is refused. A file system without ``flock`` is :class:`FileError`
-    saying so (choose a local folder)."""
+    saying so (choose a local folder).
+
+    A process forked while a lock is held (a sweep's pool worker) closes its copy of the
+    descriptor at once: the copy would otherwise keep the ``flock`` after this process
+    releases it, until the child exits, and a sweep started right after the last one
+    would find its folder "in use" by a worker that is only shutting down."""
 
     def __init__(self, folder: Folder, doing: dict, flag: str = ""):
         import fcntl
@@ -59,6 +65,7 @@ class Lock:
             raise FileError(folder.label, f"this file system cannot lock files ({reason(exc)}): "
                                           "choose a folder on a local file system") from None
         self.fd = fd
+        _HELD.add(self)
         self.previous = folder.lock_record()
         self.write(doing)
 
@@ -75,12 +82,32 @@ class Lock:
                 os.ftruncate(self.fd, 0)
             os.close(self.fd)          # closing drops the flock
             self.fd = None
+            _HELD.discard(self)
 
     def __enter__(self) -> "Lock":
         return self
 
     def __exit__(self, *exc) -> None:
         self.release()
+
+
+_HELD: "weakref.WeakSet[Lock]" = weakref.WeakSet()
+"""The locks this process holds (what a forked child must not keep)."""
+
+
+def _close_inherited_locks() -> None:
+    """In a forked child: close the descriptors of the parent's locks (see :class:`Lock`);
+    the parent still holds them."""
+    for lock in list(_HELD):
+        if lock.fd is not None:
+            with contextlib.suppress(OSError):
+                os.close(lock.fd)
+            lock.fd = None
+    _HELD.clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_close_inherited_locks)
 
 
 def pid_alive(pid: int) -> bool:
