@@ -93,6 +93,16 @@ def shorten(text: str, n: int = 80) -> str:
     return text if len(text) <= n else text[:n] + f"... ({len(text)} characters)"
 
 
+def shown(value: Any, n: int = 80) -> str:
+    """``value`` quoted in an error line: its ``repr`` cut to ``n`` characters, a list of more
+    than 20 values counted, an integer too large to print said to be one."""
+    try:
+        text = repr(value) if not isinstance(value, list) or len(value) <= 20 else f"a list of {len(value)} values"
+    except ValueError:                  # an integer of thousands of digits
+        text = f"a {type(value).__name__} too large to print"
+    return text if len(text) <= n else text[:n] + f"... ({len(text)} characters)"
+
+
 def toml_limit(exc: BaseException) -> str:
     """What a TOML text too deep or too large to read ran into, in a user's words."""
     if isinstance(exc, RecursionError):

@@ -25,7 +25,7 @@ from mmb_lite.grammar import (MAX_NAME, apply_override, format_key, is_name, ove
                               parse_value, toml_value)
 from mmb_lite.scenario import from_dict, loads
 from mmb_lite.study import load_study, study_from_scenario
-from mmb_lite.study.spec import _cell_id
+from mmb_lite.study.cells import cell_id as _cell_id
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))

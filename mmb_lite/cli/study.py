@@ -56,7 +56,7 @@ def add_parsers(sub) -> None:
 
 def cmd_sweep(args) -> int:
     from ..study import load_study, parse_grid, parse_seeds, study_from_scenario, sweep
-    from ..study.spec import is_study_file
+    from ..study.study_file import is_study_file
 
     tls = (args.tls_ca_file, args.tls_cert, args.tls_key)
     if any(tls) and not args.scheduler:
@@ -158,7 +158,7 @@ def _sweep_command(args) -> list[str]:
 
 def cmd_report(args) -> int:
     from ..study.report import write_report
-    from ..study.spec import parse_seeds
+    from ..study.seeds import parse_seeds
 
     suitable = None
     if args.suitable is not None:

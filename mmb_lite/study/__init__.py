@@ -12,13 +12,20 @@ observation, that pandas reads without options:
 
 Modules, one concept each:
 
-* :mod:`.spec` — the study (from ``studies/NAME.toml`` or the command line) and its cells;
-* :mod:`.engines` — where the runs go: a local process pool or a Dask cluster;
-* :mod:`.rundirs` — the one place a study reads a run directory;
-* :mod:`.tables` — ``results.csv`` and ``cycles.csv``;
-* :mod:`.sweep` — the driver: validate every cell, skip finished ones, run the rest;
-* :mod:`.stats` — Wilson intervals for rates, bootstrap intervals for medians;
-* :mod:`.report` — ``report.md`` and its figures from the two tables.
+* what a study is: :mod:`.spec` (the study and its parts), :mod:`.study_file` (read from
+  ``studies/NAME.toml``), :mod:`.seeds` (seeds as merged ranges), :mod:`.cells` (one run
+  each, its id and resolved scenario), :mod:`.options` (the checks of grid keys and sets),
+  :mod:`.claims` (what the report checks);
+* running it: :mod:`.sweep` (the driver: validate every cell, skip finished ones, run the
+  rest), :mod:`.engines` (a local process pool or a Dask cluster), :mod:`.rundirs` (the one
+  place a study reads a run directory), :mod:`.tables` (``results.csv`` and ``cycles.csv``);
+* reporting it: :mod:`.report` (``report.md``, its sections), :mod:`.inputs` (the tables
+  and ``study.json`` it reads, checked), :mod:`.groups` (runs grouped as the report counts
+  them), :mod:`.stats` (intervals and tests of fractions), :mod:`.survival` (censored times
+  to convergence), :mod:`.verdicts` (a claim judged), :mod:`.wording` (how numbers are
+  written), :mod:`.figures` (the report's figures);
+* a run's learning phases around sensor changes: :mod:`.phases` (one run's) and
+  :mod:`.phase_report` (a study's runs compared).
 
 >>> from mmb_lite.study import load_study, sweep            # doctest: +SKIP
 >>> study = load_study("studies/reproduction.toml")         # doctest: +SKIP
@@ -27,7 +34,11 @@ Modules, one concept each:
 
 from __future__ import annotations
 
-from .spec import Cell, Part, Study, load_study, parse_grid, parse_seeds, study_from_scenario
+from ..grammar import parse_grid
+from .cells import Cell
+from .seeds import parse_seeds
+from .spec import Part, Study, study_from_scenario
+from .study_file import load_study
 from .sweep import SweepOutcome, sweep
 
 __all__ = ["Cell", "Part", "Study", "SweepOutcome", "load_study", "parse_grid", "parse_seeds",

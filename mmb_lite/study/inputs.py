@@ -178,7 +178,7 @@ def read_meta(path: Path) -> dict:
 
 def check_meta(meta: dict, where: Path) -> None:
     from ..scenario import MAX_INSTANTIATIONS
-    from .spec import CLAIM_KINDS, claim_problem
+    from .claims import CLAIM_KINDS, claim_problem
 
     def bad(key: str, what: str, v: Any) -> ScenarioError:
         return ScenarioError(str(where), key, f"expected {what}, got {short(v)}")

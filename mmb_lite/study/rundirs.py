@@ -77,13 +77,13 @@ def read_run(path: str | Path, events: bool = True) -> CellRun:
 
 def _resolved_today(scen: dict[str, Any], source: Path, seed, backend) -> dict[str, Any] | None:
     """A run's scenario as today's code resolves it — what a sweep compares with its cell's
-    :func:`~mmb_lite.study.spec.resolved_scenario`. A key added to mmb-lite since the run
+    :func:`~mmb_lite.study.cells.resolved_scenario`. A key added to mmb-lite since the run
     (absent from its scenario.toml) takes its default, which by the rule for new keys is the
     behaviour the run had. A scenario that no longer loads is returned as it was, so it
     matches no cell and its run is done again."""
     from ..errors import ScenarioError
     from ..scenario import from_dict
-    from .spec import resolved_scenario
+    from .cells import resolved_scenario
 
     try:
         return resolved_scenario(from_dict(scen, source=str(source)).to_dict(), seed, backend)

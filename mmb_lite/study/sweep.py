@@ -41,7 +41,8 @@ from ..runlog import check_replaceable
 from . import tables
 from .engines import DaskCluster, LocalPool
 from .rundirs import RunRecord, read_error, read_run, write_error
-from .spec import Cell, Study
+from .cells import Cell
+from .spec import Study
 
 
 @dataclass

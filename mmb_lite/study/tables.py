@@ -33,7 +33,7 @@ from typing import Any, Iterable, Sequence
 
 from ..files import read_text, write_output
 from .rundirs import CellRun
-from .spec import Cell, display_value
+from .cells import Cell, display_value
 
 RUN_COLUMNS = ("study", "part", "cell", "scenario", "backend", "seed")
 CYCLE_FIELDS = ("cycle", "k", "mode", "success", "min_distance_m", "final_distance_m", "eval_time_s",
