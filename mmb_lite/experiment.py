@@ -60,7 +60,9 @@ class Experiment:
     uninterrupted result. ``run_cycle(c)`` runs one learning cycle alone (lessons, tests) and
 returns its :class:`~mmb_lite.record.Cycle`; ``run_cycle(c, k=K)`` tries instantiation K
 (1-based) instead of drawing one, and ``force_k=K`` does so in every cycle of the run (the
-automaton still updates p by the verdicts: how a lesson looks at one reward function).
+automaton still updates p by the verdicts: how a lesson looks at one reward function); it is
+the scenario's ``protocol.force_k``, written into the run's scenario.toml, so a resumed run
+keeps it.
 
     >>> exp = Experiment(load("scenarios/paper_exp1.toml"), backend="planar", seed=3)  # doctest: +SKIP
     >>> summary = exp.run(out="runs/demo")                                            # doctest: +SKIP
@@ -87,7 +89,10 @@ automaton still updates p by the verdicts: how a lesson looks at one reward func
         self.target = np.asarray(scenario.world.target, dtype=float)
         self._probe_fields()
         self.results: list[Cycle] = []
-        self.forced_k = None if force_k is None else self._checked_k(force_k)   # 1-based, or None: drawn
+        if force_k is not None:                     # the run's own scenario says so (scenario.toml, resume)
+            self.scenario = dataclasses.replace(scenario, protocol=dataclasses.replace(
+                scenario.protocol, force_k=self._checked_k(force_k)))
+        self.forced_k: int | None = self.scenario.protocol.force_k   # 1-based, or None: drawn from p
         self.mode = "learning"          # or "converged": the winner is used (update)
         self.stopped = False            # the protocol stops after this cycle (update, run_cycle)
         self.wall_before = 0.0          # wall time of the run before a resume (s)

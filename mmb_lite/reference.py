@@ -26,10 +26,10 @@ def reference_markdown(reg: Registry | None = None) -> str:
             return "[" + ", ".join(toml(e) for e in v) + "]"
         return tomli_w.dumps({"v": v}).split("=", 1)[1].strip()
 
-    def rows(params):
+    def rows(params, unset="unset"):       # a default of None: the robot's preset value, or no value
         out = ["| key | default | expected | meaning |", "|---|---|---|---|"]
         for p in params:
-            default = "required" if p.required else ("preset" if p.default is None else f"`{toml(p.default)}`")
+            default = "required" if p.required else (unset if p.default is None else f"`{toml(p.default)}`")
             out.append(f"| `{p.name}` | {default} | {p.describe()} | {p.doc} |")
         return "\n".join(out)
 
@@ -43,7 +43,7 @@ def reference_markdown(reg: Registry | None = None) -> str:
         ("[learner] (plus the learner plugin's keys)", sc.LearnerSpec),
         ("[critic] (plus the critic plugin's keys)", sc.CriticSpec), ("[protocol]", sc.Protocol),
     ]
-    text = [f"### `{title}`\n\n{rows(cls.PARAMS)}\n" for title, cls in sections]
+    text = [f"### `{title}`\n\n{rows(cls.PARAMS, 'preset' if cls is RobotSpec else 'unset')}\n" for title, cls in sections]
     text.append("## Plugin keys\n")
     groups = {"fields": "[[world.chemicals]]", "cpg": "[cpg]", "behaviors": "[behavior]",
               "learners": "[learner]", "critics": "[critic]", "backends": "[backend.NAME]"}

@@ -52,3 +52,56 @@ def test_the_experiments_steps_take_and_return_k_from_1():
     assert int(np.argmax(exp.learner.p)) == 2 and exp.learner.p[2] == pytest.approx(1 / 8 + 0.5 * 7 / 8)
     c = exp.run_cycle(1, k=5)
     assert c.k == 5 and c.alpha == PAPER_ORDER[4]
+
+
+TINY = ["protocol.epochs=1", "protocol.leg_cycles_per_epoch=2", "protocol.t_max_s=3", "protocol.max_cycles=4",
+        "learner.stop_probability=0.99"]
+
+
+def _forced_run(out, interrupt_at=None):
+    """A run of Experiment(force_k=3), interrupted (as Ctrl-C does) when cycle ``interrupt_at`` begins."""
+    sc = load(SCENARIOS / "paper_exp1.toml", overrides=TINY)
+    exp = Experiment(sc, seed=4, force_k=3)
+    if interrupt_at is not None:
+        real = exp.run_cycle
+
+        def run_cycle(cycle, k=None):
+            if cycle == interrupt_at:
+                raise KeyboardInterrupt
+            return real(cycle, k)
+
+        exp.run_cycle = run_cycle
+        with pytest.raises(KeyboardInterrupt):
+            exp.run(out=str(out))
+    else:
+        exp.run(out=str(out))
+
+
+@pytest.mark.parametrize("interrupt_at", [1, 3])
+def test_a_resumed_forced_run_keeps_its_k(tmp_path, interrupt_at):
+    from mmb_lite import read_run, resume
+    from mmb_lite.runlog import strip_wall_times
+
+    _forced_run(tmp_path / "ref")
+    ref = read_run(tmp_path / "ref")
+    assert [c.k for c in ref.cycles] == [3, 3, 3, 3]
+    assert load(tmp_path / "ref" / "scenario.toml").protocol.force_k == 3      # the run's file says so
+    out = tmp_path / "run"
+    _forced_run(out, interrupt_at)
+    assert read_run(out).status == "interrupted" and len(read_run(out).cycles) == interrupt_at - 1
+    resume(out)
+    run = read_run(out)
+    assert [c.k for c in run.cycles] == [3, 3, 3, 3]
+    assert strip_wall_times(run.event_records()) == strip_wall_times(ref.event_records())
+
+
+def test_an_unforced_run_writes_no_force_k_and_a_k_beyond_M_is_refused(tmp_path, capsys):
+    from helpers import run_cli
+
+    assert run_cli(SCENARIOS / "paper_exp1.toml", tmp_path / "run", TINY[:-1] + ["protocol.max_cycles=1"]) == 0
+    assert "force_k" not in (tmp_path / "run" / "scenario.toml").read_text()
+    capsys.readouterr()
+    assert run_cli(SCENARIOS / "paper_exp1.toml", tmp_path / "bad", ["protocol.force_k=9"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "protocol.force_k" in err[0] and "1..8" in err[0]
+    assert not (tmp_path / "bad").exists()

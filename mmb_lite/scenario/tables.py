@@ -84,6 +84,8 @@ PROTOCOL_PARAMS = (
           "or restart from uniform p", choices=("continue", "restart")),
     Param("stop_after_change_cycles", int, 0, "with faults placed after convergence: stop N cycles after the last change, its own cycle "
           "counted, re-learnt or not (0: stop once the learner has left convergence and converged again after it)", low=0, high=100000),
+    Param("force_k", int, None, "instantiation k (1-based) tried in every cycle instead of one drawn from p; the learner "
+          "still updates p by the verdicts (unset: drawn)", low=1),
     Param("start", float, (0.0, 0.0, 0.0), "start x, y (m) and heading (deg)", low=-1e4, high=1e4, shape=3),
     Param("start_jitter", float, (0.0, 0.0), "new start each cycle: uniform +/- position (m), +/- heading (deg)", low=0.0, high=1e4, shape=2),
 )

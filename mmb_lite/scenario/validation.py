@@ -135,6 +135,13 @@ def build(raw: dict, source: str, reg: Registry) -> Scenario:
         raise ScenarioError(source, "protocol.stop_after_change_cycles",
                             "counts cycles after a fault placed after convergence (faults[].after_convergence_cycles): there is none")
 
+    if protocol.force_k is not None:
+        from ..learning.reward import count_instantiations
+
+        m = len(reward.instantiations) if reward.instantiations is not None else count_instantiations(reward.units)
+        if protocol.force_k > m:
+            raise ScenarioError(source, "protocol.force_k", f"expected an instantiation k in 1..{m}, got {protocol.force_k}")
+
     backends = {}
     for name, backend_table in _table(raw, "backend", source).items():
         params = reg.params("backends", name, source, f"backend.{name}")
