@@ -111,7 +111,7 @@ def main() -> None:
 
     from mmb_lite.study import study_from_scenario, sweep
     from mmb_lite.study.engines import DaskCluster
-    from mmb_lite.study.sweep import busy_cpu_seconds, machine, stolen_cpu_seconds
+    from mmb_lite.study.machine import busy_cpu_seconds, machine, stolen_cpu_seconds
 
     study = study_from_scenario(ROOT / "scenarios/paper_exp1.toml", tuple(range(1, args.runs + 1)),
                                 sets=[f"protocol.max_cycles={args.cycles}"], name="sweep_scaling")

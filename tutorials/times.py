@@ -52,7 +52,7 @@ CONCEPTS = {
 
 def machine() -> dict:
     """The machine's facts (those every timing in mmb-lite records)."""
-    from mmb_lite.study.sweep import machine as facts
+    from mmb_lite.study.machine import machine as facts
 
     m = facts()
     return {"cpu": m["cpu"], "cores": m["cpus"], "python": m["python"], "system": platform.system()}
@@ -88,7 +88,7 @@ def cpu_children() -> float:
 
 
 def run_lesson(path: Path, out: Path) -> dict:
-    from mmb_lite.study.sweep import busy_cpu_seconds
+    from mmb_lite.study.machine import busy_cpu_seconds
 
     c0, w0, b0 = cpu_children(), time.perf_counter(), busy_cpu_seconds()
     proc = subprocess.run([sys.executable, str(path), "--out", str(out)], capture_output=True, text=True,

@@ -95,7 +95,7 @@ def cmd_sweep(args) -> int:
     if args.dry_run:
         from pathlib import Path
 
-        from ..study.sweep import merge_preview, merge_sources
+        from ..study.merging import merge_preview, merge_sources
 
         check_runs(study, max_runs)             # counted before a cell is made
         cells = study.cells()

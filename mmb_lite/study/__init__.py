@@ -17,8 +17,11 @@ Modules, one concept each:
   each, its id and resolved scenario), :mod:`.options` (the checks of grid keys and sets),
   :mod:`.claims` (what the report checks);
 * running it: :mod:`.sweep` (the driver: validate every cell, skip finished ones, run the
-  rest), :mod:`.engines` (a local process pool or a Dask cluster), :mod:`.rundirs` (the one
-  place a study reads a run directory), :mod:`.tables` (``results.csv`` and ``cycles.csv``);
+  rest), :mod:`.engines` (a local process pool or a Dask cluster), :mod:`.study_dir` (the
+  study directory and its ``study.json``), :mod:`.merging` (``--merge``: runs made
+  elsewhere), :mod:`.machine` (the facts of the machine runs and timings were made on),
+  :mod:`.rundirs` (the one place a study reads a run directory), :mod:`.tables`
+  (``results.csv`` and ``cycles.csv``);
 * reporting it: :mod:`.report` (``report.md``, its sections), :mod:`.inputs` (the tables
   and ``study.json`` it reads, checked), :mod:`.groups` (runs grouped as the report counts
   them), :mod:`.stats` (intervals and tests of fractions), :mod:`.survival` (censored times

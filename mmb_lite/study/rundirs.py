@@ -36,17 +36,12 @@ class CellRun:
     error: str = ""
 
 
-#: the name study/sweep.py imports (it will move to :class:`CellRun`)
-RunRecord = CellRun
-
-
-def read_run(path: str | Path, events: bool = True) -> CellRun:
+def read_run(path: str | Path) -> CellRun:
     """Read the cell directory ``path`` (which may not exist, or be half-written).
 
     The run's own files go through :func:`mmb_lite.runlog.read_run` (which checks that they
     are one run); this adds the sweep's ``error.txt`` and the status ``missing`` (see
-    :class:`CellRun`). ``events`` is accepted for study/sweep.py and has no effect: the
-    run's cycles are always read (its reader checks every event line).
+    :class:`CellRun`). The run's cycles are always read (its reader checks every event line).
     """
     from ..runlog import RunDirError
     from ..runlog import read_run as read_rundir

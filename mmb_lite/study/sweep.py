@@ -13,36 +13,30 @@ skipped; every other cell — never started, killed half-way, failed, or run wit
 scenario — is run afresh. A failed run (an exception, non-finite physics, a dead worker)
 is recorded with status ``failed`` and its error, and the others go on.
 
-Merging (``--merge SRC``) brings in the runs of the same study made elsewhere — other
-parts run into another directory, another machine, another backend: before anything runs,
-every cell not yet finished here whose ``SRC/runs/<cell>/`` is finished with the cell's
-resolved scenario is copied in by :func:`mmb_lite.runlog.copy_run` (under the run's lock,
-``summary.json`` last, so a reader never sees half a run). A run that is finished here is
-never replaced, and a run directory a live process holds is left alone. SRC is only read.
+The study directory and its ``study.json`` are :mod:`.study_dir`; merging runs made
+elsewhere (``--merge``) is :mod:`.merging`; the facts of the machine recorded with the
+runs are :mod:`.machine`.
 """
 
 from __future__ import annotations
 
-import contextlib
-import datetime as _dt
-import json
 import os
-import platform
-import socket
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
 
 from ..errors import ScenarioError
-from .. import files
-from ..files import FileError, Folder
 from ..runlog import check_replaceable
 from . import tables
-from .engines import DaskCluster, LocalPool
-from .rundirs import RunRecord, read_error, read_run, write_error
 from .cells import Cell
+from .engines import DaskCluster, LocalPool
+from .machine import machine
+from .merging import merge_runs, merge_sources
+from .rundirs import CellRun, read_error, read_run, write_error
 from .spec import Study
+from .study_dir import (check_study_dir, machine_key, owned_study_dir, read_study_json, recorded_commands,
+                        recorded_machines, study_path, write_study_json)
 
 
 @dataclass
@@ -117,7 +111,7 @@ def sweep(study: Study, out: str | Path, jobs: int | None = None, scheduler: str
     out = study_path(out)
     if out.exists() and not out.is_dir():
         raise ScenarioError("--out", "", f"{out} exists and is not a directory")
-    old = _study_json(out, f"--out {out}")
+    old = read_study_json(out, f"--out {out}")
     if old is not None and old.get("study") != study.name:
         raise ScenarioError("--out", "", f"{out} holds the study {old.get('study')!r}, not {study.name!r}: "
                             "choose another --out")
@@ -126,7 +120,7 @@ def sweep(study: Study, out: str | Path, jobs: int | None = None, scheduler: str
     jobs = max(1, min(jobs or os.cpu_count() or 1, len(cells) if run else 1))
     engine = engine or (DaskCluster(scheduler, jobs, tls=tls) if scheduler else LocalPool(jobs))
     runs = out / "runs"
-    records: dict[str, RunRecord] = {}
+    records: dict[str, CellRun] = {}
     todo: list[Cell] = []
     done = SweepOutcome(out, len(cells), 0, 0)
     check_study_dir(out)                        # refused before a cluster starts or a folder is made
@@ -148,16 +142,16 @@ def sweep(study: Study, out: str | Path, jobs: int | None = None, scheduler: str
             todo = []
         # the commands that made the directory's runs: the earlier ones, those of the
         # directories runs were merged from, and this one if it merges or runs anything
-        merged_from = [_study_json(src, f"--merge {src}") for src in sources if done.merged[str(src)]]
-        commands = _commands(old) + [c for meta in merged_from for c in _commands(meta)]
+        merged_from = [read_study_json(src, f"--merge {src}") for src in sources if done.merged[str(src)]]
+        commands = recorded_commands(old) + [c for meta in merged_from for c in recorded_commands(meta)]
         if argv and (todo or merged_from):
             commands.append(" ".join(argv))
         commands = list(dict.fromkeys(commands))        # each once, in the order first made
-        machines = _machines(old) + [m for meta in merged_from for m in _machines(meta)]
+        machines = recorded_machines(old) + [m for meta in merged_from for m in recorded_machines(meta)]
         if todo:
-            machines.append(_machine_key(machine()))
+            machines.append(machine_key(machine()))
         machines = [dict(t) for t in dict.fromkeys(tuple(sorted(m.items())) for m in machines)]
-        _write_study(out / "study.json", study, cells, argv, done.engine, commands, machines)
+        write_study_json(out / "study.json", study, cells, argv, done.engine, commands, machines)
         by_id = {c.id: c for c in todo}
         bar = tqdm(total=len(todo), disable=quiet or not todo, unit="run", desc=study.name, smoothing=0.1)
         try:
@@ -178,86 +172,16 @@ def sweep(study: Study, out: str | Path, jobs: int | None = None, scheduler: str
             write_results(out, study, cells, records)
             write_cycles(out, study, cells, records)
     done.wall_s = time.perf_counter() - t0
-    _write_study(out / "study.json", study, cells, argv, done.engine, commands, machines,
+    write_study_json(out / "study.json", study, cells, argv, done.engine, commands, machines,
                  last_sweep={"wall_s": round(done.wall_s, 3), "ran": done.ran, "skipped": done.skipped,
                              "merged": sum(done.merged.values()),
                              "failed": len(done.failed), "run_wall_s": round(done.run_wall_s, 3)})
     return done
 
 
-def merge_sources(merge: Sequence[str | Path], name: str, out: Path) -> list[Path]:
-    """The ``--merge`` directories, checked (study directories of the study ``name``, not
-    ``out``) and each once; :class:`ScenarioError` for the first that is not."""
-    sources: list[Path] = []
-    for src in merge:
-        flag = f"--merge {src}"
-        if not str(src).strip():
-            raise ScenarioError("--merge", "", "expected a study folder, got an empty string")
-        if Path(src).is_symlink():
-            raise FileError(flag, "is a symbolic link where a study folder belongs; name the folder itself")
-        path = Path(os.path.abspath(src))
-        if path == out:
-            raise ScenarioError(flag, "", "is --out itself: expected another study directory to copy runs from")
-        meta = _study_json(path, flag)
-        if meta is None or files.kind(path / "runs") != "folder":
-            raise ScenarioError(flag, "", "expected a study directory written by mmb-lite sweep "
-                                "(with study.json and runs/)")
-        if meta.get("study") != name:
-            raise ScenarioError(flag, "study", f"holds the study {meta.get('study')!r}, not {name!r}")
-        if path not in sources:
-            sources.append(path)
-    return sources
-
-
-def merge_plan(src: Path, runs: Path, cells: list[Cell]) -> list[Cell]:
-    """The cells whose run is finished in ``src`` with the cell's resolved scenario and not
-    finished in ``runs``: what :func:`merge_runs` tries to copy."""
-    plan = []
-    for c in cells:
-        if read_run(runs / c.id, events=False).status == "finished":
-            continue
-        theirs = read_run(src / "runs" / c.id, events=False)
-        if theirs.status == "finished" and theirs.scenario == c.resolved:
-            plan.append(c)
-    return plan
-
-
-def merge_preview(src: Path, runs: Path, cells: list[Cell]) -> list[Cell]:
-    """The cells of :func:`merge_plan` that :func:`merge_runs` would copy now (``--dry-run``:
-    the same checks, nothing written)."""
-    from ..runlog import check_copy
-
-    ok = []
-    for c in merge_plan(src, runs, cells):
-        with contextlib.suppress(ScenarioError, OSError):
-            if check_copy(src / "runs" / c.id, runs / c.id):
-                ok.append(c)
-    return ok
-
-
-def merge_runs(src: Path, runs: Path, cells: list[Cell]) -> int:
-    """Copy each run of :func:`merge_plan` from ``src`` into ``runs`` (:func:`mmb_lite.runlog.copy_run`:
-    under the run's lock, ``summary.json`` last; a run finished here is kept); how many were
-    copied. A run that cannot be copied (damaged, unreadable, held by a live process, a
-    directory with other files) is left as it was, with a ``warning:`` line; the sweep runs
-    that cell itself unless ``--tables-only``."""
-    import sys
-
-    from ..runlog import copy_run
-
-    copied = 0
-    for c in merge_plan(src, runs, cells):
-        try:
-            copied += copy_run(src / "runs" / c.id, runs / c.id)
-        except (ScenarioError, OSError) as exc:         # RunDirError, FileError: one line naming the file
-            why = str(exc) if isinstance(exc, ScenarioError) else (exc.strerror or str(exc))
-            from ..errors import _oneline
-
-            print(f"warning: --merge {_oneline(src)}: {c.id} not merged: {_oneline(why)}", file=sys.stderr)
-    return copied
-
-
-def _record(path: Path, outcome: dict) -> RunRecord:
+def _record(path: Path, outcome: dict) -> CellRun:
+    """The cell run at ``path`` after its worker's ``outcome``: ``failed`` (and ``error.txt``) if the
+    worker failed, or if it finished but the run is not complete here (``--out`` not shared)."""
     rec = read_run(path)
     if outcome["status"] == "finished" and rec.status != "finished":
         rec.status = "failed"
@@ -272,195 +196,17 @@ def _record(path: Path, outcome: dict) -> RunRecord:
     return rec
 
 
-def write_results(out: Path, study: Study, cells: list[Cell], records: dict[str, RunRecord]) -> Path:
+def write_results(out: Path, study: Study, cells: list[Cell], records: dict[str, CellRun]) -> Path:
+    """``out/results.csv``: a row per finished cell run in ``records``, in cell order."""
     recs = [records[c.id] for c in cells if c.id in records]
     m = tables.instantiation_count(recs)
     rows = [tables.result_row(study.name, c, records[c.id], f"runs/{c.id}") for c in cells if c.id in records]
     return tables.write_csv(out / "results.csv", tables.results_columns(study.grid_keys, m), rows)
 
 
-def write_cycles(out: Path, study: Study, cells: list[Cell], records: dict[str, RunRecord]) -> Path:
+def write_cycles(out: Path, study: Study, cells: list[Cell], records: dict[str, CellRun]) -> Path:
+    """``out/cycles.csv``: a row per cycle of every cell run in ``records``, in cell order."""
     recs = [records[c.id] for c in cells if c.id in records]
     m = tables.instantiation_count(recs)
     rows = [row for c in cells if c.id in records for row in tables.cycle_rows(study.name, c, records[c.id])]
     return tables.write_csv(out / "cycles.csv", tables.cycles_columns(study.grid_keys, m), rows)
-
-
-def _proc_stat() -> tuple[float, float] | None:
-    try:
-        with open("/proc/stat", encoding="ascii") as fh:
-            f = fh.readline().split()
-        user, nice, system, _idle, _iowait, irq, softirq, steal = (int(v) for v in f[1:9])
-        tick = os.sysconf("SC_CLK_TCK")
-        return (user + nice + system + irq + softirq + steal) / tick, steal / tick
-    except (OSError, ValueError, IndexError):
-        return None
-
-
-def busy_cpu_seconds() -> float | None:
-    """CPU seconds the whole machine has spent busy since boot (Linux ``/proc/stat``), or
-    None elsewhere. The difference over a measurement, less the measurement's own CPU time,
-    is what other processes (and the hypervisor) took: the check that a timing was made on
-    a quiet machine."""
-    t = _proc_stat()
-    return None if t is None else t[0]
-
-
-def stolen_cpu_seconds() -> float | None:
-    """CPU seconds a virtual machine's hypervisor gave to others since boot (``steal`` of
-    ``/proc/stat``), or None where unknown: time the machine's cores were not there at all."""
-    t = _proc_stat()
-    return None if t is None else t[1]
-
-
-def machine() -> dict:
-    """The facts of this machine a timing needs beside it."""
-    try:
-        load = [round(v, 2) for v in os.getloadavg()]
-    except OSError:
-        load = None
-    cpu = platform.processor() or ""
-    with contextlib.suppress(OSError), open("/proc/cpuinfo", encoding="utf-8") as fh:
-        cpu = next((ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name")), cpu)
-    return {"host": socket.gethostname(), "cpus": os.cpu_count(), "cpu": cpu, "platform": platform.platform(),
-            "python": platform.python_version(), "load_average": load}
-
-
-def _write_study(path: Path, study: Study, cells: list[Cell], argv, engine: str,
-                 commands: Sequence[str] = (), machines: Sequence[dict] = (), **extra) -> None:
-    old = _json(path) or {}
-    data = {
-        "study": study.name,
-        "title": study.title,
-        "description": study.description,
-        "source": study.source,
-        "command": " ".join(argv) if argv else None,
-        "commands": list(commands),     # the sweep commands that made or merged its runs, first first
-        "machines": list(machines),     # the machines those runs were made on (host, cores, cpu)
-        "engine": engine,
-        "machine": machine(),
-        "started_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        "grid_keys": study.grid_keys,
-        "parts": [{"name": p.name, "scenario": p.scenario, "suitable": list(p.suitable) if p.suitable else None,
-                   "description": p.description, "sets": list(p.sets), "grid": {k: list(v) for k, v in p.grid}}
-                  for p in study.parts],
-        "claims": [dict(c) for c in study.claims],
-        "cells": [{"id": c.id, "part": c.part, "backend": c.backend, "seed": c.seed,
-                   "grid": {k: v for k, v in c.grid}, "overrides": list(c.overrides), "command": c.command()}
-                  for c in cells],
-        **extra,
-    }
-    if extra:                           # the end of a sweep: keep the machine facts of its start
-        data["machine"], data["started_utc"] = old.get("machine", data["machine"]), old.get("started_utc")
-    files.write_output(path, (json.dumps(data, indent=1) + "\n").encode("utf-8"), "a study's study.json")
-
-
-def study_path(out: str | Path, flag: str = "--out") -> Path:
-    """``out`` made absolute; :class:`ScenarioError` for an empty path or a link (the study
-    folder itself is never reached through a symbolic link)."""
-    if not str(out).strip():
-        raise ScenarioError(flag, "", "expected a folder path, got an empty string")
-    path = Path(out)
-    try:
-        os.lstat(path)
-    except FileNotFoundError:
-        pass
-    except OSError as exc:              # a name too long, a file on the way: one line, not a traceback
-        raise FileError(f"{flag} {out}", f"cannot be examined ({exc.strerror or exc})") from None
-    if path.is_symlink():
-        raise FileError(f"{flag} {out}", "is a symbolic link where the study folder belongs; name the folder itself")
-    if path.exists() and not path.is_dir():
-        raise FileError(f"{flag} {out}", "exists and is not a folder")
-    return Path(os.path.abspath(path))
-
-
-def check_study_dir(out: Path) -> None:
-    """What :func:`owned_study_dir` would refuse, checked without writing anything."""
-    if files.kind(out) == "missing":
-        return
-    with Folder.open(out, label=f"--out {out}") as folder:
-        _check_study_names(folder)
-        if folder.held():
-            raise FileError(folder.label, f"in use: {folder.holder()} holds its lock; wait for it, "
-                                          "or choose another --out")
-
-
-def _check_study_names(folder: Folder) -> None:
-    names = [n for n in folder.names() if n not in (files.LOCK, files.MANIFEST) and not files.TEMPORARY.match(n)]
-    if names and "study.json" not in names:
-        raise FileError(folder.where(names[0]), "is not a file of a study mmb-lite wrote: --out must be a "
-                                                "new or empty folder, or a study folder of mmb-lite sweep")
-    if "study.json" in names and not folder.owns("study.json"):
-        raise FileError(folder.where("study.json"), "was not written by mmb-lite sweep (or was changed since): "
-                                                    "the folder is left alone; choose another --out")
-
-
-@contextlib.contextmanager
-def owned_study_dir(out: Path, name: str):
-    """Hold the study folder ``out`` for one sweep (see :mod:`mmb_lite.files`): it is new,
-    empty, or a study folder mmb-lite wrote (its ``study.json`` as the manifest says we
-    wrote it); a folder holding anything else is refused, naming the first foreign file.
-    Its ``.lock`` names the sweep; a second sweep on it is :class:`FileError` naming the
-    first. ``runs/`` is created (a real folder, not a link)."""
-    folder = Folder.open(out, create=True, label=f"--out {out}")
-    try:
-        _check_study_names(folder)
-        with folder.lock({"doing": f"sweep of the study {name}"}, "--out"):
-            folder.sub("runs", create=True).close()
-            yield folder
-    finally:
-        folder.close()
-
-
-def _study_json(d: Path, flag: str) -> dict | None:
-    """``d/study.json`` as a dict, None if there is none; :class:`ScenarioError` if it is
-    there but not a study's (unreadable, not JSON, not an object)."""
-    if d.is_symlink():
-        raise FileError(f"{flag}", "is a symbolic link where a study folder belongs; name the folder itself")
-    if not d.is_dir() or files.kind(d / "study.json") == "missing":
-        return None
-    try:
-        with Folder.open(d, label=flag) as folder:
-            meta = folder.read_json("study.json")
-    except FileError as exc:
-        raise ScenarioError(flag, "study.json", f"{exc.expected}: expected the study.json "
-                            "mmb-lite sweep writes") from None
-    if not isinstance(meta, dict) or not isinstance(meta.get("study"), str):
-        raise ScenarioError(flag, "study.json", "expected a JSON object with the study's name (\"study\")")
-    return meta
-
-
-def _machine_key(m: dict) -> dict:
-    return {k: m.get(k) for k in ("host", "cpus", "cpu")}
-
-
-def _machines(meta: dict | None) -> list[dict]:
-    """The machines a study.json says its runs were made on (``machines``, or the one
-    ``machine`` of a directory written before ``machines`` existed)."""
-    if not meta:
-        return []
-    ms = meta.get("machines")
-    if isinstance(ms, list):
-        return [_machine_key(m) for m in ms if isinstance(m, dict)]
-    return [_machine_key(meta["machine"])] if isinstance(meta.get("machine"), dict) else []
-
-
-def _commands(meta: dict | None) -> list[str]:
-    """The sweep commands a study.json records (``commands``, or the one ``command`` of a
-    directory written before ``commands`` existed); entries that are not strings are dropped."""
-    if not meta:
-        return []
-    cmds = meta.get("commands")
-    if isinstance(cmds, list):
-        return [c for c in cmds if isinstance(c, str)]
-    return [meta["command"]] if isinstance(meta.get("command"), str) else []
-
-
-def _json(path: Path) -> dict | None:
-    try:
-        with Folder.open(path.parent) as folder:
-            meta = folder.read_json(path.name)
-    except FileError:
-        return None
-    return meta if isinstance(meta, dict) else None
-
