@@ -24,10 +24,11 @@ def fields(sc: Scenario, reg: Registry | None = None) -> dict:
 
 
 def senses(sc: Scenario, streams: Streams, reg: Registry | None = None) -> Senses:
-    """A detector for every chemical, each with its own noise stream."""
+    """Every detector (:meth:`Scenario.detectors <mmb_lite.scenario.Scenario.detectors>`: a
+    chemical's own, then the other named ones), each with its own noise stream, keyed by its name."""
     fs = fields(sc, reg)
-    return Senses([Detector(name, f, sc.sensor(name), streams.generator(f"sensor:{name}"))
-                   for name, f in fs.items()])
+    return Senses([Detector(s.chemical, fs[s.chemical], s, streams.generator(f"sensor:{s.name}"), name=s.name)
+                   for s in sc.detectors()])
 
 
 def reward_set(sc: Scenario) -> RewardSet:

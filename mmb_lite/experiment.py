@@ -83,9 +83,10 @@ keeps it.
         self.behavior = assembly.behavior(scenario, self.streams, reg)
         self.critic = assembly.critic(scenario, reg)
         self._start_rng = self.streams.generator("start")
-        chem = self.senses.chemicals
-        self._inputs = np.array([chem.index(c) for c in scenario.behavior.inputs])
-        self._reward_chem = np.array([chem.index(c) for c in self.rewards.chemicals])
+        names = self.senses.names                  # a chemical's name is its own detector's
+        self._chemical_index = {c.name: i for i, c in enumerate(scenario.world.chemicals)}
+        self._inputs = np.array([names.index(c) for c in scenario.behavior.inputs])
+        self._reward_chem = np.array([names.index(c) for c in self.rewards.chemicals])
         self.target = np.asarray(scenario.world.target, dtype=float)
         self._probe_fields()
         self.results: list[Cycle] = []
@@ -211,19 +212,21 @@ keeps it.
 
     # ------------------------------------------------------------------ what the robot senses
     def read(self, cycle: int) -> np.ndarray:
-        """The detectors' readings at the robot now; a non-finite one stops the run."""
-        x, y, _ = self.cosim.backend.pose()
-        z = self.senses.read(x, y, cycle, self.cosim.time)
+        """The detectors' readings, each where it sits on the body now; a non-finite one stops the run."""
+        z = self.senses.read_on(self.cosim.backend, cycle, self.cosim.time)
         if not np.isfinite(z).all():
-            bad = [i for i, c in enumerate(self.senses.chemicals) if not math.isfinite(z[i])]
-            raise SimulationError(f"non-finite reading of world.chemicals[{bad[0]}] ({self.senses.chemicals[bad[0]]}) "
+            i = next(i for i in range(len(z)) if not math.isfinite(z[i]))
+            chem = self.senses.chemicals[i]
+            x, y = self.senses.points(self.cosim.backend)[i]
+            raise SimulationError(f"non-finite reading of world.chemicals[{self._chemical_index[chem]}] ({chem}) "
                                   f"at ({x:.3f}, {y:.3f})", self.cosim.time)
         return z
 
     def _probe_fields(self) -> None:
         """Refuse fields whose reading at the start or the target is not finite (exit 2)."""
         p = self.scenario.protocol
-        for i, d in enumerate(self.senses.detectors):
+        for d in self.senses.detectors:
+            i = self._chemical_index[d.chemical]
             for where, (x, y) in (("protocol.start", p.start[:2]), ("world.target", self.target)):
                 with np.errstate(all="ignore"):
                     v = d.true_value(float(x), float(y))

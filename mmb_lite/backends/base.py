@@ -77,6 +77,11 @@ class Backend(Protocol):
     def pose(self) -> tuple[float, float, float]:
         """Torso x, y (m) and heading (rad, unwrapped), projected on the ground plane."""
 
+    def body_point(self, x: float, y: float) -> tuple[float, float]:
+        """Optional: the world (x, y) of the torso-frame point (x forward, y left, m),
+        projected on the ground — where a detector placed there reads. Without it,
+        mmb-lite moves the point rigidly with :meth:`pose`."""
+
     def state(self) -> dict[str, Any]:
         """Richer state for plots (at least ``pose``; 3-D adds roll, pitch, joints...)."""
 

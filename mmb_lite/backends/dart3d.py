@@ -261,6 +261,14 @@ class DartBackend:
         q = self.skel.getPositions()
         return float(q[3]), float(q[4]), self._track_heading(q)
 
+    def body_point(self, x: float, y: float) -> tuple[float, float]:
+        """Ground projection of the torso-frame point (x forward, y left, at the torso's
+        mid-height), carried by the torso's full 3-D pose (a pitched torso brings a point
+        ahead of it nearer): where a detector placed there reads (:mod:`mmb_lite.world.sensors`)."""
+        q = self.skel.getPositions()
+        p = self._rotation(q) @ np.array([x, y, 0.0]) + q[3:6]
+        return float(p[0]), float(p[1])
+
     def state(self) -> dict:
         q = self.skel.getPositions()
         R = self._rotation(q)

@@ -34,6 +34,10 @@ SENSOR_PARAMS = (
     Param("chemical", str, REQUIRED, "the chemical this detector reads"),
     Param("noise_std", float, 0.0, "std of additive gaussian noise on each reading", low=0.0, high=1e6),
     Param("relative_noise", float, 0.0, "std of multiplicative noise (fraction of the reading)", low=0.0, high=10.0),
+    Param("name", str, "", "what [behavior] inputs call it (default: its chemical's name, the detector the reward units "
+          "read); a second detector of a chemical needs a name of its own"),
+    Param("position", float, (0.0, 0.0), "where it sits on the body (m, body frame: x forward, y left); the field is "
+          "read there", low=-10.0, high=10.0, shape=2),
 )
 FAULT_PARAMS = (
     Param("kind", str, REQUIRED, "dead (reads 0), stuck (holds its last reading), drift (offset grows by `value` per s), bias (offset `value`), "
@@ -119,11 +123,20 @@ class Fault:
     """One scheduled fault of a detector."""
 
 
-@table(SENSOR_PARAMS)
+@table(SENSOR_PARAMS[:3])
 class Sensor:
-    """One ``[[sensors]]`` table."""
+    """One ``[[sensors]]`` table: a detector (:mod:`mmb_lite.world.sensors`).
+
+    ``name`` and ``position`` come after ``faults`` among the fields, with their declared
+    defaults, so ``Sensor(chemical, noise_std, relative_noise, faults)`` is a detector at the
+    body's centre under its chemical's name; ``PARAMS`` is every key of the table."""
 
     faults: tuple[Fault, ...]
+    name: str = SENSOR_PARAMS[3].default
+    position: tuple[float, ...] = SENSOR_PARAMS[4].default
+
+
+setattr(Sensor, "PARAMS", SENSOR_PARAMS)      # every key of the table (the fields: see the docstring)
 
 
 @table(CPG_COMMON)
@@ -194,11 +207,19 @@ class Scenario:
         return self.meta.name
 
     def sensor(self, chemical: str) -> Sensor:
-        """The detector of ``chemical`` (an exact, fault-free one if none is declared)."""
+        """The detector of ``chemical`` the reward units read, named after it (an exact,
+        fault-free one at the body's centre if none is declared)."""
         for s in self.sensors:
-            if s.chemical == chemical:
+            if s.name == chemical:
                 return s
-        return Sensor(chemical, 0.0, 0.0, ())
+        return Sensor(chemical, 0.0, 0.0, (), name=chemical)
+
+    def detectors(self) -> list[Sensor]:
+        """Every detector, in the order the readings come in: each chemical's own
+        (:meth:`sensor`), in the chemicals' order, then the other named ones as declared."""
+        chemicals = [c.name for c in self.world.chemicals]
+        return [self.sensor(c) for c in chemicals] + [s for s in self.sensors if s.name not in chemicals]
+
 
     def backend_params(self, name: str, reg: Registry | None = None) -> dict[str, Any]:
         """The validated ``[backend.NAME]`` table, defaults filled in."""

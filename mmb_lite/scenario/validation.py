@@ -11,6 +11,7 @@ from types import MappingProxyType
 from typing import Mapping
 
 from ..errors import ScenarioError
+from ..grammar import check_name
 from ..params import Param, validate_table
 from ..plugins import Registry
 from ..robot import ROBOT_PARAMS, RobotSpec
@@ -95,8 +96,17 @@ def build(raw: dict, source: str, reg: Registry) -> Scenario:
             raise ScenarioError(source, key, "expected a table")
         head = validate_table({k: v for k, v in sensor_table.items() if k != "faults"}, SENSOR_PARAMS, source, key)
         need_chemical(head["chemical"], f"{key}.chemical")
-        if head["chemical"] in {s.chemical for s in sensors}:
-            raise ScenarioError(source, f"{key}.chemical", f"a second detector for {head['chemical']!r}")
+        head["name"] = head["name"] or head["chemical"]
+        if head["name"] in {s.name for s in sensors}:
+            if "name" in sensor_table:
+                raise ScenarioError(source, f"{key}.name", f"a second detector named {head['name']!r}")
+            raise ScenarioError(source, f"{key}.chemical", f"a second detector for {head['chemical']!r} "
+                                                           "(give each a name of its own)")
+        if head["name"] in names and head["name"] != head["chemical"]:
+            raise ScenarioError(source, f"{key}.name", f"{head['name']!r} is another chemical's name; "
+                                                       f"a detector of {head['chemical']!r} needs a name of its own")
+        if head["name"] != head["chemical"]:
+            check_name(head["name"], source, f"{key}.name")
         faults_raw = sensor_table.get("faults", [])
         if not isinstance(faults_raw, list):
             raise ScenarioError(source, f"{key}.faults", "expected a list of fault tables")
@@ -114,8 +124,11 @@ def build(raw: dict, source: str, reg: Registry) -> Scenario:
     head, own = _plugin_table(_table(raw, "behavior", source, required=True), BEHAVIOR_COMMON, "behaviors", source, "behavior", reg)
     if not head["inputs"]:
         raise ScenarioError(source, "behavior.inputs", "expected at least one chemical name")
+    detectors = names + [s.name for s in sensors if s.name not in names]
     for i, name in enumerate(head["inputs"]):
-        need_chemical(name, f"behavior.inputs[{i}]")
+        if name not in detectors:
+            raise ScenarioError(source, f"behavior.inputs[{i}]", f"expected the name of a chemical or a detector "
+                                                                 f"({', '.join(detectors)}), got {name!r}")
     behavior = BehaviorSpec(**head, params=MappingProxyType(own))
 
     reward = _build_reward(_table(raw, "reward", source, required=True), names, source)

@@ -1,4 +1,17 @@
-"""Detectors: a chemical field read at the robot, with noise and scheduled faults.
+"""Detectors: a chemical field read where each detector sits on the body, with noise and
+scheduled faults.
+
+**Where a detector reads.** A detector has a ``position`` (x forward, y left, metres) in
+the body frame of the torso; it reads its field at that point of the body, projected on
+the ground: ``backend.body_point(x, y)`` where the backend has it (the planar backend
+rotates the point with the torso; the 3-D one carries it with the torso's whole pose, roll
+and pitch included), else the rigid planar transform of the backend's pose (x0, y0, h)::
+
+    p = (x0 + cos h x - sin h y,  y0 + sin h x + cos h y)
+
+A detector at (0, 0), the default, reads at the body's centre, exactly the pose's (x0, y0).
+Two detectors of one chemical set apart across the body (``position = [0.1, 0.08]`` and
+``[0.1, -0.08]``) tell left from right: what the ``tropotaxis`` behaviour compares.
 
 A reading of a detector at position p, experiment time t and learning cycle c::
 
@@ -28,14 +41,43 @@ cycle (:meth:`Senses.begin_cycle`); ``start_cycle`` and ``start_time_s`` still a
 
 from __future__ import annotations
 
+import math
+from typing import Sequence
+
 import numpy as np
 
 
-class Detector:
-    """One chemical detector (see the module docstring for the reading model)."""
+def body_point(backend, position: Sequence[float], pose: Sequence[float] | None = None) -> tuple[float, float]:
+    """The world (x, y) of the body-frame point ``position`` (x forward, y left, m).
 
-    def __init__(self, chemical: str, field, spec, rng: np.random.Generator):
+    ``backend.body_point`` where the backend has one; otherwise the rigid planar
+    transform of ``pose`` (default ``backend.pose()``). The body's centre (0, 0) is the
+    pose's (x, y) itself.
+    """
+    px, py = position
+    pose = backend.pose() if pose is None else pose
+    if px == 0.0 and py == 0.0:
+        return pose[0], pose[1]
+    own = getattr(backend, "body_point", None)
+    if own is not None:
+        x, y = own(px, py)
+        return float(x), float(y)
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    return pose[0] + c * px - s * py, pose[1] + s * px + c * py
+
+
+class Detector:
+    """One chemical detector (see the module docstring for the reading model).
+
+    ``name`` is what a behaviour's ``inputs`` call it (the chemical's name for the one
+    detector of a chemical the reward units read); ``position`` its place in the body frame
+    (x forward, y left, m), from ``spec.position`` (default (0, 0), the body's centre).
+    """
+
+    def __init__(self, chemical: str, field, spec, rng: np.random.Generator, name: str | None = None):
         self.chemical = chemical
+        self.name = name or getattr(spec, "name", "") or chemical
+        self.position = tuple(float(v) for v in getattr(spec, "position", (0.0, 0.0)))
         self.field = field
         self.noise_std = spec.noise_std
         self.relative_noise = spec.relative_noise
@@ -131,7 +173,10 @@ class Detector:
 class Senses:
     """All detectors of a behaviour, read together at decision points.
 
-    ``read(x, y, cycle, time)`` returns the readings in ``chemicals`` order.
+    ``read_on(backend, cycle, time)`` reads every detector where it sits on the body (the
+    module docstring); ``read(x, y, cycle, time)`` reads all of them at one point. Both
+    return the readings in detector order: ``names`` (what a behaviour's inputs name),
+    ``chemicals`` (the chemical each reads).
     """
 
     #: carried across learning cycles (mmb_lite.checkpoint): where the learner converged
@@ -141,6 +186,8 @@ class Senses:
     def __init__(self, detectors: list[Detector]):
         self.detectors = detectors
         self.chemicals = tuple(d.chemical for d in detectors)
+        self.names = tuple(d.name for d in detectors)
+        self.positions = tuple(d.position for d in detectors)
         self.scales = np.array([d.field.scale for d in detectors])
         self._first_converged: int | None = None
         self._left_since_change = False
@@ -148,7 +195,17 @@ class Senses:
         self.changes: dict[int, list[str]] = {}     #: cycle -> ["I1 begin", ...]
 
     def read(self, x: float, y: float, cycle: int = 1, time: float = 0.0) -> np.ndarray:
+        """Every detector read at the one point (x, y)."""
         return np.array([d.read(x, y, cycle, time) for d in self.detectors])
+
+    def points(self, backend) -> list[tuple[float, float]]:
+        """The world (x, y) of every detector on the body now (:func:`body_point`)."""
+        pose = backend.pose()
+        return [body_point(backend, d.position, pose) for d in self.detectors]
+
+    def read_on(self, backend, cycle: int = 1, time: float = 0.0) -> np.ndarray:
+        """Every detector read where it sits on the body of ``backend``'s robot now."""
+        return np.array([d.read(x, y, cycle, time) for d, (x, y) in zip(self.detectors, self.points(backend))])
 
     def begin_cycle(self, cycle: int, converged: bool) -> list[str]:
         """Tell the detectors the learner's state before ``cycle`` (``converged``: some
