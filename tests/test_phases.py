@@ -1,14 +1,15 @@
 """A run's learning phases around sensor changes (mmb_lite.study.phases) and their comparison
-across a study's arms (mmb_lite.study.phase_report): censored phases counted as lower bounds
-and marked so, never dropped."""
+across a study's arms (mmb_lite.study.phase_report): a phase that never re-converged is censored
+at the cycles it was observed, counted in every Kaplan-Meier median, never dropped."""
 
 import json
 
 import pytest
 
+from helpers import ROOT
 from mmb_lite.record import Cycle
 from mmb_lite.scenario import Fault, Sensor
-from mmb_lite.study.phase_report import Arm, median_is_exact, paired_differences, study_arms, summary_markdown
+from mmb_lite.study.phase_report import Arm, default_pairs, phase_comparison, study_arms, summary_markdown
 from mmb_lite.study.phases import Phase, RunPhases, changes, main, phases, run_phases
 
 SUITABLE = [[2, 5, 6], [1, 7, 8], [2, 5, 6]]
@@ -31,11 +32,11 @@ def test_phases_count_cycles_from_each_change_to_reconvergence():
               ev(8, 0.92, 7, ["I1 end"]), ev(9, 0.5, 7)]             # undone; the run ended unconverged
     ph = phases(events, 0.9, suitable=SUITABLE)
     assert [(p.start, p.end, p.converged_cycle, p.winner, p.cycles, p.censored, p.suitable) for p in ph] == [
-        (1, 3, 2, 2, 2, False, True), (4, 7, 7, 7, 4, False, True), (8, 9, None, None, 3, True, None)]
+        (1, 3, 2, 2, 2, False, True), (4, 7, 7, 7, 4, False, True), (8, 9, None, None, 2, True, None)]
     assert [(p.trials, p.successes) for p in ph] == [(3, 2), (4, 1), (2, 0)]
     assert (ph[1].previous_winner, ph[1].previous_winner_trials, ph[1].previous_winner_successes) == (2, 2, 1)
     assert (ph[2].previous_winner, ph[2].previous_winner_trials, ph[2].previous_winner_successes) == (7, 2, 0)
-    assert ph[2].to_dict()["censored"] and ph[2].to_dict()["cycles"] == 3     # said so, not dropped
+    assert ph[2].to_dict()["censored"] and ph[2].to_dict()["cycles"] == 2     # observed 2 cycles: said so, not dropped
 
 
 def test_a_fault_at_a_fixed_cycle_or_time_starts_a_phase():
@@ -47,89 +48,77 @@ def test_a_fault_at_a_fixed_cycle_or_time_starts_a_phase():
     assert changes(events, sensors) == {3: ["I1 dead"], 4: ["I2 drift"]}
     ph = phases(events, 0.9, sensors=sensors)
     assert [(p.start, p.end, p.change, p.censored, p.cycles) for p in ph] == [
-        (1, 2, None, True, 3), (3, 3, ["I1 dead"], True, 2), (4, 6, ["I2 drift"], True, 4)]
+        (1, 2, None, True, 2), (3, 3, ["I1 dead"], True, 1), (4, 6, ["I2 drift"], True, 3)]
 
 
-def _run(seed, cycles, *phs, backend="planar"):
-    return RunPhases(f"runs/{seed}", seed, cycles, {"scenario": {"backend": backend}}, list(phs))
+def _run(seed, cycles, *phs, backend="planar", window=0):
+    return RunPhases(f"runs/{seed}", seed, cycles,
+                     {"scenario": {"backend": backend}, "protocol": {"stop_after_change_cycles": window}}, list(phs))
 
 
 FIRST = Phase(1, 10, None, 10, 2, suitable=True)
 
 
-def test_the_study_summary_counts_censored_phases_as_lower_bounds():
-    """A phase that never re-converged counts at (cycles it had + 1) and its median is
-    marked as a bound when such runs could have lowered it; the difference table compares
-    the two arms."""
-    fast = Phase(11, 14, ["I1 begin"], 14, 8, previous_winner=2, previous_winner_trials=2, suitable=True)
-    undo = Phase(15, 20, ["I1 end"], 20, 2, suitable=True)
-    never = Phase(11, 30, ["I1 begin"], None, None, previous_winner=2, previous_winner_trials=3,
-                  previous_winner_successes=1)
-    late = Phase(15, 30, ["I1 end"], 20, 2, suitable=True)
-    cont = Arm("lrp", "continue", [_run(s, 20, FIRST, fast, undo) for s in (1, 2, 3)])
-    rest = Arm("lrp", "restart", [_run(1, 30, FIRST, never), _run(2, 30, FIRST, never), _run(3, 30, FIRST, fast, late)])
-    assert cont.cycles(1) == ([4.0] * 3, [False] * 3)
-    assert rest.cycles(1) == ([21.0, 21.0, 4.0], [True, True, False])      # 30 - 11 + 2
-    md = summary_markdown([cont, rest])
-    row_c = next(line for line in md.splitlines() if line.startswith("| lrp | continue"))
-    row_r = next(line for line in md.splitlines() if line.startswith("| lrp | restart"))
-    assert "| 3/3 = 1.00" in row_c and "| 4 [4, 4] |" in row_c and "0/6 = 0.00" in row_c
-    assert "1/3 = 0.33" in row_r and ">= 21" in row_r and "2/8 = 0.25" in row_r
-    assert "I1 begin: cycles to it" in md and "I1 end: the first winner re-found" in md
-    # restart's runs that never re-converged can only have lowered continue - restart: upper bounds
-    diff = next(line for line in md.splitlines() if line.startswith("| lrp | <= -17"))
-    assert paired_differences(cont, rest, 1) == [4 - 21, 4 - 21, 0]             # seeds 1, 2, 3
-    assert diff.split(" | ")[3].startswith("<= -17 [")                        # their median
-    # the same runs with the arms' roles swapped: lower bounds
-    swapped = summary_markdown([Arm("lrp", "continue", rest.runs), Arm("lrp", "restart", cont.runs)])
-    assert next(line for line in swapped.splitlines() if line.startswith("| lrp | >= +17 ["))
+def test_a_carried_over_convergence_counts_when_its_instantiation_is_still_suitable():
+    """The detector dies; the winner k = 4 did not read it: converged in the change's own
+    cycle (1 cycle). A winner outside the new set must fail and be re-learnt; a convergence on
+    an instantiation outside the set is no re-convergence (strayed), the phase looks on."""
+    kept = [ev(1, 0.3), ev(2, 0.95, 4, success=True), ev(3, 0.95, 4, ["I1 begin"], success=True), ev(4, 0.95, 4)]
+    ph = phases(kept, 0.9, suitable=[[2, 4, 5], [4, 5, 7]])
+    assert [(p.converged_cycle, p.winner, p.cycles, p.censored, p.suitable) for p in ph] == [
+        (2, 4, 2, False, True), (3, 4, 1, False, True)]
+    assert ph[1].previous_winner == 4 and ph[1].outcomes == (True, False) and ph[1].failures(30) == 1
+    lost = [ev(1, 0.3), ev(2, 0.95, 2, success=True), ev(3, 0.38, 2, ["I1 begin"]), ev(4, 0.92, 1),   # strays to k = 1
+            ev(5, 0.5, 1), ev(6, 0.7, 5, success=True), ev(7, 0.91, 5, success=True), ev(8, 0.91, 5, success=True)]
+    ph = phases(lost, 0.9, suitable=[[2, 4, 5], [4, 5, 7]])
+    assert (ph[1].converged_cycle, ph[1].winner, ph[1].cycles, ph[1].strayed, ph[1].suitable) == (7, 5, 5, 1, True)
+    assert ph[1].failures(3) == 3 and ph[1].failures(30) == 3
+    never = phases(lost[:5], 0.9, suitable=[[2, 4, 5], [4, 5, 7]])[1]
+    assert (never.censored, never.cycles, never.strayed, never.suitable) == (True, 3, 1, False)   # observed 3 cycles
 
 
-def test_a_convergence_outside_the_suitable_set_is_not_a_reconvergence():
-    """A phase that converged on an instantiation outside its suitable set (the scenario then
-    moves on) counts as censored at the cycles it had plus one, like one that never converged."""
-    wrong = Phase(11, 15, ["I1 begin"], 15, 2, previous_winner=2, previous_winner_trials=5, suitable=False)
-    right = Phase(11, 17, ["I1 begin"], 17, 8, suitable=True)
-    undo = Phase(16, 18, ["I1 end"], 18, 2, suitable=True)
-    arm = Arm("pursuit", "continue", [_run(1, 30, FIRST, wrong, undo), _run(2, 30, FIRST, right, undo)])
-    assert arm.cycles(1) == ([6.0, 7.0], [True, False])      # the wrong phase ran cycles 11-15: 5, plus one
-    assert arm.cycles(2) == ([3.0, 3.0], [False, False])
+def test_the_study_summary_uses_kaplan_meier_and_counts_censored_runs():
+    """A phase that never re-converged is censored at the cycles it was observed: the
+    Kaplan-Meier median, the censored runs counted, and the log-rank comparison."""
+    fast = Phase(11, 40, ["I1 begin"], 14, 5, previous_winner=2, previous_winner_trials=2, suitable=True,
+                 outcomes=(False,) * 3 + (True,) * 27)
+    never = Phase(11, 40, ["I1 begin"], None, None, previous_winner=2, previous_winner_trials=3,
+                  previous_winner_successes=1, outcomes=(False,) * 30)
+    cont = Arm("lrp_continue", "continue", [_run(s, 40, FIRST, fast, window=30) for s in (1, 2, 3)],
+               suitable=[[2, 4, 5], [4, 5, 7]])
+    rest = Arm("lrp_restart", "restart", [_run(1, 40, FIRST, never, window=30), _run(2, 40, FIRST, never, window=30),
+                                          _run(3, 40, FIRST, fast, window=30)], suitable=[[2, 4, 5], [4, 5, 7]])
+    assert cont.times(1) == ([4, 4, 4], [True] * 3)
+    assert rest.times(1) == ([30, 30, 4], [False, False, True])          # censored at the 30 cycles observed
+    assert cont.failures(1) == [3, 3, 3] and rest.failures(1) == [30, 30, 3]
+    assert cont.old_winner_suitable(1) == (0, 3)
+    md = summary_markdown([cont, rest], pairs=[(cont, rest)])
+    after = md.split("**After change 1.**")[1]
+    row_r = next(line for line in after.splitlines() if line.startswith("| lrp_restart | restart"))
+    assert "1/3 = 0.33" in row_r and "2 of 3 censored at 30" in row_r and "not reached" in row_r
+    assert "21.00 [" in row_r                                           # mean failures (30 + 30 + 3) / 3
+    cmp = phase_comparison({"kind": "cycles", "phase": 1}, cont, rest)
+    assert cmp.effect[0] > 1                                           # continue re-converges sooner
+    assert "log-rank" in cmp.measured and "Schoenfeld, 4 convergences" in cmp.detectable
+    fails = phase_comparison({"kind": "failures", "phase": 1}, cont, rest)
+    assert fails.effect[0] == pytest.approx(3 - 21) and "permutation" in fails.measured
+    assert "| lrp_continue continue | lrp_restart restart | 1 | failures in the window |" in md
 
 
-@pytest.mark.parametrize("vals, cens, exact", [
-    ([5, 6, 7], [False, True, False], False),            # a lower bound at the median could raise it
-    ([5, 6, 7], [False, False, True], True),             # above the median: cannot change it
-    ([5, 6, 7, 100], [False, False, False, True], True),
-    ([5, 6, 7, 100], [False, False, True, False], False),   # one of the two middle values
-    ([6, 6, 6], [True, False, False], True),             # a tie: sorted after the exact ones
-    ([6, 6, 6], [True, True, False], False),
-])
-def test_a_median_with_lower_bounds_is_exact_only_if_none_can_move_it(vals, cens, exact):
-    assert median_is_exact(vals, cens) is exact
+def test_runs_not_observed_for_the_whole_window_do_not_count_in_the_failures():
+    short = Phase(11, 20, ["I1 dead"], 12, 4, outcomes=(False,) + (True,) * 9)       # the cap came first
+    full = Phase(11, 40, ["I1 dead"], 12, 4, outcomes=(False,) * 2 + (True,) * 28)
+    arm = Arm("p", "x", [_run(1, 20, FIRST, short, window=30), _run(2, 40, FIRST, full, window=30)])
+    assert arm.window == 30 and arm.failures(1) == [2]
 
 
-def test_a_pair_censored_in_both_arms_leaves_the_difference_without_bound():
-    """Seed 1 is censored in both arms: its paired difference can be anything, so the
-    median of the differences has no bound (it was marked "<=")."""
-    def run(seed, cycles_after):             # cycles_after None: never re-converged (censored)
-        first = Phase(1, 5, None, 5, 1, suitable=True)
-        after = Phase(6, 30 if cycles_after is None else 5 + cycles_after, ["I1 begin"],
-                      None if cycles_after is None else 5 + cycles_after, None if cycles_after is None else 2,
-                      suitable=None if cycles_after is None else True)
-        return _run(seed, 30, first, after)
-    arms = [Arm("lrp", "continue", [run(1, None), run(2, 8), run(3, 7)]),
-            Arm("lrp", "restart", [run(1, None), run(2, 9), run(3, 12)])]
-    head, _, row = summary_markdown(arms).strip().splitlines()[-3:]
-    paired = dict(zip(*([c.strip() for c in line.strip("|").split("|")] for line in (head, row))))
-    assert "censored both ways: no bound" in paired["paired by seed: median of the differences, I1 begin [95 %]"]
-
-
-def test_runs_pair_by_backend_and_seed():
+def test_runs_pair_by_part_and_value():
     first = Phase(1, 5, None, 5, 1)
     after = [Phase(6, 6 + n, ["I1 dead"], 6 + n, 2) for n in range(4)]
-    a = Arm("p", "x", [_run(1, 20, first, after[0]), _run(1, 20, first, after[3], backend="dart")])
-    b = Arm("p", "y", [_run(1, 20, first, after[1], backend="dart"), _run(1, 20, first, after[2])])
-    assert paired_differences(a, b, 1) == [3 - 1, 0 - 2]                      # dart, then planar
+    a = Arm("p", "x", [_run(1, 20, first, after[0])])
+    b = Arm("p", "y", [_run(1, 20, first, after[1])])
+    c = Arm("q", "x", [_run(1, 20, first, after[2])])
+    assert default_pairs([a, b, c]) == [(a, b)]
 
 
 def test_a_real_run_with_a_fault_and_a_study_of_two_arms(tmp_path, capsys):
@@ -158,7 +147,56 @@ def test_a_real_run_with_a_fault_and_a_study_of_two_arms(tmp_path, capsys):
     assert [(a.part, a.value, len(a.runs)) for a in arms] == [("lrp", "continue", 2), ("lrp", "restart", 2)]
     assert main(["--study", str(tmp_path), "--figure", str(tmp_path / "phases.png")]) == 0
     out = capsys.readouterr().out
-    assert "| lrp | continue | 2 |" in out and "median difference continue - restart, I1 dead" in out
+    assert "| lrp | continue | 2 | 2 |" in out and "| lrp continue | lrp restart | 1 | cycles to re-convergence |" in out
     assert (tmp_path / "phases.png").stat().st_size > 0
     assert main(["--study", str(tmp_path), "--by", "protocol.nonsense"]) == 2
     assert "--by: protocol.nonsense: not a key" in capsys.readouterr().err
+
+
+def test_a_study_report_judges_phase_claims_and_shows_the_phases(tmp_path):
+    """A tiny memory study through mmb-lite sweep and report: the dead detector after a
+    convergence forced in cycle 1 (beta 0.9, a critic every run passes), a window of 3 cycles;
+    the report's claims on phase 1 get verdicts, and its learning-phase section and figure exist."""
+    pytest.importorskip("pymunk")
+    from mmb_lite.cli import main as cli
+
+    study = tmp_path / "mem.toml"
+    scen = (ROOT / "scenarios" / "memory_dead.toml").as_posix()
+    tiny = ["protocol.epochs=1", "protocol.leg_cycles_per_epoch=1", "protocol.t_max_s=1", "protocol.d_threshold_m=4.0",
+            "protocol.stop_after_change_cycles=3", "protocol.max_cycles=6", "learner.beta=0.9"]
+    study.write_text(f'''[study]
+name = "mem"
+scenario = "{scen}"
+seeds = "1-3"
+suitable = [4, 5, 7]
+sets = {json.dumps(tiny)}
+[study.parts.cont]
+sets = {json.dumps(tiny + ['protocol.after_change="continue"'])}
+[study.parts.rest]
+sets = {json.dumps(tiny + ['protocol.after_change="restart"'])}
+[[study.claims]]
+text = "failures differ"
+part = "cont"
+reference = "rest"
+kind = "failures"
+phase = 1
+equivalence_margin = 2.0
+[[study.claims]]
+text = "cycles differ"
+part = "cont"
+reference = "rest"
+kind = "cycles"
+phase = 1
+''')
+    out = tmp_path / "study"
+    assert cli(["sweep", str(study), "--out", str(out), "--jobs", "1", "--quiet"]) == 0
+    assert cli(["report", str(out)]) == 0
+    md = (out / "report.md").read_text()
+    assert "## Learning phases around the sensor changes" in md and (out / "report-phases.png").stat().st_size > 0
+    claims = md.split("## Claims")[1].split("##")[0]
+    row = next(line for line in claims.splitlines() if line.startswith("| failures differ"))
+    assert "after change 1, part `cont` differs from part `rest`" in row and "permutation test" in row
+    assert "Holm-adjusted" in row and ("does not hold" in row or "not detected" in row or "holds" in row)
+    after = md.split("**After change 1.**")[1]
+    assert "| cont | planar | 3 | 3 | I1 begin |" in after        # every seed reached the change
+    assert "(W = 3)" in after

@@ -12,11 +12,17 @@ from ..grammar import shown
 if TYPE_CHECKING:
     from .spec import Part
 
-CLAIM_KEYS = ("text", "part", "kind", "of", "suitable", "at_least", "at_most", "reference", "equivalence_margin")
-CLAIM_KINDS = ("into_suitable", "converged", "success_rate", "cycles")
+CLAIM_KEYS = ("text", "part", "kind", "of", "suitable", "at_least", "at_most", "reference", "equivalence_margin",
+              "phase")
+CLAIM_KINDS = ("into_suitable", "converged", "success_rate", "cycles", "failures")
 #: what a claim with ``reference = PART`` may compare: counts of runs (Fisher's test) or their
 #: times to convergence (log-rank), not success rates pooled over a run's many evaluations
 DIFFERENCE_KINDS = ("into_suitable", "converged", "cycles")
+#: what a claim on the learning phase after the j-th sensor change (``phase = j``,
+#: :mod:`mmb_lite.study.phase_report`) compares: the runs re-converged into the phase's
+#: suitable set (Fisher), the cycles to it (log-rank), the critic's failures in the runs'
+#: observation window after the change (permutation test of the means)
+PHASE_KINDS = ("into_suitable", "cycles", "failures")
 
 
 def parse_claims(raw: Any, parts: list[Part], src: str) -> tuple[Mapping[str, Any], ...]:
@@ -40,9 +46,11 @@ def parse_claims(raw: Any, parts: list[Part], src: str) -> tuple[Mapping[str, An
         if c["kind"] not in CLAIM_KINDS:
             raise ScenarioError(src, f"{key}.kind", f"expected one of {', '.join(CLAIM_KINDS)}, got {c['kind']!r}")
         suitable = c.get("suitable", names[c["part"]].suitable)
-        if c["kind"] == "into_suitable" or c.get("of") in ("suitable", "unsuitable"):
+        if c["kind"] in ("into_suitable", "cycles") and "phase" in c or c["kind"] == "into_suitable" or c.get(
+                "of") in ("suitable", "unsuitable"):
             if not suitable:
-                raise ScenarioError(src, f"{key}.suitable", "this claim needs a suitable set (here or in its part)")
+                raise ScenarioError(src, f"{key}.suitable", "this claim needs a suitable set (here or in its part)"
+                                    + ("; for a phase claim, the phase's" if "phase" in c else ""))
         of = c.get("of", "all")
         if not (of in ("all", "suitable", "unsuitable") or (isinstance(of, list) and of and all(
                 isinstance(k, int) and k >= 1 for k in of))):
@@ -76,8 +84,33 @@ def claim_problem(c: Mapping[str, Any]) -> tuple[str, str] | None:
       fraction converging (into the suitable set) or in cycles to convergence (kind
       ``cycles``); it has no bound, and an optional ``equivalence_margin``: a difference of
       rates in (0, 1], or for ``cycles`` a hazard ratio in (1, 1000]; with a margin the claim "does
-      not hold" when the difference's 95 % interval lies inside it."""
+      not hold" when the difference's 95 % interval lies inside it;
+    * a claim with ``phase = j`` (an integer >= 1) compares the learning phase after the j-th
+      sensor change of its part's runs with its reference part's: kind ``into_suitable``
+      (re-converged into the phase's suitable set, the claim's ``suitable``), ``cycles``
+      (to that re-convergence) or ``failures`` (in the runs' observation window after the
+      change; its margin a number of failures per run > 0)."""
     bounds = [b for b in ("at_least", "at_most") if b in c]
+    if "phase" in c:
+        j = c["phase"]
+        if not (isinstance(j, int) and not isinstance(j, bool) and 1 <= j <= 1000):
+            return (".phase", f"expected the number of a sensor change, an integer in 1..1000, got {shown(j)}")
+        if c["kind"] not in PHASE_KINDS:
+            return (".kind", f"a phase claim compares one of {', '.join(PHASE_KINDS)}, not {shown(c['kind'])}")
+        if "reference" not in c:
+            return (".reference", "a phase claim compares two parts: give its reference part (reference = \"PART\")")
+    elif c["kind"] == "failures":
+        return (".phase", "a failures claim counts the failures after a sensor change: give its phase (phase = 1, ...)")
+    if c["kind"] == "failures":
+        m = c.get("equivalence_margin")
+        if m is not None and not (_real(m) and 0 < m <= 1e6):
+            return (".equivalence_margin", f"expected a number of failures per run > 0, got {shown(m)}")
+        if bounds:
+            return (f".{bounds[0]}", "a difference (a claim with a reference part) has no bound: it says the parts differ")
+        ref = c["reference"]
+        if not isinstance(ref, str) or not ref or ref == c["part"]:
+            return (".reference", f"expected the name of another part, got {shown(ref)}")
+        return None
     if "reference" not in c:
         if "equivalence_margin" in c:
             return (".equivalence_margin",

@@ -1,37 +1,45 @@
-"""The learning phases of a study's runs compared: arms side by side, a table and a figure.
+"""The learning phases of a study's runs compared: arms side by side, tables, tests and figures.
 
 The finished runs of a study are grouped into *arms*, one per part and value of a
-scenario key (``by``, default ``protocol.after_change``: the memory study's ``continue``
-against ``restart``), and their phases (:mod:`mmb_lite.study.phases`) are compared phase
-by phase — phase 0 the first learning, phase j the learning after the j-th change:
+scenario key (``by``, default ``protocol.after_change``), and their phases
+(:mod:`mmb_lite.study.phases`) are compared phase by phase — phase 0 the first learning,
+phase j the learning after the j-th change. Per arm and phase:
 
-* the fraction of runs that (re-)converged, into the phase's suitable set when sets are
-  given (Wilson 95 %), and the median cycles to it with its bootstrap 95 % interval;
-* after a change, how the old winner fared (its successes in its trials after the change);
-  from the second change on, how often the first phase's winner was found again;
-* for a part with two arms a and b: the median difference a - b of the cycles, unpaired,
-  and the median of the differences paired by run (backend and seed: both arms of a seed
-  share its first phase when they differ only from the change on).
+* the runs that reached the phase, and how often the old winner (the instantiation the
+  learner was converged on when the change came) is still in the phase's suitable set;
+* the fraction of runs that (re-)converged into the phase's suitable set (Wilson 95 %);
+* the cycles to it, a censored quantity: the **Kaplan-Meier median** with its 95 % interval
+  (:mod:`.survival`), the range of the runs that re-converged and the runs censored — a
+  phase that ended without re-converging into its set (the run's observation window
+  ended, or the cap, or the next change came) is censored at the cycles it was observed,
+  never dropped and never counted as a time;
+* with a fixed observation window after the change (``protocol.stop_after_change_cycles``
+  = W of the runs' scenario): the critic's failures in the W cycles from the change on,
+  per run (mean with its bootstrap 95 % interval; median and range), the change's cost
+  whatever the learner did; only runs observed for all W cycles count;
+* how the old winner fared (its successes in its trials after the change) and, from the
+  second change on, how often the first phase's winner was found again.
 
-**Censoring.** A phase that ended without converging — or that converged on an
-instantiation outside its suitable set, after which the scenario moves on — is never
-dropped: it counts at a lower bound, the cycles it had plus one. A median that such a bound
-may have lowered is marked ``>=`` (:func:`median_is_exact`). A difference a - b computed
-with bounds in it is marked as the bound it is: censored runs of arm a can only raise it
-(``>=``), censored runs of arm b only lower it (``<=``); with censored runs in both arms
-it has no bound, and says so (for the paired differences: censored pairs on both sides,
-or one pair censored in both arms).
+Two arms are compared (:func:`phase_comparison`, also what a study file's claims with
+``phase = j`` are judged by in ``mmb-lite report``): the cycles to re-convergence by the
+log-rank test with Peto's hazard ratio (> 1: the first arm re-converges sooner), the
+fractions by Fisher's exact test with Newcombe's interval, the failures in the window by
+the permutation test of the difference of means with its bootstrap interval; each with
+the smallest effect the comparison could detect (:mod:`.verdicts`).
 """
 
 from __future__ import annotations
 
 import json
+import math
+import statistics
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 from ..errors import ScenarioError
 from .phases import Phase, RunPhases, run_phases
+from .survival import KaplanMeier, kaplan_meier
 
 
 @dataclass
@@ -41,6 +49,7 @@ class Arm:
     part: str
     value: str
     runs: list[RunPhases] = field(default_factory=list)
+    suitable: Sequence[Sequence[int] | None] | None = None     #: each phase's suitable set, if known
 
     def reached(self, j: int) -> list[RunPhases]:
         """The runs that reached phase ``j``."""
@@ -50,22 +59,32 @@ class Arm:
         """Phase ``j`` of every run that reached it."""
         return [r.phases[j] for r in self.reached(j)]
 
-    def cycles(self, j: int) -> tuple[list[float], list[bool]]:
-        """Cycles to (re-)convergence *into the phase's suitable set* in phase ``j`` per run
-        that reached it, and which of them are lower bounds (censored): a phase that ended
-        without converging, or converged outside its suitable set, counts at the cycles it
-        had plus one."""
-        vals, cens = [], []
-        for ph in self.phase(j):
-            outside = ph.suitable is False
-            vals.append(float(ph.end - ph.start + 2 if outside else ph.cycles))
-            cens.append(outside or ph.censored)
-        return vals, cens
+    def times(self, j: int) -> tuple[list[int], list[bool]]:
+        """Per run that reached phase ``j``: its cycles to (re-)convergence and whether it
+        (re-)converged then (False: censored there, the cycles it was observed)."""
+        ph = self.phase(j)
+        return [p.cycles for p in ph], [not p.censored for p in ph]
 
+    def kaplan_meier(self, j: int) -> KaplanMeier:
+        return kaplan_meier(*self.times(j))
 
-def _hit(ph: Phase) -> bool:
-    """The phase converged (into its suitable set, when one was given)."""
-    return not ph.censored and ph.suitable is not False
+    @property
+    def window(self) -> int:
+        """The runs' observation window after the change (0: none), if they share one."""
+        ws = {r.scenario["protocol"].get("stop_after_change_cycles", 0) for r in self.runs}
+        return ws.pop() if len(ws) == 1 else 0
+
+    def failures(self, j: int) -> list[int]:
+        """The failures in the window's cycles from change ``j`` on, per run observed for all of them."""
+        w = self.window
+        return [p.failures(w) for p in self.phase(j) if len(p.outcomes) >= w] if w and j >= 1 else []
+
+    def old_winner_suitable(self, j: int) -> tuple[int, int]:
+        """(runs whose old winner is in phase j's suitable set, runs with an old winner)."""
+        if not self.suitable or j >= len(self.suitable) or self.suitable[j] is None:
+            return (0, 0)
+        olds = [p.previous_winner for p in self.phase(j) if p.previous_winner is not None]
+        return (sum(k in self.suitable[j] for k in olds), len(olds))
 
 
 def scenario_value(scenario: dict[str, Any], key: str) -> str:
@@ -80,10 +99,12 @@ def scenario_value(scenario: dict[str, Any], key: str) -> str:
     return v if isinstance(v, str) else json.dumps(v)
 
 
-def study_arms(studydir: str | Path, suitable: Sequence[Sequence[int]] | None = None,
-               by: str = "protocol.after_change") -> list[Arm]:
+def study_arms(studydir: str | Path, suitable: Sequence[Sequence[int] | None] | None = None,
+               by: str | None = "protocol.after_change",
+               suitable_of: Mapping[str, Sequence[Sequence[int] | None]] | None = None) -> list[Arm]:
     """Every finished run of the study at ``studydir`` in its :class:`Arm`: by part, and
-    within a part by the value of ``by`` in the order the study's table lists them."""
+    within a part by the value of ``by`` (None: one arm per part), in the study's order.
+    ``suitable``: each phase's suitable set for every part; ``suitable_of``: per part."""
     from .tables import read_table
 
     studydir = Path(studydir)
@@ -91,60 +112,61 @@ def study_arms(studydir: str | Path, suitable: Sequence[Sequence[int]] | None = 
     for row in read_table(studydir / "results.csv"):
         if row["status"] != "finished":
             continue
-        r = run_phases(studydir / row["run_dir"], suitable)
-        value = scenario_value(r.scenario, by)
-        arms.setdefault((row["part"], value), Arm(row["part"], value)).runs.append(r)
-    return sorted(arms.values(), key=lambda a: a.part)
+        sets = (suitable_of or {}).get(row["part"], suitable)
+        r = run_phases(studydir / row["run_dir"], sets)
+        value = scenario_value(r.scenario, by) if by else ""
+        arms.setdefault((row["part"], value), Arm(row["part"], value, suitable=sets)).runs.append(r)
+    return list(arms.values())
 
 
-def _pairs(a: Arm, b: Arm, j: int) -> list[tuple[tuple[float, bool], tuple[float, bool]]]:
-    """Per run (backend, seed) in both arms that reached phase ``j``: its (cycles, censored)
-    in ``a`` and in ``b``."""
-    def by_run(arm: Arm) -> dict:
-        vals, cens = arm.cycles(j)
-        return {(r.scenario["scenario"]["backend"], r.seed): (v, c) for r, v, c in zip(arm.reached(j), vals, cens)}
-    ca, cb = by_run(a), by_run(b)
-    return [(ca[s], cb[s]) for s in sorted(set(ca) & set(cb), key=lambda s: (s[0], str(s[1])))]
+# --------------------------------------------------------------------------- comparisons
+
+def phase_comparison(claim: Mapping, a: Arm | None, b: Arm | None):
+    """The comparison of arm ``a`` (the claim's part) with ``b`` (its reference) in the claim's
+    ``phase``: kind ``cycles`` (log-rank), ``into_suitable`` (Fisher) or ``failures`` (the
+    window's failures, permutation test); None if an arm is missing or never reached the phase."""
+    from .verdicts import compare_counts, compare_means, compare_times
+
+    j = claim["phase"]
+    if a is None or b is None or not a.phase(j) or not b.phase(j):
+        return None
+    if claim["kind"] == "cycles":
+        return compare_times(claim, *a.times(j), *b.times(j))
+    if claim["kind"] == "into_suitable":
+        ha, hb = a.times(j)[1], b.times(j)[1]
+        return compare_counts(claim, sum(ha), len(ha), sum(hb), len(hb))
+    if claim["kind"] == "failures":
+        return compare_means(claim, a.failures(j), b.failures(j), f"failures in {a.window} cycles")
+    raise ValueError(f"a phase claim compares cycles, into_suitable or failures, not {claim['kind']!r}")
 
 
-def paired_differences(a: Arm, b: Arm, j: int) -> list[float]:
-    """Per run in both arms that reached phase ``j``: cycles in ``a`` minus cycles in ``b``."""
-    return [x - y for (x, _), (y, _) in _pairs(a, b, j)]
+def default_pairs(arms: Sequence[Arm]) -> list[tuple[Arm, Arm]]:
+    """Arms compared when no claims say which: the two values of ``by`` within a part."""
+    out = []
+    for part in dict.fromkeys(a.part for a in arms):
+        mine = [a for a in arms if a.part == part]
+        if len(mine) == 2:
+            out.append((mine[0], mine[1]))
+    return out
 
 
-def paired_censoring(a: Arm, b: Arm, j: int) -> list[tuple[bool, bool]]:
-    """Per pair of :func:`paired_differences`: whether its cycles in ``a`` and in ``b`` are
-    lower bounds."""
-    return [(x, y) for (_, x), (_, y) in _pairs(a, b, j)]
+# --------------------------------------------------------------------------- tables
+
+def _fmt_km(arm: Arm, j: int) -> str:
+    from .wording import fmt_median_cell
+
+    t, e = arm.times(j)
+    return fmt_median_cell(kaplan_meier(t, e), [x for x, done in zip(t, e) if done])
 
 
-def median_is_exact(vals: Sequence[float], cens: Sequence[bool]) -> bool:
-    """True if no lower bound among ``vals`` can have lowered their median: every censored
-    value lies above the value(s) the median is taken from (sorted with censored values
-    after exact ones of the same size, it comes after position ``n // 2``). A censored
-    value *at* the median could be larger, and so could the median."""
-    order = sorted(zip(vals, cens))             # (v, False) before (v, True)
-    return all(i > len(order) // 2 for i, (_, c) in enumerate(order) if c)
+def _fmt_failures(v: Sequence[int]) -> str:
+    """``4.10 [3.05, 5.20]; median 4 (0–12)``: the mean with its bootstrap 95 % interval."""
+    from .stats import bootstrap_mean
 
-
-def _median_text(vals: Sequence[float], cens: Sequence[bool]) -> str:
-    from .stats import bootstrap_median
-
-    if not vals:
-        return "—"
-    m, lo, hi = bootstrap_median(vals)
-    return f"{'' if median_is_exact(vals, cens) else '>= '}{m:g} [{lo:g}, {hi:g}]"
-
-
-def _difference_text(d: float, lo: float, hi: float, raises: bool, lowers: bool) -> str:
-    """A difference a - b with its interval, marked by the lower bounds in it: ``raises``
-    (censored runs in a), ``lowers`` (in b)."""
-    if d != d:
-        return "—"
-    if raises and lowers:
-        return f"{d:+g} [{lo:+g}, {hi:+g}] (censored both ways: no bound)"
-    mark = ">= " if raises else "<= " if lowers else ""
-    return f"{mark}{d:+g} [{lo:+g}, {hi:+g}]"
+    if not v:
+        return "–"
+    mean, lo, hi = bootstrap_mean(v)
+    return f"{mean:.2f} [{lo:.2f}, {hi:.2f}]; median {statistics.median(v):g} ({min(v)}–{max(v)})"
 
 
 def phase_labels(arms: Sequence[Arm]) -> list[str]:
@@ -158,88 +180,131 @@ def phase_labels(arms: Sequence[Arm]) -> list[str]:
     return labels
 
 
-def summary_markdown(arms: Sequence[Arm], by: str = "protocol.after_change") -> str:
-    """The study's tables (see the module docstring) as Markdown."""
-    from .report import fmt_rate
-    from .stats import bootstrap_median, bootstrap_median_difference
+def summary_markdown(arms: Sequence[Arm], by: str = "protocol.after_change",
+                     pairs: Sequence[tuple[Arm, Arm]] | None = None) -> str:
+    """The phase tables (see the module docstring) as Markdown: one table per phase, a row
+    per arm; then, per pair of arms (default :func:`default_pairs`), their comparisons."""
+    from .wording import fmt_p, fmt_rate, fmt_set
 
-    labels = phase_labels(arms)
-    head = ["part", by, "runs", "first phase converged", "first phase: cycles, median [95 %]"]
-    for j, name in enumerate(labels[1:], start=1):
-        head += [f"{name}: re-converged", f"{name}: cycles to it, median [95 %]", f"{name}: old winner's success after it"]
-        head += [f"{name}: the first winner re-found"] if j >= 2 else []
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for a in arms:
-        cells = [a.part, a.value, str(len(a.runs))]
-        for j in range(len(labels)):
+    n_phases = max([len(r.phases) for a in arms for r in a.runs] or [1])
+    lines: list[str] = []
+    for j in range(n_phases):
+        mine = [a for a in arms if a.phase(j)]
+        if not mine:
+            continue
+        title = "First learning phase (from uniform p)" if j == 0 else f"After change {j}"
+        head = ["part"] + ([by] if by else []) + ["runs", "reached it"]
+        if j:
+            head += ["change", "old winner still suitable", "old winner's success after it"]
+        head += ["(re-)converged (into the phase's suitable set, where one is given)",
+                 "cycles to it: Kaplan-Meier median [95 %] (range), censored"]
+        if j and any(a.window for a in mine):
+            head.append("failures in the window's cycles: mean [95 %]; median (range)")
+        if j >= 2:
+            head.append("the first winner re-found")
+        lines += [f"**{title}.**", "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for a in mine:
             ph = a.phase(j)
-            cells += [fmt_rate(sum(_hit(p) for p in ph), len(ph)), _median_text(*a.cycles(j))]
-            if j >= 1:
+            sets = a.suitable[j] if a.suitable and j < len(a.suitable) else None
+            cells = [a.part] + ([a.value] if by else []) + [str(len(a.runs)), str(len(ph))]
+            if j:
+                changes = sorted({" + ".join(p.change or ()) for p in ph})
+                cells.append(", ".join(changes))
+                s, n = a.old_winner_suitable(j)
+                cells.append(fmt_rate(s, n) if n else "–")
                 s, n = sum(p.previous_winner_successes for p in ph), sum(p.previous_winner_trials for p in ph)
-                cells.append(fmt_rate(s, n) + f" ({n} trials)" if n else "—")
+                cells.append(f"{fmt_rate(s, n)} ({n} trials)" if n else "–")
+            hits = sum(not p.censored for p in ph)
+            cells.append(fmt_rate(hits, len(ph)) + (f" into {fmt_set(sets)}" if sets else ""))
+            cells.append(_fmt_km(a, j))
+            if j and any(x.window for x in mine):
+                cells.append(_fmt_failures(a.failures(j)) + (f" (W = {a.window})" if a.window else ""))
             if j >= 2:
                 refound = [r for r in a.reached(j) if r.phases[j].winner is not None]
                 cells.append(fmt_rate(sum(r.phases[j].winner == r.phases[0].winner for r in refound), len(refound)))
-        lines.append("| " + " | ".join(cells) + " |")
-    pairs: dict[tuple[str, str], list[tuple[Arm, Arm]]] = {}
-    for part in dict.fromkeys(a.part for a in arms):
-        mine = [a for a in arms if a.part == part]
-        if len(mine) == 2 and len(labels) > 1:
-            pairs.setdefault((mine[0].value, mine[1].value), []).append((mine[0], mine[1]))
-    later = range(1, len(labels))
-    for (va, vb), rows in pairs.items():
-        head = ["part"] + [f"median difference {va} - {vb}, {labels[j]} [95 %]" for j in later]
-        head += [f"paired by seed: median of the differences, {labels[j]} [95 %]" for j in later]
-        lines += ["", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-        for a, b in rows:
-            out = [a.part]
-            for j in later:
-                d, lo, hi = bootstrap_median_difference(a.cycles(j)[0], b.cycles(j)[0])
-                out.append(_difference_text(d, lo, hi, not median_is_exact(*a.cycles(j)), not median_is_exact(*b.cycles(j))))
-            for j in later:
-                d, lo, hi = bootstrap_median(paired_differences(a, b, j))
-                kinds = paired_censoring(a, b, j)
-                out.append(_difference_text(d, lo, hi, any(x for x, _ in kinds), any(y for _, y in kinds)))
-            lines.append("| " + " | ".join(out) + " |")
-    return "\n".join(lines) + "\n"
+            lines.append("| " + " | ".join(cells) + " |")
+        lines.append("")
+    pairs = default_pairs(arms) if pairs is None else pairs
+    rows = []
+    for a, b in pairs:
+        for j in range(1, n_phases):
+            for kind in ("failures", "cycles", "into_suitable"):
+                if kind == "failures" and not (a.window and b.window):
+                    continue
+                cmp = phase_comparison({"kind": kind, "phase": j}, a, b)
+                if cmp is not None:
+                    rows.append((f"{a.part} {a.value}".strip(), f"{b.part} {b.value}".strip(), j, kind, cmp))
+    if rows:
+        lines += ["**Comparisons** (each test on its own, unadjusted; a study's claims are Holm-adjusted in its report).",
+                  "", "| arm | against | after change | measure | measured | p | the smallest effect detectable |",
+                  "|---|---|---|---|---|---|---|"]
+        what = {"failures": "failures in the window", "cycles": "cycles to re-convergence",
+                "into_suitable": "re-converged into the suitable set"}
+        for x, y, j, kind, cmp in rows:
+            lines.append(f"| {x} | {y} | {j} | {what[kind]} | {cmp.measured} | {fmt_p(cmp.p)} | {cmp.detectable} |")
+        lines.append("")
+    return "\n".join(lines) + ("\n" if lines else "")
 
 
-def figure(arms: Sequence[Arm], path: str | Path, title: str = "study", by: str = "protocol.after_change") -> Path:
-    """Cycles to (re-)convergence per run, one panel per phase, one column of points per
-    arm; open markers are lower bounds (censored)."""
+# --------------------------------------------------------------------------- figures
+
+def figure(arms: Sequence[Arm], path: str | Path, title: str = "study", by: str = "protocol.after_change",
+           pairs: Sequence[tuple[Arm, Arm]] | None = None) -> Path:
+    """One panel per pair of arms and change: the Kaplan-Meier curves of the runs not yet
+    re-converged into the phase's suitable set against the cycles from the change (| a
+    censored run), and, with an observation window, a last panel of every run's failures
+    in it (a dot per run, the arm's mean a bar)."""
     import numpy as np
-    from matplotlib.lines import Line2D
+    from matplotlib.ticker import MaxNLocator
 
     from ..viz.canvas import new_figure, save_figure
 
-    labels = phase_labels(arms)
-    fig = new_figure(figsize=(4.3 * len(labels) + 0.1, 4.2), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(1, len(labels), sharey=True))
-    palette = ("#2166ac", "#b2182b", "#1b7837", "#762a83", "#e08214")
-    colors = {v: palette[i % len(palette)] for i, v in enumerate(dict.fromkeys(a.value for a in arms))}
-    for ax, (j, name) in zip(axes, enumerate(labels)):
-        ticks = []
-        for i, a in enumerate(arms):
-            vals, cens = a.cycles(j)
-            x = i + np.linspace(-0.2, 0.2, len(vals)) if len(vals) > 1 else np.full(len(vals), float(i))
-            v, c = np.array(vals), np.array(cens, dtype=bool)
-            ax.plot(x[~c], v[~c], "o", color=colors[a.value], ms=4, alpha=0.8)
-            ax.plot(x[c], v[c], "o", mfc="none", color=colors[a.value], ms=5)
-            if len(v):
-                ax.hlines(np.median(v), i - 0.3, i + 0.3, color="k", lw=1.5)
-            ticks.append(f"{a.part}\n{a.value}\nn = {len(v)}")
-        ax.set_xticks(range(len(arms)), ticks, fontsize=8)
-        ax.set_xlim(-0.6, len(arms) - 0.4)
-        ax.set_title("first learning (from uniform p)" if j == 0 else f"after {name}", fontsize=10)
+    pairs = default_pairs(arms) if pairs is None else pairs
+    n_phases = max([len(r.phases) for a in arms for r in a.runs] or [1])
+    panels = [(a, b, j) for a, b in pairs for j in range(1, n_phases) if a.phase(j) and b.phase(j)]
+    windowed: list[Arm] = []
+    for arm in (x for pair in pairs for x in pair):
+        if arm.window and arm.failures(1) and all(arm is not w for w in windowed):
+            windowed.append(arm)
+    n = len(panels) + (1 if windowed else 0)
+    cols = min(4, max(1, n))
+    rows = math.ceil(n / cols) if n else 1
+    fig = new_figure(figsize=(3.6 * cols + 0.4, 3.2 * rows + 0.6), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    for ax, (a, b, j) in zip(axes, panels):
+        for arm, color in ((a, "#2166ac"), (b, "#b2182b")):
+            km = arm.kaplan_meier(j)
+            if km.n == 0:
+                continue
+            end = max([*km.times, *km.censored, 1])
+            ax.step([0.0, *km.times, end], [1.0, *km.survival, (km.survival or (1.0,))[-1]], where="post",
+                    color=color, lw=1.4, label=f"{arm.part} {arm.value}".strip() + f" (n = {km.n}, {len(km.censored)} censored)")
+            if km.censored:
+                ax.plot(km.censored, [km.at(c) for c in km.censored], "|", ms=9, color=color)
+        ax.axhline(0.5, color="0.6", lw=0.8, ls=":")
+        ax.set_ylim(-0.02, 1.02)
+        ax.set_xlim(left=0)
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.set_xlabel(f"cycles from change {j} (its own counted)", fontsize=8)
+        ax.set_ylabel("fraction not yet re-converged", fontsize=8)
+        ax.set_title(f"{a.part} vs {b.part}" if a.part != b.part else f"{a.part}: {a.value} vs {b.value}", fontsize=9)
+        ax.legend(fontsize=6, loc="upper right")
+        ax.grid(lw=0.3)
+    if windowed:
+        ax = axes[len(panels)]
+        rng = np.random.Generator(np.random.PCG64(0))      # horizontal jitter only
+        for i, arm in enumerate(windowed):
+            v = np.asarray(arm.failures(1), dtype=float)
+            ax.plot(i + rng.uniform(-0.18, 0.18, v.size), v, "o", ms=3, alpha=0.6,
+                    color="#2166ac" if arm.value == "continue" or arm.part.endswith("continue") else "#b2182b")
+            ax.hlines(v.mean(), i - 0.3, i + 0.3, color="k", lw=1.6)
+        ax.set_xticks(range(len(windowed)), [f"{a.part}\n{a.value}".strip() for a in windowed], fontsize=6, rotation=90)
+        ax.set_ylabel(f"failures in the {windowed[0].window} cycles after the change", fontsize=8)
+        ax.set_title("the change's cost per run (bar: mean)", fontsize=9)
+        ax.set_ylim(bottom=0)
         ax.grid(axis="y", lw=0.3)
-    top = max([v for a in arms for j in range(len(labels)) for v in a.cycles(j)[0]] or [1.0])
-    axes[0].set_ylim(0, 1.05 * top)     # after every panel is drawn: set_ylim stops the shared autoscale
-    axes[0].set_ylabel("learning cycles to (re-)convergence")
-    handles = [Line2D([], [], ls="", marker="o", color=c, label=f"{by} = {k}") for k, c in colors.items()]
-    handles += [Line2D([], [], ls="", marker="o", mfc="none", color="k",
-                       label="not (re-)converged, or outside the suitable set (lower bound)"),
-                Line2D([], [], color="k", lw=1.5, label="median")]
-    fig.legend(handles=handles, fontsize=8, loc="outside lower center", ncol=4)
-    fig.suptitle(f"{title}: learning cycles per run, counted from the change's own cycle", fontsize=10)
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    fig.suptitle(f"{title}: re-learning after each change (Kaplan-Meier; |: censored)", fontsize=10)
     save_figure(fig, Path(path), dpi=100)
     return Path(path)

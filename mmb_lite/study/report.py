@@ -34,6 +34,8 @@ from ..errors import ScenarioError
 from ..files import write_output
 from .groups import Group, groups
 from .inputs import epoch_lengths, grid_columns, read_meta, read_results
+from .phase_report import Arm, phase_comparison, study_arms, summary_markdown
+from .phase_report import figure as phase_figure
 from .verdicts import judge, method_note
 from .wording import fmt_median_cell, fmt_num, fmt_rate, fmt_set
 
@@ -86,15 +88,18 @@ def write_report(studydir: str | Path, out: str | Path | None = None,
     prefix = out.stem
     from ..files import check_outputs            # before anything is drawn: the figures come before the report
 
-    check_outputs(out.parent, {out.name: "a report", **{f"{prefix}-{f}.png": "a figure"
-                                                        for f in ("winners", "success", "cycles")}})
+    arms = _phase_arms(st, d)
+    figs = ("winners", "success", "cycles") + (("phases",) if arms is not None else ())
+    check_outputs(out.parent, {out.name: "a report", **{f"{prefix}-{f}.png": "a figure" for f in figs}})
     meta = st.meta
     lines = [f"# {meta.get('title') or 'Study `' + (meta.get('study') or st.results[0]['study']) + '`'}\n"]
     if meta.get("description"):
         lines.append(meta["description"].strip() + "\n")
     lines.append(_provenance(meta, st.results, d, out))
-    claims_md, claim_lines = _claims_section(st)
+    claims_md, claim_lines = _claims_section(st, arms)
     lines += claims_md
+    if arms is not None:
+        lines += _phases_section(st, arms, out.parent, prefix)
     if suitable is not None:
         claim_lines += [f"{g.label}: converged into {fmt_set(suitable)} in {fmt_rate(g.into(suitable), g.n)} of seeds"
                         for g in st.gs]
@@ -107,13 +112,18 @@ def write_report(studydir: str | Path, out: str | Path | None = None,
     return out, claim_lines
 
 
-def _claims_section(st: _Study) -> tuple[list[str], list[str]]:
-    """The claims table (a verdict per backend) and the lines ``mmb-lite report`` prints."""
+def _claims_section(st: _Study, arms: Sequence[Arm] | None = None) -> tuple[list[str], list[str]]:
+    """The claims table (a verdict per backend) and the lines ``mmb-lite report`` prints;
+    ``arms``: the runs' learning phases, for the claims on a phase."""
     claims = [dict(c) for c in st.meta.get("claims") or []]
     if not claims:
         return [], []
     backends = list(dict.fromkeys(g.backend for g in st.gs))
-    verdicts = judge(claims, st.gs, backends)
+
+    def phased(c: dict, b: str):
+        return phase_comparison(c, _arm(arms or [], c["part"], b), _arm(arms or [], c["reference"], b))
+
+    verdicts = judge(claims, st.gs, backends, phased)
     lines = ["## Claims\n", "| claim | acceptance | " + " | ".join(f"`{b}`" for b in backends) + " |",
              "|---|---|" + "---|" * len(backends)]
     printed = []
@@ -127,6 +137,14 @@ def _claims_section(st: _Study) -> tuple[list[str], list[str]]:
 
 def _acceptance(c: dict) -> str:
     """What a claim asserts, in the table's words."""
+    if "phase" in c:
+        what = {"into_suitable": f"the fraction of runs re-converged into {fmt_set(c.get('suitable'))}",
+                "cycles": f"cycles to re-convergence into {fmt_set(c.get('suitable'))} (censored)",
+                "failures": "the failures in the cycles observed after it (mean per run)"}[c["kind"]]
+        margin = c.get("equivalence_margin")
+        eq = ("" if margin is None else f"; equivalent if the hazard ratio's interval is inside [{1 / margin:.2f}, "
+              f"{margin:g}]" if c["kind"] == "cycles" else f"; equivalent if the difference's interval is inside ±{margin:g}")
+        return f"after change {c['phase']}, part `{c['part']}` differs from part `{c['reference']}` in {what}{eq}"
     if "reference" in c:
         what = {"into_suitable": f"the fraction of seeds converging into {fmt_set(c.get('suitable'))}",
                 "converged": "the fraction of seeds converging",
@@ -141,6 +159,59 @@ def _acceptance(c: dict) -> str:
             "converged": "of seeds converge",
             "success_rate": f"success rate of {_of(c)}, pooled evaluations"}[c["kind"]]
     return f"{bound} {what} (part `{c['part']}`)"
+
+
+def _phase_arms(st: _Study, d: Path) -> list[Arm] | None:
+    """The learning phases of every finished run, one arm per part and backend, when a claim
+    is on a phase (``phase = j``); each phase's suitable set is its claims' ``suitable``."""
+    phased = [c for c in st.meta.get("claims") or [] if "phase" in c]
+    if not phased:
+        return None
+    sets: dict[str, list] = {}
+    for c in phased:
+        for part in (c["part"], c["reference"]):
+            s = sets.setdefault(part, [])
+            s += [None] * (c["phase"] + 1 - len(s))
+            if c.get("suitable"):
+                s[c["phase"]] = list(c["suitable"])
+    return study_arms(d, by="scenario.backend", suitable_of=sets)
+
+
+def _arm(arms: Sequence[Arm], part: str, backend: str) -> Arm | None:
+    return next((a for a in arms if a.part == part and a.value == backend), None)
+
+
+def _phase_pairs(st: _Study, arms: Sequence[Arm]) -> list[tuple[Arm, Arm]]:
+    """The arms the phase claims compare, each pair once, in the claims' order."""
+    out: list[tuple[Arm, Arm]] = []
+    for c in st.meta.get("claims") or []:
+        if "phase" not in c:
+            continue
+        for b in dict.fromkeys(a.value for a in arms):
+            a, r = _arm(arms, c["part"], b), _arm(arms, c["reference"], b)
+            if a is not None and r is not None and not any(a is x and r is y for x, y in out):
+                out.append((a, r))
+    return out
+
+
+def _phases_section(st: _Study, arms: Sequence[Arm], folder: Path, prefix: str) -> list[str]:
+    """The learning phases around the sensor changes (:mod:`.phase_report`): a table per phase,
+    the comparisons the claims make, and the figure."""
+    pairs = _phase_pairs(st, arms)
+    path = phase_figure(arms, folder / f"{prefix}-phases.png", st.meta.get("study") or "study", "scenario.backend",
+                        pairs)
+    return ["## Learning phases around the sensor changes\n",
+            "Phase 0 is the first learning, from uniform p; phase j the learning after the j-th sensor change "
+            "(`mmb_lite/study/phase_report.py`). A phase has re-converged at its first cycle after which some "
+            "p_k > the stop probability with k in the phase's suitable set (a convergence carried over from before "
+            "the change counts when its k is still suitable: nothing had to be re-learnt); cycles count from the "
+            "change's own cycle. A phase that ended first (the run's window after the change, its cap, or the next "
+            "change) is censored at the cycles it was observed and counted in every Kaplan-Meier median. The "
+            "failures are the critic's in the W cycles from the change on (W = `protocol.stop_after_change_cycles`), "
+            "per run observed for all of them. \"Old winner\": the instantiation the learner was converged on when "
+            "the change came.\n",
+            summary_markdown(arms, "scenario.backend", pairs),
+            f"![learning phases: Kaplan-Meier curves after each change and the failures]({path.name})\n"]
 
 
 def _overview_section(st: _Study) -> list[str]:

@@ -27,10 +27,21 @@ outcomes enumerated, the reference group's rate taken as true), not a normal app
 which fails at rates of 0 or 1. Several comparisons in one report get Holm's step-down
 adjustment (Holm 1979, :func:`holm`).
 
-A median, or the difference of two groups' medians, gets the percentile bootstrap: resample
-each group with replacement ``n_boot`` times and take the 2.5 % and 97.5 % quantiles of the
-resampled statistic. The resampling uses its own seeded generator, so a report is
+A median, or the difference of two groups' medians or means, gets the percentile bootstrap:
+resample each group with replacement ``n_boot`` times and take the 2.5 % and 97.5 % quantiles
+of the resampled statistic. The resampling uses its own seeded generator, so a report is
 reproducible. (Times to convergence are censored: :mod:`.survival` gives their medians.)
+
+Two groups' means (counts per run, such as the failures in a fixed window of cycles) are
+compared by the two-sided permutation test of the difference of means
+(:func:`permutation_mean_difference`: every split of the pooled values into groups of the
+two sizes when there are at most ``n_perm`` of them, else ``n_perm`` seeded random splits,
+p = (1 + splits at least as extreme) / (1 + splits)); the smallest difference such a
+comparison detects with 80 % power at alpha 0.05 is taken from the normal approximation,
+
+    d = (z_{1-alpha/2} + z_{0.8}) sqrt(s_1^2 / n_1 + s_0^2 / n_0)       (:func:`detectable_mean_difference`)
+
+with the groups' sample standard deviations s.
 """
 
 from __future__ import annotations
@@ -216,3 +227,80 @@ def bootstrap_median_difference(a: Sequence[float], b: Sequence[float], n_boot: 
     d = ma - mb
     q = (1 - level) / 2
     return (float(np.median(xa) - np.median(xb)), float(np.quantile(d, q)), float(np.quantile(d, 1 - q)))
+
+
+def bootstrap_mean(values: Sequence[float], n_boot: int = 10_000, level: float = 0.95,
+                   seed: int = 0) -> tuple[float, float, float]:
+    """(mean, low, high): the mean of ``values`` and its percentile-bootstrap interval."""
+    x = np.asarray(values, dtype=float)
+    if x.size == 0:
+        return (math.nan, math.nan, math.nan)
+    means = x[_generator(seed).integers(0, x.size, size=(n_boot, x.size))].mean(axis=1)
+    a = (1 - level) / 2
+    return (float(x.mean()), float(np.quantile(means, a)), float(np.quantile(means, 1 - a)))
+
+
+def bootstrap_mean_difference(a: Sequence[float], b: Sequence[float], n_boot: int = 10_000,
+                              level: float = 0.95, seed: int = 0) -> tuple[float, float, float]:
+    """(mean(a) - mean(b), low, high), each group resampled on its own (percentile bootstrap)."""
+    xa, xb = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if xa.size == 0 or xb.size == 0:
+        return (math.nan, math.nan, math.nan)
+    rng = _generator(seed)
+    d = (xa[rng.integers(0, xa.size, size=(n_boot, xa.size))].mean(axis=1)
+         - xb[rng.integers(0, xb.size, size=(n_boot, xb.size))].mean(axis=1))
+    q = (1 - level) / 2
+    return (float(xa.mean() - xb.mean()), float(np.quantile(d, q)), float(np.quantile(d, 1 - q)))
+
+
+def permutation_mean_difference(a: Sequence[float], b: Sequence[float], n_perm: int = 10_000,
+                                seed: int = 0) -> float:
+    """The two-sided permutation p-value of mean(a) - mean(b): exact (every split of the
+    pooled values into groups of len(a) and len(b)) when there are at most ``n_perm`` splits,
+    otherwise from ``n_perm`` seeded random splits, p = (1 + extreme) / (1 + n_perm). nan if
+    a group is empty."""
+    xa, xb = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if xa.size == 0 or xb.size == 0:
+        return math.nan
+    pooled = np.concatenate([xa, xb])
+    n, na = pooled.size, xa.size
+    observed = abs(xa.mean() - xb.mean())
+    tol = 1e-9 * max(1.0, observed)
+    total = pooled.sum()
+
+    def extreme(sums: np.ndarray) -> np.ndarray:           # sums of the first group
+        return np.abs(sums / na - (total - sums) / (n - na)) >= observed - tol
+
+    if math.comb(n, na) <= n_perm:
+        from itertools import combinations
+
+        sums = np.array([pooled[list(idx)].sum() for idx in combinations(range(n), na)])
+        return float(extreme(sums).mean())
+    rng = _generator(seed)
+    sums = np.array([pooled[rng.permutation(n)[:na]].sum() for _ in range(n_perm)])
+    return float((1 + extreme(sums).sum()) / (1 + n_perm))
+
+
+def detectable_mean_difference(a: Sequence[float], b: Sequence[float], alpha: float = 0.05,
+                               power: float = 0.8) -> float:
+    """The smallest difference of two means a comparison of groups like ``a`` and ``b`` (their
+    sizes and sample standard deviations) detects with ``power`` at two-sided ``alpha``, by the
+    normal approximation (the module docstring); nan for a group of fewer than 2."""
+    xa, xb = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if xa.size < 2 or xb.size < 2:
+        return math.nan
+    z_a = Z95 if alpha == 0.05 else _normal_quantile(1 - alpha / 2)
+    z_p = Z80 if power == 0.8 else _normal_quantile(power)
+    return float((z_a + z_p) * math.sqrt(xa.var(ddof=1) / xa.size + xb.var(ddof=1) / xb.size))
+
+
+def _normal_quantile(q: float) -> float:
+    """The standard normal's q-quantile (bisection on erf; for alpha and power other than the defaults)."""
+    lo, hi = -10.0, 10.0
+    for _ in range(200):
+        mid = (lo + hi) / 2
+        if 0.5 * math.erfc(-mid / math.sqrt(2)) < q:
+            lo = mid
+        else:
+            hi = mid
+    return (lo + hi) / 2

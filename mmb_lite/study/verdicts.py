@@ -38,16 +38,26 @@ at the reference part's rate (:func:`~.stats.detectable_difference`); for times,
 Schoenfeld's hazard ratio from the convergences observed
 (:func:`~.survival.detectable_hazard_ratio`). (Power is for one test at 0.05, before
 Holm's adjustment, so it is the most the study could detect.)
+
+**A difference after a sensor change** (a claim with ``phase = j``, judged on the runs'
+learning phases, :mod:`.phase_report`): the fraction of runs re-converged into the phase's
+suitable set (Fisher, as above), the cycles to it (log-rank, censored where a phase ended
+first), or the critic's failures in the runs' observation window after the change
+(:func:`compare_means`: the difference of the mean failures per run with its bootstrap
+95 % interval, the permutation test, the smallest difference detectable with 80 % power by
+the normal approximation; an ``equivalence_margin`` in failures per run). They join the
+report's Holm family like every other comparison.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Mapping, Sequence
+from typing import Callable, Mapping, Sequence
 
 from .groups import Group
-from .stats import Z95, claim_side, detectable_difference, fisher_exact, holm, newcombe, runs_to_decide, wilson
+from .stats import (Z95, bootstrap_mean_difference, claim_side, detectable_difference, detectable_mean_difference,
+                    fisher_exact, holm, newcombe, permutation_mean_difference, runs_to_decide, wilson)
 from .survival import detectable_hazard_ratio, kaplan_meier, logrank
 from .wording import fmt_median, fmt_p, fmt_rate
 
@@ -169,10 +179,17 @@ class Comparison:
 def compare(claim: Mapping, mine: Sequence[Group], ref: Sequence[Group]) -> Comparison:
     """The claim's part (groups ``mine``) against its reference part (``ref``), one backend."""
     if claim["kind"] == "cycles":
-        return _compare_times(claim, *_times(mine), *_times(ref))
-    s1, n1 = _pooled(claim, mine)
-    s0, n0 = _pooled(claim, ref)
+        return compare_times(claim, *_times(mine), *_times(ref))
+    return compare_counts(claim, *_pooled(claim, mine), *_pooled(claim, ref))
+
+
+def compare_counts(claim: Mapping, s1: int, n1: int, s0: int, n0: int) -> Comparison:
+    """s1 of n1 against the reference's s0 of n0: Fisher's exact test, Newcombe's interval of
+    the difference, the smallest difference detectable with 80 % power."""
     d, lo, hi = newcombe(s1, n1, s0, n0)
+    if n1 == 0 or n0 == 0:
+        return Comparison(claim, f"{fmt_rate(s1, n1)} vs {fmt_rate(s0, n0)}", math.nan, (d, lo, hi),
+                          f"{n1} vs {n0}", "no runs to compare")
     down, up = detectable_difference(n1, n0, s0 / n0, POWER, ALPHA)
     p0 = s0 / n0
     ways = [f"{sign * v:+.2f} (to {p0 + sign * v:.2f})" for sign, v in ((-1, down), (1, up)) if v is not None]
@@ -183,7 +200,9 @@ def compare(claim: Mapping, mine: Sequence[Group], ref: Sequence[Group]) -> Comp
     return Comparison(claim, measured, fisher_exact(s1, n1, s0, n0), (d, lo, hi), f"{n1} vs {n0}", detectable)
 
 
-def _compare_times(claim: Mapping, t1, e1, t0, e0) -> Comparison:
+def compare_times(claim: Mapping, t1, e1, t0, e0) -> Comparison:
+    """Times to (re-)convergence ``t1`` (converged ``e1``, else censored there) against the
+    reference's: the log-rank test, Peto's hazard ratio, Schoenfeld's detectable ratio."""
     lr = logrank(t1, e1, t0, e0)
     hr, lo, hi = lr.hazard_ratio
     events = sum(e1) + sum(e0)
@@ -196,15 +215,40 @@ def _compare_times(claim: Mapping, t1, e1, t0, e0) -> Comparison:
     return Comparison(claim, measured, lr.p, (hr, lo, hi), f"{len(t1)} vs {len(t0)}", detectable)
 
 
+def compare_means(claim: Mapping, a: Sequence[float], b: Sequence[float], what: str = "failures") -> Comparison:
+    """Counts per run ``a`` (the failures in a window of cycles, say) against the reference's
+    ``b``: the difference of the means with its percentile-bootstrap 95 % interval, the
+    permutation test, and the smallest difference detectable with 80 % power (normal
+    approximation from the two groups' spreads)."""
+    d, lo, hi = bootstrap_mean_difference(a, b)
+    p = permutation_mean_difference(a, b)
+    least = detectable_mean_difference(a, b, ALPHA, POWER)
+    mean = lambda v: f"{sum(v) / len(v):.2f}" if v else "–"          # noqa: E731
+    measured = (f"mean {what} per run {mean(a)} (n = {len(a)}) vs {mean(b)} (n = {len(b)}): difference "
+                + (f"{d:+.2f} [{lo:+.2f}, {hi:+.2f}], permutation test" if a and b else "–"))
+    detectable = ("too few runs to compare" if least != least else
+                  "the counts do not vary in either part: no power to speak of" if least == 0 else
+                  f"80 % power only for a difference of ±{least:.2f} {what} per run (normal approximation)")
+    return Comparison(claim, measured, p, (d, lo, hi), f"{len(a)} vs {len(b)}", detectable)
+
+
 # --------------------------------------------------------------------------- every claim of a report
 
-def judge(claims: Sequence[Mapping], gs: Sequence[Group], backends: Sequence[str]) -> list[dict[str, Verdict]]:
+def judge(claims: Sequence[Mapping], gs: Sequence[Group], backends: Sequence[str],
+          phased: Callable[[Mapping, str], Comparison | None] | None = None) -> list[dict[str, Verdict]]:
     """Per claim, its verdict on each backend where its part (and reference) ran; every
-    comparison of the report is one family for Holm's adjustment."""
+    comparison of the report is one family for Holm's adjustment. A claim on a learning
+    phase (``phase``) is compared by ``phased(claim, backend)``
+    (:func:`mmb_lite.study.phase_report.phase_comparison`), None where a part did not run."""
     out: list[dict[str, Verdict]] = [{} for _ in claims]
     family: list[tuple[int, str, Comparison]] = []
     for i, c in enumerate(claims):
         for b in backends:
+            if "phase" in c:
+                cmp = phased(c, b) if phased is not None else None
+                if cmp is not None:
+                    family.append((i, b, cmp))
+                continue
             mine = [g for g in gs if g.part == c["part"] and g.backend == b]
             if not mine:
                 continue
@@ -241,6 +285,12 @@ def method_note(claims: Sequence[Mapping]) -> str:
                 "margin and the 95 % interval lies inside it; otherwise the difference is **not detected** at this n, "
                 "with the smallest difference the study detects with 80 % power at α = 0.05 (exact power of Fisher's "
                 "test at the reference's rate; for times Schoenfeld's hazard ratio).")
+    if any("phase" in c for c in claims):
+        txt += (" A claim after a sensor change (phase j) compares the runs' learning phase after the j-th change: "
+                "re-converged into the phase's suitable set (Fisher), cycles to it (log-rank, a phase that ended first "
+                "censored where it ended) or the critic's failures in the runs' window after the change (difference of "
+                "the mean failures per run, bootstrap 95 % interval, permutation test; the smallest difference detectable "
+                "with 80 % power by the normal approximation).")
     return txt + (" Medians of cycles to convergence are Kaplan-Meier medians with their Brookmeyer-Crowley 95 % "
                   "interval (log-log Greenwood), runs that did not converge censored at their last cycle.")
 
