@@ -28,6 +28,9 @@ hidden file, never a ``/``, a space or a control character.
 
 Every error is a :class:`~mmb_lite.errors.ScenarioError`: one line naming the text.
 
+One concept over some 300 lines: the grammar above, keys, values and names together,
+because ``--set``, ``--grid`` and a study file must read them by the same rules.
+
 >>> parse_key("world.chemicals.0.sigma") == parse_key("world.chemicals[0].sigma")
 True
 >>> format_key(parse_key("world.chemicals.0.sigma"))

@@ -20,12 +20,16 @@ Usage::
     mmb-lite animate runs/paper-exp1-planar-1 --out learning.gif --fps 2
 
 or ``mmb_lite.viz.animate.write(rundir, "learning.gif")``. The figure is drawn once and
-only its artists are updated per frame, so a 30-cycle run takes about a second.
+only its artists are updated per frame, not redrawn.
 
 The run directory is read with :func:`mmb_lite.read_run` (a :class:`~mmb_lite.record.Run`):
 an interrupted or killed run is animated up to its last complete cycle, paths included
 (they are saved with every cycle). :func:`frames` takes a :class:`~mmb_lite.record.Run`
 read without its arrays too: the robot panel then says that no paths were recorded.
+
+One concept over some 300 lines, the toolkit's animations: a run learning (:func:`write`)
+and a robot walking (:func:`walk_gif`), drawn the same way (a fixed figure whose artists
+are updated) and encoded the same way (GIF, or MP4 through ffmpeg).
 """
 
 from __future__ import annotations
