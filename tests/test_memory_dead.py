@@ -85,3 +85,19 @@ def test_a_run_stops_after_the_window(after_change):
     assert [c.sensor_change for c in out] == [(), ("I1 begin",), (), ()]
     if after_change == "restart":
         assert out[1].mode == "learning"
+
+
+@pytest.mark.slow
+def test_forced_instantiations_pass_as_the_suitable_sets_say():
+    """Four full cycles of each k forced (seed 100 + k), with exact detectors and with the I1
+    detector dead from the first reading: the suitable instantiations ({2, 4, 5}, then
+    {4, 5, 7}) pass at least 2 of their 4 evaluations, every other k none."""
+    pytest.importorskip("pymunk")
+    from mmb_lite.experiment import Experiment
+
+    for faults, suitable in (("[]", {2, 4, 5}), ('[{kind="dead"}]', {4, 5, 7})):
+        sc = load(SCENARIO, [f"sensors[0].faults={faults}", "protocol.stop_after_change_cycles=0"])
+        for k in range(1, 9):
+            exp = Experiment(sc, seed=100 + k, force_k=k)
+            passed = sum(exp.run_cycle(c).success for c in range(1, 5))
+            assert passed >= 2 if k in suitable else passed == 0, (faults, k, passed)

@@ -13,9 +13,8 @@ on part B, so it runs in a second process while part B runs (in a notebook, afte
 its results are printed after part B's.
 
 Part B goes beyond the paper: the automaton's probability vector is its *memory* (whether
-that memory speeds re-learning is measured in docs/studies.md, "Memory": under L_R-P with
-the paper's beta and gamma it does not, measurably; under L_R-I and pursuit it stops or
-misleads re-learning).
+that memory speeds re-learning is measured in docs/studies.md, "Memory after a sensor
+malfunction").
 ``scenarios/fault_recovery.toml`` offers two rewards, k = 1: -(1/I1)^2 and
 k = 2: -I1^2 - (1/I2)^2. While both detectors work only k = 1 leads to the target (k = 2
 is pushed down I1 and pulled up I2 at once), and the automaton converges to k = 1. With
