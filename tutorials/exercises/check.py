@@ -20,6 +20,10 @@ precision your function computes in (float64, or float32 if it returns float32 a
 relative to the size of the values, so any algebraically equal rewrite passes.
 
 Exit code: 0 if every check passed, 1 otherwise, 2 for bad arguments.
+
+(For the teacher: one file of some 500 lines on purpose. It is the student's self-check, one
+script the student pack ships beside the exercises and a student runs by its path; the
+grader imports its tolerances and property checks from here, so the two agree.)
 """
 
 from __future__ import annotations

@@ -26,6 +26,10 @@ files, and processes (:data:`PROCESSES` more than the child's user already has â
 kernel applies this limit to every user but root, hence the drop to ``nobody``). Every
 request has a wall-clock deadline: past the time limit the child's whole process group is
 killed (``killpg``), and it is killed in any case when the submission is closed.
+
+One concept over some 300 lines, the child a submission runs in: its sandbox, its limits
+and the one conversation with it (:class:`Submission`) belong together, because each
+request must stay inside the same process, limits and deadline.
 """
 
 from __future__ import annotations
