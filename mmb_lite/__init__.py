@@ -7,11 +7,15 @@ structure alpha is learned by a linear reward-penalty automaton fed by a critic
 3-D dartpy backend.
 
 Start with ``mmb-lite run scenarios/paper_exp1.toml --plots`` or the lessons in
-``tutorials/``. The public API:
+``tutorials/``. The public API (typed: the package ships ``py.typed``; docs/api.md has an
+example of every name):
 
 * :func:`load` a scenario, :class:`Experiment` to run it, :func:`resume` a killed run,
   :func:`read_run` to read a run directory: a :class:`Run` with its :class:`Cycle` objects,
   k 1-based (:mod:`mmb_lite.record`, docs/run-directory.md);
+* :func:`load_study` a study file (or :func:`study_from_scenario` for one scenario) and
+  :func:`sweep` it: seeds x grid x backends, each cell an ordinary run (:mod:`mmb_lite.study`,
+  docs/studies.md);
 * :mod:`mmb_lite.control` (CPGs, locomotion, Motor Map), :mod:`mmb_lite.learning`
   (reward set, automata, critic), :mod:`mmb_lite.world` (fields, detectors, the kinematic
   pursuit task);
@@ -21,13 +25,24 @@ Start with ``mmb-lite run scenarios/paper_exp1.toml --plots`` or the lessons in
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 __version__ = "0.1.0"
 
 from .errors import MMBError, ScenarioError, SimulationError  # noqa: E402
 from .scenario import Scenario, load, loads  # noqa: E402
 
+if TYPE_CHECKING:          # what __getattr__ hands out, as a type checker sees it
+    from .experiment import Experiment
+    from .record import Cycle, Run
+    from .run import resume
+    from .runlog import read_run
+    from .study.spec import study_from_scenario
+    from .study.study_file import load_study
+    from .study.sweep import sweep
 
-def __getattr__(name: str):
+
+def __getattr__(name: str) -> Any:
     # heavy pieces load on first use, so `import mmb_lite` stays light
     if name == "Experiment":
         from .experiment import Experiment
@@ -45,7 +60,12 @@ def __getattr__(name: str):
         from . import record
 
         return getattr(record, name)
+    if name in ("load_study", "study_from_scenario", "sweep"):
+        from . import study
+
+        return getattr(study, name)
     raise AttributeError(f"module 'mmb_lite' has no attribute {name!r}")
 
 
-__all__ = ["Cycle", "Experiment", "MMBError", "Run", "read_run", "resume", "Scenario", "ScenarioError", "SimulationError", "load", "loads", "__version__"]
+__all__ = ["Cycle", "Experiment", "MMBError", "Run", "read_run", "resume", "Scenario", "ScenarioError", "SimulationError", "load", "load_study", "loads",
+           "study_from_scenario", "sweep", "__version__"]

@@ -13,7 +13,7 @@ heading it reaches) and what it loses (slip, body sway, a different stride).
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Sequence, Union
 
 import numpy as np
 
@@ -23,6 +23,9 @@ from .cosim import Trace
 from .rng import Streams
 from .scenario import Scenario
 
+Setpoints = Union[Sequence[float], np.ndarray]
+"""Heading set-points (rad), one per decision."""
+
 
 def command_stream(seed: int, n: int, spread_deg: float = 120.0) -> np.ndarray:
     """``n`` heading set-points (rad): a random walk of turns up to +-spread/2."""
@@ -30,7 +33,7 @@ def command_stream(seed: int, n: int, spread_deg: float = 120.0) -> np.ndarray:
     return np.cumsum(np.radians(rng.uniform(-spread_deg / 2, spread_deg / 2, n)))
 
 
-def run_backend(sc: Scenario, backend: str, setpoints: Sequence[float], seed: int,
+def run_backend(sc: Scenario, backend: str, setpoints: Setpoints, seed: int,
                 start=(0.0, 0.0, 0.0)) -> dict:
     cosim = assembly.cosimulation(sc, backend, streams=Streams(seed))
     cosim.place(start)
@@ -46,7 +49,7 @@ def run_backend(sc: Scenario, backend: str, setpoints: Sequence[float], seed: in
 
 
 def compare_backends(sc: Scenario, backends: tuple[str, str] = ("planar", "dart"), seconds: float = 30.0,
-                     seed: int | None = None, setpoints: Sequence[float] | None = None) -> dict:
+                     seed: int | None = None, setpoints: Setpoints | None = None) -> dict:
     """Run both backends; returns their traces and the divergence over time."""
     seed = sc.meta.seed if seed is None else seed
     if setpoints is None:
@@ -55,7 +58,7 @@ def compare_backends(sc: Scenario, backends: tuple[str, str] = ("planar", "dart"
     return compare_runs([run_backend(sc, b, setpoints, seed) for b in backends], setpoints)
 
 
-def compare_runs(runs: Sequence[dict], setpoints: Sequence[float]) -> dict:
+def compare_runs(runs: Sequence[dict], setpoints: Setpoints) -> dict:
     """Two :func:`run_backend` results of the same set-points: their traces and the
     divergence over time (what :func:`compare_backends` returns)."""
     T = min(r["t"][-1] for r in runs)

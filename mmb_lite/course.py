@@ -201,6 +201,7 @@ def write_notebooks(out: str | Path, lessons: str | Path | None = None, force: b
             plan = []
             for rel, content in {**books, **data}.items():
                 folder, name = (sub, rel.split("/", 1)[1]) if rel.startswith("scenarios/") else (top, rel)
+                assert folder is not None          # sub is made whenever there are scenarios
                 kind = folder.expect(name, ("missing", "file"), "a notebook" if rel.endswith(".ipynb") else "a scenario")
                 if kind == "file":
                     if folder.read(name) == content:

@@ -34,7 +34,7 @@ class ScenarioError(MMBError, ValueError):
         super().__init__(f"{where}: {_oneline(expected)}")
 
 
-def _oneline(text: str) -> str:
+def _oneline(text: object) -> str:
     """Escape control characters (a key may contain a newline) so a message stays one line."""
     return "".join(ch if ch.isprintable() else ch.encode("unicode_escape").decode("ascii") for ch in str(text))
 

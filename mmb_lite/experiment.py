@@ -37,6 +37,8 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -103,7 +105,7 @@ keeps it.
         return resolve(self.scenario, self.backend_name, self.seed)
 
     # ------------------------------------------------------------------ the protocol
-    def run(self, out: str | None = None, quiet: bool = True, writer: RunWriter | None = None) -> dict:
+    def run(self, out: str | Path | None = None, quiet: bool = True, writer: RunWriter | None = None) -> dict[str, Any]:
         """Learning cycles until the protocol stops; returns the summary (summary.json).
 
         With ``out`` (a path) or ``writer`` (a :class:`~mmb_lite.runlog.RunWriter`, e.g. one
@@ -115,6 +117,7 @@ keeps it.
         with recording(self, writer, quiet) as record:
             while not self.done:
                 record.cycle(self.run_cycle(len(self.results) + 1))
+        assert record.summary is not None              # written as the block ends
         return record.summary
 
     def run_cycle(self, cycle: int, k: int | None = None) -> Cycle:
@@ -189,7 +192,7 @@ keeps it.
         dh = self._start_rng.uniform(-jh, jh) if jh > 0 else 0.0
         return (p.start[0] + dx, p.start[1] + dy, math.radians(p.start[2] + dh))
 
-    def train(self, k: int, start, cycle: int) -> int:
+    def train(self, k: int, start: tuple[float, float, float], cycle: int) -> int:
         """Reset the Motor Map at the start's input and train it with R_k (k 1-based) for ``epochs`` epochs of
         ``leg_cycles_per_epoch`` decisions (:func:`mmb_lite.training.train`); the accepted moves."""
         p = self.scenario.protocol
@@ -197,17 +200,18 @@ keeps it.
         return training.train(self.behavior, world, start, lambda z: self.reward(k, z),
                               p.epochs, p.leg_cycles_per_epoch)
 
-    def evaluate(self, start, cycle: int) -> tuple[np.ndarray, np.ndarray]:
+    def evaluate(self, start: tuple[float, float, float], cycle: int) -> tuple[np.ndarray, np.ndarray]:
         """Drive the trained map from ``start``, greedy and without learning, until the critic
         sees it settled at the target or t_max: the times (n,) and poses (n, 3) of its path."""
         tx, ty = self.target
 
-        def arrived(pose) -> bool:
+        def arrived(pose: tuple) -> bool:
             return self.critic.settled(math.hypot(pose[0] - tx, pose[1] - ty))
 
         world = training.RobotWorld(self.cosim, lambda: self.read(cycle), self.inputs, record=True,
                                     t_end=self.scenario.protocol.t_max_s, stop=arrived)
         training.evaluate(self.behavior, world, start)
+        assert world.trace is not None                 # record=True: the path is kept
         return world.trace.arrays()
 
     # ------------------------------------------------------------------ what the robot senses
@@ -243,7 +247,8 @@ keeps it.
         """R of instantiation k (1-based; eq. 1) from the detectors' readings."""
         return self.rewards.reward(k, readings[self._reward_chem])
 
-    def _result(self, cycle, k, mode, success, start, accepted, times, poses, dist, sim_time, wall_time) -> Cycle:
+    def _result(self, cycle: int, k: int, mode: str, success: bool, start: tuple[float, float, float], accepted: int,
+                times: np.ndarray, poses: np.ndarray, dist: np.ndarray, sim_time: float, wall_time: float) -> Cycle:
         mm = self.behavior
         return Cycle(cycle=cycle, k=k, alpha=tuple(int(a) for a in self.rewards.alpha(k)), mode=mode,
                      success=success, min_distance_m=float(dist.min()), final_distance_m=float(dist[-1]),
@@ -261,5 +266,5 @@ def resolve(sc: Scenario, backend: str | None, seed: int | None) -> Scenario:
     return dataclasses.replace(sc, meta=meta)
 
 
-def _copy(a):
+def _copy(a: np.ndarray | None) -> np.ndarray | None:
     return None if a is None else np.array(a, copy=True)

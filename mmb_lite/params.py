@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Iterable, Mapping
+from typing import TYPE_CHECKING, Any, Callable, ClassVar, Iterable, Mapping, TypeVar
 
 from .errors import ScenarioError
 
@@ -174,8 +174,30 @@ def _show(v: Any) -> str:
     return s if len(s) <= 60 else s[:57] + "..."
 
 
-def table(params: Iterable[Param]):
-    """Class decorator: a frozen dataclass whose fields are ``params`` (in order).
+class Table:
+    """The base of a class :func:`table` makes: a frozen dataclass of its declared keys.
+
+    The fields come from ``PARAMS`` when the class is made, so a type checker cannot see
+    them: to it an instance's declared keys are ``Any`` and its constructor takes any
+    arguments (the fields a class annotates itself are typed as written).
+    """
+
+    PARAMS: ClassVar[tuple[Param, ...]]
+
+    if TYPE_CHECKING:
+        __dataclass_fields__: ClassVar[dict[str, Any]]
+
+        def __init__(self, *args: Any, **kwargs: Any) -> None: ...
+
+        def __getattr__(self, name: str) -> Any: ...
+
+
+T = TypeVar("T", bound=Table)
+
+
+def table(params: Iterable[Param]) -> Callable[[type[T]], type[T]]:
+    """Class decorator for a subclass of :class:`Table`: a frozen dataclass whose fields
+    are ``params`` (in order).
 
     The parameters are the one declaration of a scenario table: the dataclass's fields,
     the validation (:func:`validate_table`), the TOML writing (:func:`table_values`) and
@@ -185,7 +207,7 @@ def table(params: Iterable[Param]):
     """
     params = tuple(params)
 
-    def make(cls):
+    def make(cls: type[T]) -> type[T]:
         own = dict(cls.__dict__.get("__annotations__", {}))
         cls.__annotations__ = {**{p.name: _annotation(p) for p in params}, **own}
         cls.PARAMS = params

@@ -65,7 +65,8 @@ class Registry:
 
     def info(self, group: str, name: str) -> PluginInfo:
         ep = self._entry(group, name)
-        dist = ep.dist.name if getattr(ep, "dist", None) is not None else "?"
+        d = getattr(ep, "dist", None)
+        dist = d.name if d is not None else "?"
         return PluginInfo(group, name, ep.value, dist)
 
     def load(self, group: str, name: str, source: str = "<plugins>", key: str = "") -> Any:

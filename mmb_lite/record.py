@@ -26,9 +26,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import TYPE_CHECKING, Any, Mapping
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .plugins import Registry
+    from .scenario import Scenario
 
 #: a run's status (see the module docstring); ``missing`` only for a study's cell
 STATUSES = ("running", "finished", "interrupted", "failed", "killed")
@@ -147,7 +151,7 @@ class Run:
         """The resolved scenario, without the run-id header line."""
         return self.scenario_text.split("\n", 1)[1] if "\n" in self.scenario_text else ""
 
-    def scenario(self, reg=None):
+    def scenario(self, reg: Registry | None = None) -> Scenario:
         """The resolved scenario the run ran, as a :class:`~mmb_lite.scenario.Scenario`."""
         from .scenario import loads
 

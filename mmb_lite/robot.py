@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .params import Param, table
+from .params import Param, Table, table
 
 LEGS = ("L1", "L2", "L3", "R1", "R2", "R3")
 """Leg names, in the order of every per-leg array in mmb-lite."""
@@ -51,7 +51,7 @@ ROBOT_PARAMS = (
 
 
 @table(ROBOT_PARAMS)
-class RobotSpec:
+class RobotSpec(Table):
     """Geometry and masses of the hexapod (SI units): the ``[robot]`` table, every key
     the preset's value unless the scenario overrides it."""
 

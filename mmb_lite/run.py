@@ -18,7 +18,7 @@ from __future__ import annotations
 import time
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
+from typing import TYPE_CHECKING, Any, Iterator
 
 from . import checkpoint, runlog
 from .outcome import run_summary
@@ -26,12 +26,15 @@ from .plugins import Registry
 from .record import Cycle
 from .runlog import RunWriter
 
+if TYPE_CHECKING:
+    from .experiment import Experiment
+
 
 class Recording:
     """What :func:`recording` yields: call :meth:`cycle` with each completed cycle;
     ``summary`` is the run's summary once the ``with`` block has ended."""
 
-    def __init__(self, exp, writer: RunWriter | None, bar, wall0: float):
+    def __init__(self, exp: Experiment, writer: RunWriter | None, bar: Any, wall0: float) -> None:
         self.exp, self.writer, self.bar, self.wall0 = exp, writer, bar, wall0
         self.summary: dict | None = None
 
@@ -49,7 +52,7 @@ class Recording:
 
 
 @contextmanager
-def recording(exp, writer: RunWriter | None, quiet: bool = True) -> Iterator[Recording]:
+def recording(exp: Experiment, writer: RunWriter | None, quiet: bool = True) -> Iterator[Recording]:
     """Record the cycles ``exp`` runs inside the block into ``writer``'s run directory (or
     nowhere, with None); the wall time counts on from ``exp.wall_before`` (a resumed run)."""
     from tqdm import tqdm
@@ -78,7 +81,7 @@ def recording(exp, writer: RunWriter | None, quiet: bool = True) -> Iterator[Rec
 
 # ---------------------------------------------------------------------- the state at a cycle boundary
 
-def components(exp) -> dict:
+def components(exp: Experiment) -> dict[str, Any]:
     """Every component of ``exp`` whose state may carry from one cycle to the next, by name."""
     out = {"learner": exp.learner, "behavior": exp.behavior, "critic": exp.critic,
            "cpg": exp.cosim.cpg, "cosimulation": exp.cosim, "backend": exp.cosim.backend,
@@ -88,7 +91,7 @@ def components(exp) -> dict:
     return out
 
 
-def state(exp) -> str:
+def state(exp: Experiment) -> str:
     """The state of ``exp`` at this cycle boundary, as JSON (see :mod:`mmb_lite.checkpoint`)."""
     return checkpoint.dumps({
         "cycle": len(exp.results), "mode": exp.mode, "stopped": exp.stopped,
@@ -97,7 +100,7 @@ def state(exp) -> str:
     })
 
 
-def restore(exp, saved: str, results: list[Cycle]) -> None:
+def restore(exp: Experiment, saved: str, results: list[Cycle]) -> None:
     """Continue ``exp`` after the cycle whose end ``saved`` (:func:`state`) was taken at;
     ``results`` are the cycles done so far (:attr:`Run.cycles <mmb_lite.record.Run.cycles>`)."""
     s = checkpoint.loads(saved)
@@ -113,7 +116,7 @@ def restore(exp, saved: str, results: list[Cycle]) -> None:
     exp.results = list(results)
 
 
-def resume(path, quiet: bool = True, reg: Registry | None = None) -> dict:
+def resume(path: str | Path, quiet: bool = True, reg: Registry | None = None) -> dict[str, Any]:
     """Continue the interrupted or killed run at ``path`` from its last complete cycle.
 
     The result is the uninterrupted run's: every random stream and every component's
@@ -131,6 +134,7 @@ def resume(path, quiet: bool = True, reg: Registry | None = None) -> dict:
         exp = Experiment(sc, reg=reg)
         if rec.cycles:
             full = runlog.read_run(path)             # with the arrays: each cycle's exact simulated time
+            assert full.last_state is not None       # read_run refuses an unfinished run with cycles and none
             try:
                 restore(exp, full.last_state, list(full.cycles))
             except (KeyError, IndexError, TypeError, ValueError, AttributeError, OverflowError) as exc:

@@ -36,7 +36,7 @@ from ..robot import SIDE, RobotSpec
 from .base import LegCommands, check_finite
 
 G = 9.81
-_SET_RATE = pymunk.SimpleMotor.rate.fset
+_SET_RATE = pymunk.SimpleMotor.rate.fset    # type: ignore[attr-defined]  # a property; pymunk's hints call it a method
 
 
 class PlanarBackend:
@@ -75,12 +75,15 @@ class PlanarBackend:
             leg.center_of_gravity = (r / 2.0, 0.0)
             self.space.add(leg)
             self.legs.append(leg)
-        self.hinges, self.motors = [], []
+        self.hinges: list[pymunk.PivotJoint] = []
+        self.motors: list[pymunk.SimpleMotor] = []
         self.pin_force = robot.friction * robot.total_mass_kg * G / 3.0
         self.pins: list[pymunk.PivotJoint | None] = [None] * 6    # the stance pivots
         self.stance = [False] * 6
         self._neutral = SIDE * math.pi / 2.0
         self.reset((0.0, 0.0, 0.0))
+
+    _pose: tuple[float, float, float] | None       # the torso pose, read once per step (None: not yet)
 
     # -- protocol -------------------------------------------------------------------
     def set_dt(self, dt: float) -> None:
@@ -198,7 +201,8 @@ class PlanarBackend:
 
     def _lift_off(self, i: int) -> None:
         """Free foot ``i``."""
-        if self.pins[i] is not None:
-            self.space.remove(self.pins[i])
+        pin = self.pins[i]
+        if pin is not None:
+            self.space.remove(pin)
             self.pins[i] = None
         self.stance[i] = False

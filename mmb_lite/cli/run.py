@@ -103,7 +103,7 @@ def cmd_run(args) -> int:
     try:
         summary = run()
     except KeyboardInterrupt as exc:
-        exc.rundir = out
+        setattr(exc, "rundir", out)            # main() names the run directory in its message
         raise
     finally:
         if old is not None:

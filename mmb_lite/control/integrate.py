@@ -25,7 +25,7 @@ Both are pure maps ``x -> x_next`` for a given ``h``; neither changes its input.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Literal, overload
 
 import numpy as np
 
@@ -232,12 +232,21 @@ class PiecewiseAffine:
     def _levels_of(self, h: float) -> tuple[tuple[float, dict], ...]:
         """Per halving depth d its step ``h / 2^d`` (each the half of the one before) and
         that step's propagators (the dictionaries :meth:`propagator` fills)."""
-        levels, hd = [], h
+        levels: list[tuple[float, dict]] = []
+        hd = h
         for _ in range(self.max_halvings + 1):
             levels.append((hd, self._propagators.setdefault(hd, {})))
             hd = 0.5 * hd
-        self._levels[h] = levels = tuple(levels)
-        return levels
+        self._levels[h] = frozen = tuple(levels)
+        return frozen
+
+    @overload
+    def _halves(self, x: np.ndarray, region: bytes, levels: tuple, depth: int,
+                end_wanted: Literal[True]) -> tuple[np.ndarray, bytes]: ...
+
+    @overload
+    def _halves(self, x: np.ndarray, region: bytes, levels: tuple, depth: int,
+                end_wanted: bool) -> tuple[np.ndarray, bytes | None]: ...
 
     def _halves(self, x: np.ndarray, region: bytes, levels: tuple, depth: int,
                 end_wanted: bool) -> tuple[np.ndarray, bytes | None]:
@@ -249,6 +258,7 @@ class PiecewiseAffine:
         search = self.pieces.kinks.searchsorted
         hd, by_region = levels[depth]
         deeper = depth < self.max_halvings
+        end: bytes | None
         for half in (0, 1):
             hit = by_region.get(region)
             phi, gamma = self.propagator(region, hd) if hit is None else hit
@@ -260,5 +270,5 @@ class PiecewiseAffine:
                     y, end = self._halves(x, region, levels, depth + 1, half == 0 or end_wanted)
             else:
                 end = search(y).tobytes() if half == 0 or end_wanted else None
-            x, region = y, end
+            x, region = y, end          # type: ignore[assignment]  # bytes before the second half: the first's end is always looked up
         return x, region

@@ -113,11 +113,11 @@ class Orbit:
         if after[-1].tobytes() != x.tobytes():
             return False
         states = [x, *after[:-1]]
-        readouts = readouts(states)
-        for arrays in zip(states, *zip(*readouts)):
+        outs = readouts(states)
+        for arrays in zip(states, *zip(*outs)):
             for a in arrays:
                 a.flags.writeable = False     # a caller cannot change what is replayed
-        self.states, self.readouts = states, readouts
+        self.states, self.readouts = states, outs
         self.period = period
         self.index = 0
         self._checkpoints.clear()
@@ -133,10 +133,14 @@ class OrbitReplay:
     that step (as a replayed step's are, which are read-only).
     """
 
+    _ahead: list[np.ndarray]                 # the states up to the next checkpoint ...
+    _ahead_index: int                        # ... of which this many are served
+    _ahead_readouts: list[tuple] | None      # their (phase, swing), once asked for
+
     def __init__(self, cpg, max_period: int = MAX_PERIOD):
         self.cpg = cpg
         self._orbit = Orbit(max(1, int(round(cpg.cycle_s / cpg.dt))), max_period)
-        self._steps = (None, 0, 0.0)         # (duration, n, h) of the last advance
+        self._steps: tuple[float | None, int, float] = (None, 0, 0.0)   # (duration, n, h) of the last advance
         self._drop_ahead()
 
     def __getattr__(self, name: str):
@@ -252,9 +256,9 @@ class OrbitReplay:
     # -- integrating ahead ------------------------------------------------------------
     def _drop_ahead(self) -> None:
         """Forget the states integrated ahead (the state or the dynamics changed)."""
-        self._ahead: list[np.ndarray] = []   # the states up to the next checkpoint ...
-        self._ahead_index = 0                # ... of which this many are served
-        self._ahead_readouts: list[tuple] | None = None    # their (phase, swing), once asked for
+        self._ahead = []
+        self._ahead_index = 0
+        self._ahead_readouts = None
 
     def _served(self, x: np.ndarray) -> bool:
         """Whether ``x`` is the state integrated ahead that was served last (the wrapped

@@ -17,7 +17,7 @@ import re
 import secrets
 import stat
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 from .bounded import MAX_JSON_BYTES, MAX_NPZ_BYTES, MAX_TEXT_BYTES, load_npz, loads_json
 from .entries import LOCK, MANIFEST, TEMPORARY, FileError, MissingFile, file_mode, kind_of, lstat_path, reason, sha256
@@ -32,6 +32,8 @@ class Folder:
     ``Folder.open(path)`` opens an existing folder; ``Folder.open(path, create=True)``
     creates it (and its parents) first. Use it as a context manager, or :meth:`close`.
     ``path`` is only what error messages show."""
+
+    fd: int | None                 # None once closed
 
     def __init__(self, path: Path, fd: int, label: str):
         self.path, self.fd, self.label = path, fd, label
@@ -208,7 +210,7 @@ class Folder:
                 raise FileError(self.where(name), f"cannot be written ({reason(exc)})") from None
             raise
 
-    def open_append(self, name: str):
+    def open_append(self, name: str) -> TextIO:
         """``name`` (a regular file, created if missing) open for appending, as a text file."""
         self.expect(name, ("missing", "file"), "a file")
         try:

@@ -64,7 +64,7 @@ class Lock:
                                               f"choose another {flag or 'folder'}") from None
             raise FileError(folder.label, f"this file system cannot lock files ({reason(exc)}): "
                                           "choose a folder on a local file system") from None
-        self.fd = fd
+        self.fd: int | None = fd       # None once released
         _HELD.add(self)
         self.previous = folder.lock_record()
         self.write(doing)
@@ -73,8 +73,10 @@ class Lock:
         info = {"pid": os.getpid(), "host": socket.gethostname(), **doing,
                 "since": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
         data = (json.dumps(info) + "\n").encode()
-        os.ftruncate(self.fd, 0)
-        os.pwrite(self.fd, data, 0)
+        fd = self.fd
+        assert fd is not None, "write() on a released lock"
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, data, 0)
 
     def release(self) -> None:
         if self.fd is not None:

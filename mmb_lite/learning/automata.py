@@ -29,6 +29,7 @@ record, file, figure and message shows.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -38,10 +39,10 @@ from ..params import Param, with_defaults
 class LearningAutomaton(ABC):
     """Base class: a probability vector over M actions, seeded selection, stop rule."""
 
-    PARAMS: tuple[Param, ...] = ()
-    STATE = ("p",)      #: what carries over between learning cycles (mmb_lite.checkpoint)
+    PARAMS: ClassVar[tuple[Param, ...]] = ()
+    STATE: ClassVar[tuple[str, ...]] = ("p",)      #: what carries over between learning cycles (mmb_lite.checkpoint)
 
-    def __init__(self, M: int, rng: np.random.Generator, stop_probability: float = 0.9):
+    def __init__(self, M: int, rng: np.random.Generator, stop_probability: float = 0.9) -> None:
         if M < 2:
             raise ValueError("a learning automaton needs at least two instantiations")
         self.M = int(M)
@@ -103,12 +104,12 @@ def lrp_update(p: np.ndarray, i: int, success: bool, beta: float, gamma: float) 
 class LinearRewardPenalty(LearningAutomaton):
     """L_R-P, the paper's rule, eqs. (2)-(3) (``learners`` plugin ``lrp``)."""
 
-    PARAMS = (
+    PARAMS: ClassVar[tuple[Param, ...]] = (
         _BETA,
         Param("gamma", float, 0.6, "penalty step of eq. (3)", low=0.0, high=1.0, high_open=True),
     )
 
-    def __init__(self, M: int, rng: np.random.Generator, stop_probability: float = 0.9, **params):
+    def __init__(self, M: int, rng: np.random.Generator, stop_probability: float = 0.9, **params: Any) -> None:
         p = with_defaults(LinearRewardPenalty.PARAMS, params, "LinearRewardPenalty")
         super().__init__(M, rng, stop_probability)
         self.beta, self.gamma = float(p["beta"]), float(p["gamma"])
@@ -121,9 +122,9 @@ class LinearRewardPenalty(LearningAutomaton):
 class LinearRewardInaction(LinearRewardPenalty):
     """L_R-I: eq. (2) on success, no change on failure (``learners`` plugin ``lri``)."""
 
-    PARAMS = (_BETA,)
+    PARAMS: ClassVar[tuple[Param, ...]] = (_BETA,)
 
-    def __init__(self, M: int, rng: np.random.Generator, stop_probability: float = 0.9, **params):
+    def __init__(self, M: int, rng: np.random.Generator, stop_probability: float = 0.9, **params: Any) -> None:
         p = with_defaults(LinearRewardInaction.PARAMS, params, "LinearRewardInaction")
         super().__init__(M, rng, stop_probability, beta=p["beta"], gamma=0.0)
 
@@ -131,12 +132,12 @@ class LinearRewardInaction(LinearRewardPenalty):
 class LinearRewardEpsilonPenalty(LinearRewardPenalty):
     """L_R-epsilonP: eq. (3) with gamma = epsilon * beta (``learners`` plugin ``lrep``)."""
 
-    PARAMS = (
+    PARAMS: ClassVar[tuple[Param, ...]] = (
         _BETA,
         Param("epsilon", float, 0.1, "penalty as a fraction of beta", low=0.0, high=1.0, high_open=True),
     )
 
-    def __init__(self, M: int, rng: np.random.Generator, stop_probability: float = 0.9, **params):
+    def __init__(self, M: int, rng: np.random.Generator, stop_probability: float = 0.9, **params: Any) -> None:
         p = with_defaults(LinearRewardEpsilonPenalty.PARAMS, params, "LinearRewardEpsilonPenalty")
         super().__init__(M, rng, stop_probability, beta=p["beta"], gamma=p["epsilon"] * p["beta"])
         self.epsilon = float(p["epsilon"])
@@ -151,13 +152,13 @@ class Pursuit(LearningAutomaton):
         p <- p + beta (e_best - p),     best = argmax_k d_k
     """
 
-    PARAMS = (
+    PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("beta", float, 0.3, "step toward the best estimate", low=0.0, high=1.0, low_open=True, high_open=True),
         Param("optimism", float, 1.0, "estimate of an instantiation never tried", low=0.0, high=1.0),
     )
-    STATE = ("p", "trials", "successes")
+    STATE: ClassVar[tuple[str, ...]] = ("p", "trials", "successes")
 
-    def __init__(self, M: int, rng: np.random.Generator, stop_probability: float = 0.9, **params):
+    def __init__(self, M: int, rng: np.random.Generator, stop_probability: float = 0.9, **params: Any) -> None:
         p = with_defaults(Pursuit.PARAMS, params, "Pursuit")
         super().__init__(M, rng, stop_probability)
         self.beta, self.optimism = float(p["beta"]), float(p["optimism"])

@@ -16,15 +16,17 @@ Distances are sampled at every communication step of the co-simulation.
 
 from __future__ import annotations
 
+from typing import Any, ClassVar
+
 import numpy as np
 
 from ..params import Param, with_defaults
 
 
 class DistanceCritic:
-    PARAMS = (Param("rule", str, "any_time", "when the distance counts", choices=("any_time", "at_end")),)
+    PARAMS: ClassVar[tuple[Param, ...]] = (Param("rule", str, "any_time", "when the distance counts", choices=("any_time", "at_end")),)
 
-    def __init__(self, d_threshold_m: float, t_max_s: float, **params):
+    def __init__(self, d_threshold_m: float, t_max_s: float, **params: Any) -> None:
         self.d_threshold = float(d_threshold_m)
         self.t_max = float(t_max_s)
         self.rule = with_defaults(self.PARAMS, params, "DistanceCritic")["rule"]

@@ -16,7 +16,7 @@ from .layout import (CYCLE_FILE, DRAWN, ERROR_FILE, RUN_FILES, RUN_ID, SCENARIO_
 
 def _own_temporary(name: str, outputs: Iterable[str] = ()) -> bool:
     m = files.TEMPORARY.match(name)
-    return bool(m) and m.group("name") in {*RUN_FILES, ERROR_FILE, MANIFEST, *outputs}
+    return m is not None and m.group("name") in {*RUN_FILES, ERROR_FILE, MANIFEST, *outputs}
 
 
 def replace_plan(folder: Folder) -> tuple[list[str], list[str]]:
@@ -52,8 +52,8 @@ def replace_plan(folder: Folder) -> tuple[list[str], list[str]]:
             raise RunDirError(folder.where("summary.json"), "is not the summary of a run mmb-lite wrote; "
                                                             "nothing is deleted")
         if "scenario.toml" in rest:
-            first = folder.read("scenario.toml", files.MAX_TEXT_BYTES).split(b"\n", 1)[0]
-            if first != (SCENARIO_HEADER + run_id).encode():
+            header = folder.read("scenario.toml", files.MAX_TEXT_BYTES).split(b"\n", 1)[0]
+            if header != (SCENARIO_HEADER + run_id).encode():
                 raise RunDirError(folder.where("scenario.toml"), "is not the scenario of the run there; "
                                                                  "nothing is deleted")
     order = ["summary.json"] + [n for n in names if n not in ("summary.json", MANIFEST)] + [MANIFEST]

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TextIO
 
 import numpy as np
 
@@ -30,7 +31,7 @@ class RunWriter:
         self.digest = digest
         prev = lock.previous
         self.took_over = prev if prev.get("pid") not in (None, os.getpid()) else {}
-        self._events = None
+        self._events: TextIO | None = None
         self._cycles_dir: Folder | None = None
         self.cycles = 0
 
@@ -116,10 +117,12 @@ class RunWriter:
         """Write one complete cycle: its arrays and end state, its event, then the summary."""
         cycle = int(event["cycle"])
         data = dict(arrays, run_id=np.array(self.run_id), state=np.array(state))
-        self._cycles_dir.write_atomic(cycle_name(cycle), npz_bytes(data))
-        self._events.write(dumps(event) + "\n")
-        self._events.flush()
-        os.fsync(self._events.fileno())
+        events, cycles_dir = self._events, self._cycles_dir
+        assert events is not None and cycles_dir is not None      # opened by create or resume
+        cycles_dir.write_atomic(cycle_name(cycle), npz_bytes(data))
+        events.write(dumps(event) + "\n")
+        events.flush()
+        os.fsync(events.fileno())
         self.cycles = cycle
         self.write_summary(summary)
 

@@ -49,13 +49,13 @@ def from_dict(raw: Mapping[str, Any], source: str = "<dict>", overrides: Sequenc
               reg: Registry | None = None) -> Scenario:
     """Validate plain data (as read from TOML) into a :class:`Scenario`."""
     reg = reg or registry()
-    raw = copy.deepcopy(dict(raw))
+    data: dict[str, Any] = copy.deepcopy(dict(raw))
     applied: dict[str, str] = {}
     for ov in overrides:
-        key = apply_override(raw, ov, source)
+        key = apply_override(data, ov, source)
         applied[key] = ov
     try:
-        return build(raw, source, reg)
+        return build(data, source, reg)
     except ScenarioError as exc:
         for key, ov in applied.items():
             if exc.key == key or exc.key.startswith(key + ".") or exc.key.startswith(key + "["):

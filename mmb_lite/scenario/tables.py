@@ -13,7 +13,7 @@ from typing import Any, Mapping, Sequence
 
 import tomli_w
 
-from ..params import REQUIRED, Param, table, validate_table
+from ..params import REQUIRED, Param, Table, table, validate_table
 from ..plugins import Registry, registry
 from ..robot import RobotSpec
 
@@ -100,31 +100,31 @@ TOP_LEVEL = ("scenario", "world", "sensors", "robot", "cpg", "locomotion", "beha
 # --------------------------------------------------------------------------- the tables
 
 @table(SCENARIO_PARAMS)
-class Meta:
+class Meta(Table):
     """The ``[scenario]`` table: what the scenario is called and how it runs by default."""
 
 
 @table(CHEMICAL_COMMON)
-class Chemical:
+class Chemical(Table):
     """One ``[[world.chemicals]]`` table; ``params`` are the field plugin's own keys."""
 
     params: Mapping[str, Any]
 
 
 @table(WORLD_PARAMS)
-class World:
+class World(Table):
     """The ``[world]`` table and its chemicals."""
 
     chemicals: tuple[Chemical, ...]
 
 
 @table(FAULT_PARAMS)
-class Fault:
+class Fault(Table):
     """One scheduled fault of a detector."""
 
 
 @table(SENSOR_PARAMS[:3])
-class Sensor:
+class Sensor(Table):
     """One ``[[sensors]]`` table: a detector (:mod:`mmb_lite.world.sensors`).
 
     ``name`` and ``position`` come after ``faults`` among the fields, with their declared
@@ -140,47 +140,47 @@ setattr(Sensor, "PARAMS", SENSOR_PARAMS)      # every key of the table (the fiel
 
 
 @table(CPG_COMMON)
-class CPGSpec:
+class CPGSpec(Table):
     """The ``[cpg]`` table; ``params`` are the CPG plugin's own keys."""
 
     params: Mapping[str, Any]
 
 
 @table(LOCOMOTION_PARAMS)
-class Locomotion:
+class Locomotion(Table):
     """The ``[locomotion]`` table."""
 
 
 @table(BEHAVIOR_COMMON)
-class BehaviorSpec:
+class BehaviorSpec(Table):
     """The ``[behavior]`` table; ``params`` are the behaviour plugin's own keys."""
 
     params: Mapping[str, Any]
 
 
 @table(REWARD_PARAMS)
-class RewardSpec:
+class RewardSpec(Table):
     """The ``[reward]`` table; ``instantiations`` is None unless the file lists them."""
 
     instantiations: tuple[tuple[int, ...], ...] | None
 
 
 @table(LEARNER_COMMON)
-class LearnerSpec:
+class LearnerSpec(Table):
     """The ``[learner]`` table; ``params`` are the learner plugin's own keys."""
 
     params: Mapping[str, Any]
 
 
 @table(CRITIC_COMMON)
-class CriticSpec:
+class CriticSpec(Table):
     """The ``[critic]`` table; ``params`` are the critic plugin's own keys."""
 
     params: Mapping[str, Any]
 
 
 @table(PROTOCOL_PARAMS)
-class Protocol:
+class Protocol(Table):
     """The ``[protocol]`` table."""
 
 

@@ -67,7 +67,7 @@ def build(raw: dict, source: str, reg: Registry) -> Scenario:
     chem_raw = world_raw.get("chemicals")
     if not isinstance(chem_raw, list) or not chem_raw:
         raise ScenarioError(source, "world.chemicals", "expected at least one [[world.chemicals]] table")
-    chemicals = []
+    chemicals: list[Chemical] = []
     for i, chem_table in enumerate(chem_raw):
         key = f"world.chemicals[{i}]"
         if not isinstance(chem_table, dict):
@@ -89,7 +89,7 @@ def build(raw: dict, source: str, reg: Registry) -> Scenario:
     sensors_raw = raw.get("sensors", [])
     if not isinstance(sensors_raw, list):
         raise ScenarioError(source, "sensors", "expected [[sensors]] tables")
-    sensors = []
+    sensors: list[Sensor] = []
     for i, sensor_table in enumerate(sensors_raw):
         key = f"sensors[{i}]"
         if not isinstance(sensor_table, dict):

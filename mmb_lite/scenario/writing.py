@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any, Mapping
 
-from ..params import table_values
+from ..params import Table, table_values
 
 if TYPE_CHECKING:
     from .tables import Scenario
@@ -21,7 +21,7 @@ def _plain(v: Any) -> Any:
 
 def to_dict(sc: Scenario) -> dict[str, Any]:
     """The fully resolved scenario ``sc`` as plain data: lists, tables, no ``None``."""
-    def plugin_table(spec) -> dict[str, Any]:       # the common keys, then the plugin's own
+    def plugin_table(spec: Table) -> dict[str, Any]:       # the common keys, then the plugin's own
         return {**table_values(spec), **spec.params}
 
     d: dict[str, Any] = {
