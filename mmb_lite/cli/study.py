@@ -50,7 +50,7 @@ def add_parsers(sub) -> None:
                                    "winners, success rates with Wilson 95 % intervals, cycles to convergence.")
     r.add_argument("studydir", help="a directory written by mmb-lite sweep")
     r.add_argument("--out", help="the report file (default STUDYDIR/report.md; figures beside it)")
-    r.add_argument("--suitable", "--claims", dest="suitable", metavar="K1,K2",
+    r.add_argument("--suitable", metavar="K1,K2",
                    help="check a claim: the fraction of seeds converging into these instantiations")
 
 
