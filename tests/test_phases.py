@@ -200,3 +200,7 @@ phase = 1
     after = md.split("**After change 1.**")[1]
     assert "| cont | planar | 3 | 3 | I1 begin |" in after        # every seed reached the change
     assert "(W = 3)" in after
+    # the runs' own rows give their state at the end and their length, not a time to convergence
+    over = md.split("## Overview")[1].split("## Part")[0]
+    assert "converged at the end" in over and "cycles run: median (range)" in over and "Kaplan-Meier" not in over
+    assert not (out / "report-cycles.png").exists()

@@ -22,12 +22,16 @@ def _short(g) -> str:
     return f"{g.part}\n{g.backend}" + (f"\n{g_txt}" if g_txt else "")
 
 
-def draw(gs: Sequence, folder: Path, prefix: str, suitable_of: Callable) -> list[tuple[str, Path]]:
+def draw(gs: Sequence, folder: Path, prefix: str, suitable_of: Callable,
+         with_cycles: bool = True) -> list[tuple[str, Path]]:
+    """The report's figures; ``with_cycles``: also the cycles to convergence (not for runs
+    whose learning phases are compared instead: their cycles are their length)."""
     if not gs:
         return []
     out = [("winners", winners(gs, folder / f"{prefix}-winners.png")),
-           ("success rate per instantiation", success(gs, folder / f"{prefix}-success.png")),
-           ("cycles to convergence", cycles(gs, folder / f"{prefix}-cycles.png"))]
+           ("success rate per instantiation", success(gs, folder / f"{prefix}-success.png"))]
+    if with_cycles:
+        out.append(("cycles to convergence", cycles(gs, folder / f"{prefix}-cycles.png")))
     keys = {k for g in gs for k, _ in g.grid}
     if len(keys) == 1:
         key = next(iter(keys))

@@ -26,7 +26,7 @@ The modules behind it, one concept each: :mod:`.inputs` (what is read, checked),
 from __future__ import annotations
 
 import statistics
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Sequence
 
@@ -53,6 +53,7 @@ class _Study:
     parts_meta: dict[str, dict]
     epoch_s: dict[str, list[float]]       # per cell, the simulated time of each training epoch
     suitable: list[int] | None            # --suitable, for every part
+    phased: bool = False                  # claims on learning phases: a run's cycles are its length, not a time to convergence
 
     def suitable_of(self, part: str):
         if self.suitable is not None:
@@ -89,6 +90,7 @@ def write_report(studydir: str | Path, out: str | Path | None = None,
     from ..files import check_outputs            # before anything is drawn: the figures come before the report
 
     arms = _phase_arms(st, d)
+    st = replace(st, phased=arms is not None)
     figs = ("winners", "success", "cycles") + (("phases",) if arms is not None else ())
     check_outputs(out.parent, {out.name: "a report", **{f"{prefix}-{f}.png": "a figure" for f in figs}})
     meta = st.meta
@@ -216,7 +218,7 @@ def _phases_section(st: _Study, arms: Sequence[Arm], folder: Path, prefix: str) 
 
 def _overview_section(st: _Study) -> list[str]:
     """One row per group, when there is more than one part."""
-    head = ["part", "backend", "grid", "suitable", *_row_head(True),
+    head = ["part", "backend", "grid", "suitable", *_row_head(True, st.phased),
             "success of the suitable k (pooled)", "success of the other k (pooled)"]
     lines = ["## Overview\n",
              "One row per part, backend and grid point; the sections below give each part's description, "
@@ -224,7 +226,7 @@ def _overview_section(st: _Study) -> list[str]:
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for g in st.gs:
         suit = st.suitable_of(g.part)
-        cells = _group_cells(g, suit, st.epoch_s)
+        cells = _group_cells(g, suit, st.epoch_s, st.phased)
         if not suit:
             cells.insert(3, "–")
             cells += ["–", "–"]
@@ -251,8 +253,8 @@ def _part_section(st: _Study, part: str) -> list[str]:
         lines.append("Overrides in every run: " + ", ".join(f"`{s}`" for s in pm["sets"]) + ".\n")
     suit = st.suitable_of(part)
     gk = [k for k, _ in pg[0].grid]
-    lines += _table(["backend", *[f"`{k}`" for k in gk], *_row_head(suit)],
-                    [[f"`{g.backend}`", *[str(v) for _, v in g.grid], *_group_cells(g, suit, st.epoch_s)]
+    lines += _table(["backend", *[f"`{k}`" for k in gk], *_row_head(suit, st.phased)],
+                    [[f"`{g.backend}`", *[str(v) for _, v in g.grid], *_group_cells(g, suit, st.epoch_s, st.phased)]
                      for g in pg])
     m = max(g.m for g in pg)
     if m:
@@ -269,7 +271,7 @@ def _part_section(st: _Study, part: str) -> list[str]:
 def _figures_section(st: _Study, folder: Path, prefix: str) -> list[str]:
     from . import figures
 
-    figs = figures.draw(st.gs, folder, prefix, st.suitable_of)
+    figs = figures.draw(st.gs, folder, prefix, st.suitable_of, with_cycles=not st.phased)
     return ["## Figures\n", *[f"![{title}]({path.name})\n" for title, path in figs]] if figs else []
 
 
@@ -280,16 +282,20 @@ def _table(head: list[str], rows: list[list[str]]) -> list[str]:
 
 # --------------------------------------------------------------------------- a group's row
 
-def _row_head(suit) -> list[str]:
-    head = ["seeds", "failed", "converged"]
+def _row_head(suit, phased: bool = False) -> list[str]:
+    """The head of a group's columns; ``phased``: the runs' state at their end, and their length
+    (the learning phases have their own section)."""
+    head = ["seeds", "failed", "converged at the end" if phased else "converged"]
     if suit:
-        head.append("into the suitable set" if suit is True else f"into {fmt_set(suit)}")
-    return head + ["winners", "cycles to convergence: Kaplan-Meier median [95 %] (range of the converged), censored",
+        head.append(("at the end " if phased else "") + ("into the suitable set" if suit is True else f"into {fmt_set(suit)}"))
+    return head + ["winners at the end" if phased else "winners",
+                   "cycles run: median (range)" if phased else
+                   "cycles to convergence: Kaplan-Meier median [95 %] (range of the converged), censored",
                    "median sim time per run (s)", "median sim time per cycle (s)", "median sim time per epoch (s)",
                    "median wall per run (s)"]
 
 
-def _group_cells(g: Group, suit, epoch_s: dict[str, list[float]]) -> list[str]:
+def _group_cells(g: Group, suit, epoch_s: dict[str, list[float]], phased: bool = False) -> list[str]:
     """The cells of a group's row, after its backend and grid columns (see _row_head)."""
     w = g.winners()
     wtxt = ", ".join(f"k{k}: {n}" for k, n in sorted(((k, n) for k, n in w.items() if k is not None)))
@@ -299,7 +305,10 @@ def _group_cells(g: Group, suit, epoch_s: dict[str, list[float]]) -> list[str]:
     if suit:
         row.append(fmt_rate(g.into(suit), g.n))
     per_epoch = [v for r in g.rows for v in epoch_s.get(r["cell"], ())]
-    return row + [wtxt, fmt_median_cell(g.kaplan_meier(), g.cycles_to_convergence()), fmt_num(g.median("sim_time_s")),
+    ran = [r["cycles"] for r in g.rows if r["status"] == "finished"]
+    cycles = (f"{fmt_num(g.median('cycles'))} ({min(ran)}–{max(ran)})" if ran else "–") if phased else \
+        fmt_median_cell(g.kaplan_meier(), g.cycles_to_convergence())
+    return row + [wtxt, cycles, fmt_num(g.median("sim_time_s")),
                   fmt_num(g.per_cycle_sim_time()), f"{statistics.median(per_epoch):.2f}" if per_epoch else "–",
                   f"{g.median('wall_time_s'):.1f}"]
 
