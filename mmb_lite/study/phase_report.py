@@ -81,10 +81,11 @@ class Arm:
 
     def old_winner_suitable(self, j: int) -> tuple[int, int]:
         """(runs whose old winner is in phase j's suitable set, runs with an old winner)."""
-        if not self.suitable or j >= len(self.suitable) or self.suitable[j] is None:
+        sj = self.suitable[j] if self.suitable and j < len(self.suitable) else None
+        if sj is None:
             return (0, 0)
         olds = [p.previous_winner for p in self.phase(j) if p.previous_winner is not None]
-        return (sum(k in self.suitable[j] for k in olds), len(olds))
+        return (sum(k in sj for k in olds), len(olds))
 
 
 def scenario_value(scenario: dict[str, Any], key: str) -> str:
@@ -250,9 +251,9 @@ def summary_markdown(arms: Sequence[Arm], by: str = "protocol.after_change",
 
 def figure(arms: Sequence[Arm], path: str | Path, title: str = "study", by: str = "protocol.after_change",
            pairs: Sequence[tuple[Arm, Arm]] | None = None) -> Path:
-    """One panel per pair of arms and change: the Kaplan-Meier curves of the runs not yet
-    re-converged into the phase's suitable set against the cycles from the change (| a
-    censored run), and, with an observation window, a last panel of every run's failures
+    """One panel per pair of arms and change (with no pair, one per change with every arm):
+    the Kaplan-Meier curves of the runs not yet re-converged into the phase's suitable set
+    against the cycles from the change (| a censored run), and, with an observation window, a last panel of every run's failures
     in it (a dot per run, the arm's mean a bar)."""
     import numpy as np
     from matplotlib.ticker import MaxNLocator
@@ -261,18 +262,23 @@ def figure(arms: Sequence[Arm], path: str | Path, title: str = "study", by: str 
 
     pairs = default_pairs(arms) if pairs is None else pairs
     n_phases = max([len(r.phases) for a in arms for r in a.runs] or [1])
-    panels = [(a, b, j) for a, b in pairs for j in range(1, n_phases) if a.phase(j) and b.phase(j)]
+    panels = [([a, b], j, f"{a.part} vs {b.part}" if a.part != b.part else f"{a.part}: {a.value} vs {b.value}")
+              for a, b in pairs for j in range(1, n_phases) if a.phase(j) and b.phase(j)]
+    if not panels:                       # nothing paired (yet): every arm that reached a change, per change
+        panels = [([a for a in arms if a.phase(j)], j, f"after change {j}") for j in range(1, n_phases)]
     windowed: list[Arm] = []
-    for arm in (x for pair in pairs for x in pair):
+    for arm in (x for pair in pairs for x in pair) if pairs else arms:
         if arm.window and arm.failures(1) and all(arm is not w for w in windowed):
             windowed.append(arm)
     n = len(panels) + (1 if windowed else 0)
     cols = min(4, max(1, n))
     rows = math.ceil(n / cols) if n else 1
-    fig = new_figure(figsize=(3.6 * cols + 0.4, 3.2 * rows + 0.6), layout="constrained")
+    fig = new_figure(figsize=(max(6.0, 3.6 * cols + 0.4), 3.2 * rows + 0.6), layout="constrained")
     axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
-    for ax, (a, b, j) in zip(axes, panels):
-        for arm, color in ((a, "#2166ac"), (b, "#b2182b")):
+    palette = ("#2166ac", "#b2182b", "#1b7837", "#762a83", "#e08214", "#35978f")
+    for ax, (group, j, name) in zip(axes, panels):
+        for i, arm in enumerate(group):
+            color = palette[i % len(palette)]
             km = arm.kaplan_meier(j)
             if km.n == 0:
                 continue
@@ -287,7 +293,7 @@ def figure(arms: Sequence[Arm], path: str | Path, title: str = "study", by: str 
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_xlabel(f"cycles from change {j} (its own counted)", fontsize=8)
         ax.set_ylabel("fraction not yet re-converged", fontsize=8)
-        ax.set_title(f"{a.part} vs {b.part}" if a.part != b.part else f"{a.part}: {a.value} vs {b.value}", fontsize=9)
+        ax.set_title(name, fontsize=9)
         ax.legend(fontsize=6, loc="upper right")
         ax.grid(lw=0.3)
     if windowed:
