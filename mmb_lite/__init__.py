@@ -20,7 +20,8 @@ example of every name):
   (reward set, automata, critic), :mod:`mmb_lite.world` (fields, detectors, the kinematic
   pursuit task);
 * :mod:`mmb_lite.training`: the Motor Map's training and evaluation loops, in any world;
-* :mod:`mmb_lite.assembly` to build any component from a scenario.
+* :mod:`mmb_lite.assembly` to build any component from a scenario;
+* :mod:`mmb_lite.envs`: the task as a Gymnasium environment, ``mmb_lite/PursuingTarget-v0``.
 """
 
 from __future__ import annotations
@@ -31,6 +32,9 @@ __version__ = "0.1.0"
 
 from .errors import MMBError, ScenarioError, SimulationError  # noqa: E402
 from .scenario import Scenario, load, loads  # noqa: E402
+from .envs import register as _register_environments  # noqa: E402
+
+_register_environments()   # gymnasium.make("mmb_lite/PursuingTarget-v0") after `import mmb_lite` (docs/gym.md)
 
 if TYPE_CHECKING:          # what __getattr__ hands out, as a type checker sees it
     from .experiment import Experiment

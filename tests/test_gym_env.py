@@ -1,0 +1,189 @@
+"""The Gymnasium environment mmb_lite/PursuingTarget-v0: the checker, seeding, vector
+environments, that a step is the run's decision, and bad arguments."""
+
+import math
+import warnings
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from gymnasium.vector import AsyncVectorEnv, SyncVectorEnv
+
+import mmb_lite
+from mmb_lite import training
+from mmb_lite.envs import PURSUING_TARGET
+from mmb_lite.envs.pursuing_target import PursuingTargetEnv
+from mmb_lite.errors import ScenarioError
+from mmb_lite.experiment import Experiment
+
+from helpers import SCENARIOS
+
+EXP2 = SCENARIOS / "paper_exp2.toml"       # detector 2 is noisy: seeding matters
+
+
+def make(**kw):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")    # gymnasium's advice on unbounded readings and radians
+        return gymnasium.make(PURSUING_TARGET, **kw)
+
+
+def rollout(env, seed, steps, actions_seed=0):
+    """(observations, rewards, terminated, truncated, poses) of ``steps`` steps from reset(seed)."""
+    rng = np.random.default_rng(actions_seed)
+    obs, info = env.reset(seed=seed)
+    out = [(obs, 0.0, False, False, info["pose"])]
+    for _ in range(steps):
+        obs, r, te, tr, info = env.step(rng.uniform(-np.pi, np.pi, 1).astype(np.float32))
+        out.append((obs, r, te, tr, info["pose"]))
+        if te or tr:
+            obs, info = env.reset()
+            out.append((obs, 0.0, False, False, info["pose"]))
+    return out
+
+
+def same(a, b) -> bool:
+    return len(a) == len(b) and all(
+        np.array_equal(x[0], y[0]) and x[1:4] == y[1:4] and np.array_equal(x[4], y[4]) for x, y in zip(a, b))
+
+
+def test_import_mmb_lite_registers_the_environment():
+    assert PURSUING_TARGET in gymnasium.registry
+    env = make()
+    assert isinstance(env.unwrapped, PursuingTargetEnv)
+    assert env.unwrapped.scenario.name == "paper_exp1"       # the default scenario
+    assert env.unwrapped.detectors == ("I1", "I2") and env.unwrapped.alpha is None
+    assert make(reward=2).unwrapped.alpha == make(reward=(0, 0, 1, 0)).unwrapped.alpha == (0, 0, 1, 0)
+    mmb_lite.envs.register()                                  # a second registration does nothing
+    assert gymnasium.registry[PURSUING_TARGET].entry_point.endswith(":PursuingTargetEnv")
+
+
+@pytest.mark.parametrize("kw", [{}, {"scenario": str(EXP2), "reward": 2, "observe_heading": True}],
+                         ids=["exp1-distance", "exp2-R2-heading"])
+def test_passes_gymnasiums_env_checker(kw):
+    env = make(**kw)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        check_env(env.unwrapped, skip_render_check=True)
+    assert env.observation_space.shape == ((4,) if kw else (2,))
+
+
+def test_a_seeded_rollout_reproduces_exactly():
+    # exp2: detector 2 is noisy and the starts are jittered, so every stream is exercised
+    a = rollout(make(scenario=str(EXP2)), seed=11, steps=25)
+    b = rollout(make(scenario=str(EXP2)), seed=11, steps=25)
+    assert same(a, b)
+    env = make(scenario=str(EXP2))
+    rollout(env, seed=3, steps=5)                             # whatever ran before, reset(seed) starts anew
+    assert same(rollout(env, seed=11, steps=25), a)
+    c = rollout(make(scenario=str(EXP2)), seed=12, steps=25)
+    assert not np.array_equal(a[0][4], c[0][4])               # another seed, another start
+    assert len({float(x[0][1]) for x in a}) > 10               # I2's reading is noisy: the noise stream is seeded
+
+
+def test_a_step_is_the_runs_decision():
+    """The environment's episode under a constant set-point is the run's evaluation of a
+    behaviour that always outputs it: the same trace, point for point."""
+
+    heading = np.float32(-0.2)                                 # about the target's bearing from the start
+
+    class Constant:
+        def reset(self, first_input): ...
+        def act(self, x, explore=True): return float(heading), 0
+        def learn(self, *a): return False
+
+    env = make(reward=5).unwrapped
+    obs, info = env.reset(seed=4, options={"start": (0.0, 0.5, 90.0)})
+    while True:
+        obs, r, te, tr, info = env.step(np.array([heading]))
+        i1, i2 = env._reading                                  # R_5 = -(1/I1)^2 - (1/I2)^2, eq. (1), alpha (0,0,1,1)
+        assert r == pytest.approx(-(1 / i1) ** 2 - (1 / i2) ** 2, rel=1e-12)
+        if te or tr:
+            break
+    exp = Experiment(env.scenario, seed=4)
+    exp.behavior = Constant()
+    times, poses = exp.evaluate((0.0, 0.5, math.radians(90.0)), 1)
+    t_env, p_env = env.world.trace.arrays()
+    assert np.array_equal(times, t_env) and np.array_equal(poses, p_env)
+    assert te and info["success"] and info["distance_m"] <= env.scenario.protocol.d_threshold_m
+    assert info["sim_time_s"] == pytest.approx(times[-1])
+
+
+def test_walking_away_is_truncated_at_t_max_and_judged_a_failure():
+    env = make(overrides=["protocol.t_max_s=8"]).unwrapped
+    env.reset(seed=2, options={"start": (0.0, 0.0, 180.0)})
+    total, rewards = 0.0, []
+    while True:
+        obs, r, te, tr, info = env.step(np.array([np.pi], np.float32))
+        total += info["decision_time_s"]
+        rewards.append(r)
+        assert r == -info["distance_m"]                        # the distance reward
+        if te or tr:
+            break
+    assert tr and not te and not info["success"]
+    h = env.exp.cosim.h                                        # the episode ends at the first communication point >= t_max
+    assert 8.0 <= info["sim_time_s"] < 8.0 + h and total == pytest.approx(info["sim_time_s"], abs=1e-9)
+    assert rewards[-1] < rewards[0] < -2.5                     # it walked away from the target
+    with pytest.raises(RuntimeError, match="call reset"):
+        env.step(np.array([0.0], np.float32))
+
+
+@pytest.mark.parametrize("vector", [SyncVectorEnv, AsyncVectorEnv])
+def test_vector_environments_step_each_copy_as_its_own_seed(vector):
+    kw = {"scenario": str(EXP2), "observe_heading": True}
+    venv = vector([lambda: make(**kw) for _ in range(2)])
+    try:
+        obs, _ = venv.reset(seed=21)
+        actions = np.array([[0.0], [1.5]], np.float32)
+        got = [venv.step(actions) for _ in range(6)]
+    finally:
+        venv.close()
+    for i in range(2):                                         # copy i is a single env seeded 21 + i
+        env = make(**kw)
+        o, _ = env.reset(seed=21 + i)
+        assert np.array_equal(obs[i], o)
+        for step_obs, step_r, te, tr, _ in got:
+            o, r, e, t, _ = env.step(actions[i])
+            assert np.array_equal(step_obs[i], o) and step_r[i] == r
+            assert not (e or t)                                # 6 decisions do not reach the target from 2.5 m
+
+
+@pytest.mark.parametrize("kw, says", [
+    ({"reward": "speed"}, "reward: expected 'distance' or an instantiation"),
+    ({"reward": 9}, "got 9"),
+    ({"reward": (1, 0, 1, 0)}, "got (1, 0, 1, 0)"),           # I1 and 1/I1 together: not an instantiation
+    ({"reward": True}, "got True"),
+    ({"backend": "nope"}, "backend: unknown backends plugin 'nope'"),
+    ({"scenario": "scenarios/no_such.toml"}, "no such scenario file"),
+    ({"scenario": 3}, "scenario: expected a scenario file"),
+    ({"overrides": ["protocol.t_max_s=-1"]}, "protocol.t_max_s"),
+    ({"overrides": "protocol.t_max_s=3"}, "overrides: expected a list"),
+    ({"observe_heading": "yes"}, "observe_heading: expected True or False"),
+    ({"render_mode": "human"}, "render_mode: expected None"),
+])
+def test_bad_arguments_are_one_clear_line(kw, says):
+    with pytest.raises(ScenarioError) as err:
+        make(**kw)
+    assert says in str(err.value) and "\n" not in str(err.value)
+
+
+def test_bad_reset_and_step_arguments():
+    env = make().unwrapped
+    with pytest.raises(ScenarioError, match="seed: expected an integer"):
+        env.reset(seed=-1)
+    with pytest.raises(ScenarioError, match=r"options.start: expected three finite numbers"):
+        env.reset(options={"start": (0.0, math.nan, 0.0)})
+    with pytest.raises(ScenarioError, match=r"options.start"):
+        env.reset(options={"start": "abc"})
+    env.reset(seed=1)
+    with pytest.raises(ValueError, match="one finite heading"):
+        env.step(np.array([np.nan], np.float32))
+
+
+def test_the_3d_robot_is_an_option():
+    pytest.importorskip("dartpy")
+    env = make(backend="dart").unwrapped
+    obs, info = env.reset(seed=1, options={"start": (0.0, 0.0, 0.0)})
+    obs2, r, te, tr, info2 = env.step(np.array([0.0], np.float32))
+    assert env.backend_name == "dart" and type(env.exp.cosim.backend).__name__ == "DartBackend"
+    assert obs2[0] > obs[0] and info2["distance_m"] < info["distance_m"] - 0.1   # one stride toward the source
