@@ -16,7 +16,9 @@ example of every name):
 * :func:`load_study` a study file (or :func:`study_from_scenario` for one scenario) and
   :func:`sweep` it: seeds x grid x backends, each cell an ordinary run (:mod:`mmb_lite.study`,
   docs/studies.md);
-* :mod:`mmb_lite.control` (CPGs, locomotion, Motor Map), :mod:`mmb_lite.learning`
+* :func:`evaluate` a behaviour — a run's trained Motor Map or a baseline — from a grid of
+  starts around the target (:mod:`mmb_lite.evaluation`, docs/evaluate.md);
+* :mod:`mmb_lite.control` (CPGs, locomotion, Motor Map, the baseline behaviours), :mod:`mmb_lite.learning`
   (reward set, automata, critic), :mod:`mmb_lite.world` (fields, detectors, the kinematic
   pursuit task);
 * :mod:`mmb_lite.training`: the Motor Map's training and evaluation loops, in any world;
@@ -37,6 +39,7 @@ from .envs import register as _register_environments  # noqa: E402
 _register_environments()   # gymnasium.make("mmb_lite/PursuingTarget-v0") after `import mmb_lite` (docs/gym.md)
 
 if TYPE_CHECKING:          # what __getattr__ hands out, as a type checker sees it
+    from .evaluation import evaluate
     from .experiment import Experiment
     from .record import Cycle, Run
     from .run import resume
@@ -60,6 +63,10 @@ def __getattr__(name: str) -> Any:
         from .runlog import read_run
 
         return read_run
+    if name == "evaluate":
+        from .evaluation import evaluate
+
+        return evaluate
     if name in ("Run", "Cycle"):
         from . import record
 
@@ -71,5 +78,5 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module 'mmb_lite' has no attribute {name!r}")
 
 
-__all__ = ["Cycle", "Experiment", "MMBError", "Run", "read_run", "resume", "Scenario", "ScenarioError", "SimulationError", "load", "load_study", "loads",
+__all__ = ["Cycle", "evaluate", "Experiment", "MMBError", "Run", "read_run", "resume", "Scenario", "ScenarioError", "SimulationError", "load", "load_study", "loads",
            "study_from_scenario", "sweep", "__version__"]

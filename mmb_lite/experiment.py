@@ -72,12 +72,12 @@ keeps it.
     """
 
     def __init__(self, scenario: Scenario, backend: str | None = None, seed: int | None = None,
-                 reg: Registry | None = None, force_k: int | None = None):
+                 reg: Registry | None = None, force_k: int | None = None, streams: Streams | None = None):
         reg = reg or registry()
         self.scenario = scenario
         self.backend_name = backend or scenario.meta.backend
         self.seed = scenario.meta.seed if seed is None else int(seed)
-        self.streams = Streams(self.seed)
+        self.streams = Streams(self.seed) if streams is None else streams   # given: mmb_lite.evaluation's, one per start
         self.cosim = assembly.cosimulation(scenario, backend, reg, self.streams)
         self.senses = assembly.senses(scenario, self.streams, reg)
         self.rewards = assembly.reward_set(scenario)
@@ -196,7 +196,7 @@ keeps it.
         """Reset the Motor Map at the start's input and train it with R_k (k 1-based) for ``epochs`` epochs of
         ``leg_cycles_per_epoch`` decisions (:func:`mmb_lite.training.train`); the accepted moves."""
         p = self.scenario.protocol
-        world = training.RobotWorld(self.cosim, lambda: self.read(cycle), self.inputs)
+        world = training.RobotWorld(self.cosim, lambda: self.read(cycle), self.inputs, target=self.target)
         return training.train(self.behavior, world, start, lambda z: self.reward(k, z),
                               p.epochs, p.leg_cycles_per_epoch)
 
@@ -209,7 +209,7 @@ keeps it.
             return self.critic.settled(math.hypot(pose[0] - tx, pose[1] - ty))
 
         world = training.RobotWorld(self.cosim, lambda: self.read(cycle), self.inputs, record=True,
-                                    t_end=self.scenario.protocol.t_max_s, stop=arrived)
+                                    t_end=self.scenario.protocol.t_max_s, stop=arrived, target=self.target)
         training.evaluate(self.behavior, world, start)
         assert world.trace is not None                 # record=True: the path is kept
         return world.trace.arrays()
@@ -256,7 +256,8 @@ keeps it.
                      probabilities=tuple(float(v) for v in self.learner.p), sim_time_s=sim_time,
                      wall_time_s=wall_time, sensor_change=tuple(self.senses.changes.get(cycle) or ()),
                      path=poses[::TRACE_EVERY, :2].copy(), input_weights=_copy(getattr(mm, "input_weights", None)),
-                     output_weights=_copy(getattr(mm, "output_weights", None)))
+                     output_weights=_copy(getattr(mm, "output_weights", None)),
+                     amplitudes=_copy(getattr(mm, "amplitudes", None)))
 
 
 def resolve(sc: Scenario, backend: str | None, seed: int | None) -> Scenario:

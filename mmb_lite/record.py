@@ -48,8 +48,11 @@ class Cycle:
     ``probabilities`` is p after the cycle's update; ``start`` the pose (x, y m, heading
     rad) the cycle trained and was evaluated from. The distances and times carry their unit
     in their name, as in ``events.jsonl``. ``path`` is the evaluation path, (n, 2), every
-    ``TRACE_EVERY``-th point, and ``input_weights``/``output_weights`` the trained Motor Map
-    — None for a cycle read without its arrays (``read_run(..., load_arrays=False)``).
+    ``TRACE_EVERY``-th point, and ``input_weights``/``output_weights``/``amplitudes`` the
+    trained Motor Map (with the weights, the amplitudes rebuild it: they decide a tie between
+    equally near neurons; ``mmb-lite evaluate``) — None
+    for a cycle read without its arrays (``read_run(..., load_arrays=False)``), for a
+    behaviour without weights, and ``amplitudes`` for a run written before they were kept.
     A cycle read back with its arrays has the exact ``start`` and ``sim_time_s`` of the
     run (the arrays keep them unrounded; ``events.jsonl`` rounds to 6 decimals).
     """
@@ -71,6 +74,7 @@ class Cycle:
     path: np.ndarray | None = field(default=None, repr=False, compare=False)
     input_weights: np.ndarray | None = field(default=None, repr=False, compare=False)
     output_weights: np.ndarray | None = field(default=None, repr=False, compare=False)
+    amplitudes: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     @classmethod
     def from_event(cls, e: Mapping[str, Any], arrays: Mapping[str, np.ndarray] | None = None, i: int = 0,
@@ -82,10 +86,11 @@ class Cycle:
         sim = float(arrays["sim_time"][i]) if arrays else e["sim_time_s"]
         w_in = arrays["input_weights"][i] if arrays and "input_weights" in arrays else None
         w_out = arrays["output_weights"][i] if arrays and "output_weights" in arrays else None
+        amp = arrays["amplitudes"][i] if arrays and "amplitudes" in arrays else None
         return cls(e["cycle"], e["k"], tuple(e["alpha"]), e["mode"], bool(e["success"]), e["min_distance_m"],
                    e["final_distance_m"], e["eval_time_s"], start, e["accepted_moves"],  # type: ignore[arg-type]
                    tuple(float(v) for v in e["probabilities"]), sim, e["wall_time_s"],
-                   tuple(e.get("sensor_change") or ()), path, w_in, w_out)
+                   tuple(e.get("sensor_change") or ()), path, w_in, w_out, amp)
 
     def as_event(self, run_id: str) -> dict[str, Any]:
         """This cycle as its ``events.jsonl`` line (docs/run-directory.md)."""
@@ -117,8 +122,8 @@ class Run:
     ``successes`` per k (index k - 1), ``probabilities`` p after the last update. A run
     killed before its first cycle has no instantiations yet (empty tuples). ``arrays`` is the
     arrays.npz layout (``k``, ``success``, ``start``, ``sim_time``, ``path_lengths``,
-    ``paths``, ``input_weights``, ``output_weights``) for the figures, empty when read with
-    ``load_arrays=False``; ``last_state`` the checkpoint JSON of the last complete cycle of a
+    ``paths``, ``input_weights``, ``output_weights``, ``amplitudes``) for the figures, empty
+    when read with ``load_arrays=False``; ``last_state`` the checkpoint JSON of the last complete cycle of a
     run that has not finished; ``live`` whether a live process holds its lock.
     """
 

@@ -19,11 +19,16 @@ import numpy as np
 
 
 class Streams:
-    """Named, independent generators spawned from ``SeedSequence(seed)``."""
+    """Named, independent generators spawned from ``SeedSequence(seed)``.
 
-    def __init__(self, seed: int):
+    ``spawn_key`` makes the root the child ``SeedSequence(seed, spawn_key=spawn_key)``: one
+    seed, many independent sets of streams (:mod:`mmb_lite.evaluation` gives each start of its
+    grid its own, so a start draws the same numbers whichever worker runs it).
+    """
+
+    def __init__(self, seed: int, spawn_key: tuple[int, ...] = ()):
         self.seed = int(seed)
-        self.root = np.random.SeedSequence(self.seed)
+        self.root = np.random.SeedSequence(self.seed, spawn_key=tuple(int(k) for k in spawn_key))
         self.handed_out: list[tuple[str, np.random.Generator]] = []
 
     def sequence(self, name: str) -> np.random.SeedSequence:

@@ -6,7 +6,8 @@ traceback), 1 internal failure or non-finite physics (with the traceback or the 
 
 One module per family of sub-commands, each with its ``add_parsers`` and ``COMMANDS``:
 :mod:`.run` (``run``, ``run --resume``), :mod:`.inspection` (``validate``, ``plugins``),
-:mod:`.drawing` (``plot``, ``compare``, ``walk``, ``animate``), :mod:`.course`
+:mod:`.drawing` (``plot``, ``compare``, ``walk``, ``animate``), :mod:`.evaluation`
+(``evaluate``), :mod:`.course`
 (``course notebooks``) and :mod:`.study` (``sweep``, ``report``); :mod:`.arguments` holds
 what they share (the parser, the checks of paths, seconds and the scenario).
 """
@@ -19,10 +20,10 @@ from pathlib import Path
 
 from .. import __version__
 from ..errors import ScenarioError, SimulationError, _oneline
-from . import course, drawing, inspection, run, study
+from . import course, drawing, evaluation, inspection, run, study
 from .arguments import Parser
 
-FAMILIES = (run, inspection, drawing, course, study)      # in the order --help lists them
+FAMILIES = (run, inspection, drawing, evaluation, course, study)      # in the order --help lists them
 
 
 def parser() -> Parser:

@@ -3,7 +3,8 @@
 A Motor Map is a Kohonen network whose neurons also carry an output. Neuron i has
 
 * an input weight ``w_i`` (compared with the sensor input ``x``, shape (d,)),
-* an output weight ``v_i`` (here: a heading set-point in the world frame, rad),
+* an output weight ``v_i`` (a heading set-point in the world frame, rad; with
+  ``output = "relative"`` a turn relative to the body's heading at the decision),
 * an exploration amplitude ``sigma_i`` (fraction of a half turn, pi rad),
 * a running average ``b_i`` of the reward increase it obtained.
 
@@ -25,6 +26,12 @@ winner-take-all ("unitary neighbourhood"), or ``exp(-(i - c)^2 / (2 width^2))`` 
 1-D lattice. ``eta`` is the learning rate (paper: 0.5; 0 switches learning off),
 ``a`` the learning threshold (paper: 0.01) — the floor of the exploration amplitude, so
 a residual plasticity remains — and ``lambda`` the shrink rate (0.02; other rates: studies/readings.toml).
+
+Output frame. The paper's map outputs "yaw"; read as an absolute world heading
+(``output = "absolute"``, the default) a map trained from one start learns a compass
+course. With ``output = "relative"`` the output is a turn: the loops of
+:mod:`mmb_lite.training` ask the world for ``wrap(heading + y)`` (the map's ``frame`` is
+``"body"``), and the map learns turns; the rule above is unchanged.
 
 Initialisation at :meth:`reset`: all input weights at the first input of the learning
 example (so every neuron can win; random ones let untrained neurons take over), output
@@ -74,6 +81,8 @@ class MotorMap:
         Param("output_init", str, "random", "output weights at reset", choices=("random", "zero")),
         Param("tie_break", str, "most_trained", "winner among equally near neurons: the most trained (smallest amplitude), or random",
               choices=("random", "most_trained")),
+        Param("output", str, "absolute", "what the output means: a world heading (absolute, the paper's yaw read as a heading) "
+              "or a turn relative to the body's heading (relative)", choices=("absolute", "relative")),
         Param("reset_each_cycle", bool, True, "fresh weights at every learning cycle (false: the map keeps what it learnt "
               "under earlier instantiations, and the residual plasticity a is reached)"),
     )
@@ -98,6 +107,9 @@ class MotorMap:
         self.output_init = p["output_init"]
         self.tie_break = p["tie_break"]
         self.reset_each_cycle = bool(p["reset_each_cycle"])
+        self.output = p["output"]
+        #: what :meth:`act`'s set-point is relative to (:func:`mmb_lite.training.set_point`)
+        self.frame = "body" if self.output == "relative" else "world"
         self.trained = False
         self.reset(np.zeros(self.n_inputs))
 
@@ -122,6 +134,22 @@ class MotorMap:
         self.reward_averages = np.zeros(n)
         self.accepted = np.zeros(n, dtype=int)
 
+    def set_weights(self, input_weights: np.ndarray, output_weights: np.ndarray, amplitudes: np.ndarray) -> None:
+        """Put in a trained map (what a run keeps of each cycle: ``mmb_lite.read_run``'s
+        ``Cycle.input_weights``, ``output_weights`` and ``amplitudes``); its greedy decisions
+        (:meth:`act` with ``explore=False``) are then that map's: the same winner wherever the
+        nearest neuron is one after the amplitudes break ties, and where neurons stay equal
+        (untrained ones: the first input, the initial amplitude) one drawn from this map's
+        generator, as the original draws from its own."""
+        W = np.array(input_weights, dtype=float)
+        V = np.array(output_weights, dtype=float)
+        A = np.array(amplitudes, dtype=float)
+        if W.shape != (self.neurons, self.n_inputs) or V.shape != (self.neurons,) or A.shape != (self.neurons,):
+            raise ValueError(f"weights of shapes {W.shape}, {V.shape}, {A.shape} do not fit a map of {self.neurons} "
+                             f"neurons with {self.n_inputs} inputs")
+        self.input_weights, self.output_weights, self.amplitudes = W, V, A
+        self.trained = True
+
     def winner(self, x: np.ndarray) -> int:
         """Index of the neuron whose input weight is nearest ``x`` (random among ties)."""
         d = np.sum((self.input_weights - np.asarray(x, dtype=float)) ** 2, axis=1)
@@ -132,7 +160,8 @@ class MotorMap:
         return int(ties[0]) if len(ties) == 1 else int(ties[self.rng.integers(len(ties))])
 
     def act(self, x: np.ndarray, explore: bool = True) -> tuple[float, int]:
-        """The yaw set-point (rad, world frame) for input ``x`` and the winner's index."""
+        """The yaw set-point (rad; world frame, or a turn with ``output = "relative"``) for
+        input ``x`` and the winner's index."""
         c = self.winner(x)
         y = self.output_weights[c]
         if explore:

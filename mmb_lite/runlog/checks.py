@@ -146,7 +146,10 @@ def check_cycle_arrays(d: dict) -> None:
     if ("input_weights" in d) != ("output_weights" in d) or ("input_weights" in d and not (
             d["input_weights"].ndim == 2 and d["output_weights"].shape == d["input_weights"].shape[:1])):
         raise ValueError("input_weights and output_weights are not a Motor Map's (neurons x inputs, neurons)")
-    for key in ("start", "sim_time", "path", "input_weights", "output_weights"):
+    if "amplitudes" in d and ("output_weights" not in d or d["amplitudes"].dtype.kind != "f"
+                              or d["amplitudes"].shape != d["output_weights"].shape):
+        raise ValueError(f"amplitudes has dtype {d['amplitudes'].dtype} and shape {d['amplitudes'].shape}: not the Motor Map's")
+    for key in ("start", "sim_time", "path", "input_weights", "output_weights", "amplitudes"):
         if key in d and not np.isfinite(d[key]).all():
             raise ValueError(f"{key} holds a value that is not finite")
 
@@ -175,6 +178,10 @@ def check_merged_arrays(arrays: dict[str, np.ndarray], where: str) -> None:
     if ("input_weights" in arrays) != ("output_weights" in arrays) or ("input_weights" in arrays and (
             arrays["output_weights"].shape != arrays["input_weights"].shape[:2])):
         raise bad(where, "arrays.npz: input_weights and output_weights are not a Motor Map's")
-    for k in ("start", "sim_time", "paths", "input_weights", "output_weights"):
+    if "amplitudes" in arrays and ("output_weights" not in arrays or arrays["amplitudes"].dtype.kind != "f"
+                                   or arrays["amplitudes"].shape != arrays["output_weights"].shape):
+        raise bad(where, f"arrays.npz: amplitudes has dtype {arrays['amplitudes'].dtype} and shape "
+                         f"{arrays['amplitudes'].shape}: not the Motor Map's")
+    for k in ("start", "sim_time", "paths", "input_weights", "output_weights", "amplitudes"):
         if k in arrays and not np.isfinite(arrays[k]).all():
             raise bad(where, f"arrays.npz: {k} holds a value that is not finite")

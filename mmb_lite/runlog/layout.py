@@ -22,7 +22,7 @@ RUN_FILES = ("summary.json", "scenario.toml", "events.jsonl", "arrays.npz")
 ERROR_FILE = "error.txt"
 CYCLE_FILE = re.compile(r"\d{6}\.npz")
 RUN_ID = re.compile(r"\d{8}T\d{6}Z-[0-9a-f]{6}")
-ARRAY_KEYS = ("k", "success", "start", "sim_time", "path", "input_weights", "output_weights")
+ARRAY_KEYS = ("k", "success", "start", "sim_time", "path", "input_weights", "output_weights", "amplitudes")
 MAX_CYCLES = 1_000_000
 MAX_EVENT_BYTES = 2**20         # one events.jsonl line (a cycle's event is a few hundred bytes)
 #: the figures a run draws into its own directory (``--plots``, ``plot``, ``animate``) and
@@ -93,6 +93,8 @@ def cycle_arrays(r: Cycle) -> dict[str, np.ndarray]:
     if r.input_weights is not None:
         out["input_weights"] = np.asarray(r.input_weights)
         out["output_weights"] = np.asarray(r.output_weights)
+        if r.amplitudes is not None:
+            out["amplitudes"] = np.asarray(r.amplitudes)
     return out
 
 
@@ -110,6 +112,8 @@ def merge_arrays(per_cycle: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray
     if rs and "input_weights" in rs[0]:
         out["input_weights"] = np.stack([r["input_weights"] for r in rs])
         out["output_weights"] = np.stack([r["output_weights"] for r in rs])
+        if all("amplitudes" in r for r in rs):
+            out["amplitudes"] = np.stack([r["amplitudes"] for r in rs])
     return out
 
 

@@ -27,8 +27,8 @@ def read_run(path: str | Path, load_arrays: bool = True) -> Run:
     Returns a :class:`~mmb_lite.record.Run` with its complete cycles
     (:class:`~mmb_lite.record.Cycle`, k 1-based), the summary's outcome as typed fields,
     ``arrays`` (the arrays.npz layout: ``k``, ``success``, ``start``, ``sim_time``,
-    ``path_lengths``, ``paths``, ``input_weights``, ``output_weights``; each cycle's path and
-    Motor Map also on its :class:`~mmb_lite.record.Cycle`) unless ``load_arrays`` is False,
+    ``path_lengths``, ``paths``, ``input_weights``, ``output_weights``, ``amplitudes``; each
+    cycle's path and Motor Map also on its :class:`~mmb_lite.record.Cycle`) unless ``load_arrays`` is False,
     and ``scenario_text`` (the resolved TOML). ``status`` is the summary's (running,
     finished, interrupted, failed), except that a run whose summary says running while no
     live process holds its lock is ``killed``. Every field is checked for its type and range.

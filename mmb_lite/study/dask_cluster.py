@@ -7,7 +7,7 @@ from __future__ import annotations
 import os
 import stat
 import time
-from typing import Iterable, Iterator
+from typing import Callable, Iterable, Iterator
 
 from ..errors import ScenarioError
 from .worker import lost, run_cell
@@ -170,11 +170,13 @@ class DaskCluster:
         where = "a local Dask cluster" if self.address == "local" else f"Dask scheduler {self.address}"
         return f"{where} ({n} workers)"
 
-    def run(self, tasks: Iterable[dict]) -> Iterator[dict]:
+    def run(self, tasks: Iterable[dict], work: Callable[[dict], dict] | None = None) -> Iterator[dict]:
+        """The outcome of ``work(task)`` (default :func:`run_cell`) for every task, as they finish."""
         distributed = _distributed()
+        work = work or run_cell
         tasks = list(tasks)
         token = f"{os.getpid()}-{time.time_ns()}"
-        futures = {self.client.submit(run_cell, t, key=f"mmb-lite-{t['id']}-{token}", pure=False): t
+        futures = {self.client.submit(work, t, key=f"mmb-lite-{t['id']}-{token}", pure=False): t
                    for t in tasks}
         try:
             for fut in distributed.as_completed(futures):

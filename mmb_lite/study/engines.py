@@ -1,12 +1,13 @@
 """Where a study's runs go: a local process pool, or a Dask distributed cluster.
 
-Both engines call the same :func:`run_cell` in a worker process. It loads the cell's
-scenario (from the text the driver ships: a worker need not have the study's files),
-builds the :class:`~mmb_lite.experiment.Experiment` exactly as ``mmb-lite run`` does and
-runs it into the run directory the driver named. **Workers write the run directories
-themselves**, cycle by cycle, with atomic renames: so a killed worker or driver loses at
-most the cycle in flight of each run in flight, a study's files never cross the network
-twice, and the driver holds only small outcome records. On a cluster, the output
+Both engines call the same :func:`run_cell` in a worker process (or the ``work`` given to
+``run``: ``mmb-lite evaluate`` hands them :func:`mmb_lite.evaluation.evaluate_starts`).
+:func:`run_cell` loads the cell's scenario (from the text the driver ships: a worker need
+not have the study's files), builds the :class:`~mmb_lite.experiment.Experiment` exactly as
+``mmb-lite run`` does and runs it into the run directory the driver named. **Workers write
+the run directories themselves**, cycle by cycle, with atomic renames: so a killed worker or
+driver loses at most the cycle in flight of each run in flight, a study's files never cross
+the network twice, and the driver holds only small outcome records. On a cluster, the output
 directory must therefore be on a file system every worker and the driver share (NFS,
 Lustre, GPFS, ...); the driver checks that it sees each finished run's files and fails
 the run with that advice if it does not.

@@ -7,7 +7,7 @@ import threading
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from typing import Iterable, Iterator
+from typing import Callable, Iterable, Iterator
 
 from .worker import lost, run_cell
 
@@ -50,7 +50,9 @@ class LocalPool:
     def _pool(self) -> ProcessPoolExecutor:
         return ProcessPoolExecutor(max_workers=self.jobs, initializer=_watch_driver, initargs=(os.getpid(),))
 
-    def run(self, tasks: Iterable[dict]) -> Iterator[dict]:
+    def run(self, tasks: Iterable[dict], work: Callable[[dict], dict] | None = None) -> Iterator[dict]:
+        """The outcome of ``work(task)`` (default :func:`run_cell`) for every task, as they finish."""
+        work = work or run_cell
         todo = list(tasks)[::-1]
         inflight: dict = {}
         pool = self._pool()
@@ -58,7 +60,7 @@ class LocalPool:
             while todo or inflight:
                 while todo and len(inflight) < self.jobs:
                     t = todo.pop()
-                    inflight[pool.submit(run_cell, t)] = t
+                    inflight[pool.submit(work, t)] = t
                 done, _ = wait(inflight, return_when=FIRST_COMPLETED)
                 finished = [(fut, inflight.pop(fut)) for fut in done]
                 broken = any(isinstance(fut.exception(), BrokenProcessPool) for fut, _ in finished)
@@ -66,7 +68,7 @@ class LocalPool:
                 # so that no worker waits for the driver
                 while not broken and todo and len(inflight) < self.jobs:
                     t = todo.pop()
-                    inflight[pool.submit(run_cell, t)] = t
+                    inflight[pool.submit(work, t)] = t
                 for fut, t in finished:
                     if isinstance(fut.exception(), BrokenProcessPool):
                         yield lost(t, "the worker process died (killed, or out of memory)")

@@ -38,11 +38,18 @@ class KinematicPursuit:
         self.stride_noise, self.heading_noise = stride_noise, math.radians(heading_noise_deg)
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.position = np.zeros(2)
+        self.heading = 0.0          #: of the last stride (rad), or the start's
         self.path = [self.position]
 
     def place(self, start) -> None:
-        self.position = np.asarray(start, dtype=float)[:2].copy()
+        start = np.asarray(start, dtype=float)
+        self.position = start[:2].copy()
+        self.heading = float(start[2]) if len(start) > 2 else 0.0
         self.path = [self.position]
+
+    def pose(self) -> tuple[float, float, float]:
+        """(x, y, heading): the heading is that of the last stride (the start's before one)."""
+        return float(self.position[0]), float(self.position[1]), self.heading
 
     def intensity(self) -> float:
         """I = peak exp(-d^2 / (2 sigma^2)) at the robot."""
@@ -67,6 +74,7 @@ class KinematicPursuit:
         h = heading + self.heading_noise * self.rng.standard_normal()
         length = self.stride * (1.0 + self.stride_noise * self.rng.standard_normal())
         self.position = self.position + length * np.array([math.cos(h), math.sin(h)])
+        self.heading = h
         self.path.append(self.position)
 
 
