@@ -256,3 +256,11 @@ def test_relative_output_on_the_robot():
     c = exp.run_cycle(1)
     assert exp.behavior.frame == "body" and c.input_weights is not None
     assert exp.scenario.behavior.params["output"] == "relative"
+
+
+def test_baselines_in_a_study(tmp_path, capsys):
+    """A study's grid may swap the whole [behavior] table: every cell validates (a dry run runs nothing)."""
+    code = cli.main(["sweep", str(EXP1), "--seeds", "1,2", "--out", str(tmp_path / "study"), "--dry-run",
+                     "--grid", 'behavior={plugin="oracle", inputs=["I1"]},{plugin="klinotaxis", inputs=["I1"]}'])
+    out = capsys.readouterr().out
+    assert code == 0 and "4 runs of the study" in out and "oracle" in out and "klinotaxis" in out
