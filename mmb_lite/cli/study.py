@@ -5,6 +5,7 @@ report.md and figures from its tables). See docs/studies.md."""
 from __future__ import annotations
 
 import sys
+from typing import Sequence
 
 from ..errors import ScenarioError
 
@@ -100,14 +101,14 @@ def cmd_sweep(args) -> int:
         check_runs(study, max_runs)             # counted before a cell is made
         cells = study.cells()
         out = Path(args.out).resolve()
-        merged = {}
-        for src in merge_sources(args.merge, study.name, out):
-            for c in merge_preview(src, out / "runs", cells):
-                merged.setdefault(c.id, src)
+        from_dir: dict[str, Path] = {}          # cell id -> the --merge directory it would come from
+        for src_dir in merge_sources(args.merge, study.name, out):
+            for c in merge_preview(src_dir, out / "runs", cells):
+                from_dir.setdefault(c.id, src_dir)
         for c in cells:
-            print(f"{c.id}: {c.command()}" + (f"  (would be merged from {merged[c.id]})" if c.id in merged else ""))
+            print(f"{c.id}: {c.command()}" + (f"  (would be merged from {from_dir[c.id]})" if c.id in from_dir else ""))
         print(f"{len(cells)} runs of the study {study.name}"
-              + (f", {len(merged)} of them to be merged" if args.merge else "") + "; nothing run")
+              + (f", {len(from_dir)} of them to be merged" if args.merge else "") + "; nothing run")
         return 0
     done = sweep(study, args.out, jobs=args.jobs, scheduler=args.scheduler, quiet=args.quiet,
                  argv=_sweep_command(args), run=not args.tables_only, merge=args.merge, max_runs=max_runs,
@@ -160,7 +161,7 @@ def cmd_report(args) -> int:
     from ..study.report import write_report
     from ..study.seeds import parse_seeds
 
-    suitable = None
+    suitable: Sequence[int] | None = None
     if args.suitable is not None:
         try:
             suitable = parse_seeds(args.suitable, "--suitable")

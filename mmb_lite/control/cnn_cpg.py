@@ -265,9 +265,13 @@ class CNNCPG:
         self.locked = cycle
         self.swing_fraction = cycle.swing_fraction
         self.tau = cycle.period / self.cycle_s
-        self.W, self.b = network_matrix(*self.cell_params.values(), self.coupling, gait, self.cell)
-        self.exact = (PiecewiseAffine(self.W, self.b, self.tau, output_pieces(self.cell))
-                      if self.integrator == "exact" else None)     #: the exact integrator (None with rk4)
+        p = self.cell_params
+        self.W, self.b = network_matrix(p["mu"], p["eps"], p["s"], p["i1"], p["i2"], self.coupling, gait, self.cell)
+        self.exact: PiecewiseAffine | None = None     #: the exact integrator (None with rk4)
+        if self.integrator == "exact":
+            pieces = output_pieces(self.cell)
+            assert pieces is not None                 # refused when the CPG was made
+            self.exact = PiecewiseAffine(self.W, self.b, self.tau, pieces)
         # _phase_at's table: the cycle's centre for every cell, its first angle, angles from the first, phases
         self._phase_table = (np.tile(cycle.centre, 6), cycle.angles[0], cycle.angles - cycle.angles[0], cycle.phases)
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import os
 import stat
 import time
-from typing import Callable, Iterable, Iterator
+from typing import Any, Callable, Iterable, Iterator
 
 from ..errors import ScenarioError
 from .worker import lost, run_cell
@@ -121,7 +121,9 @@ class DaskCluster:
     def __init__(self, address: str, jobs: int | None = None, timeout: float = CONNECT_TIMEOUT_S,
                  tls: tuple[str, str, str | None] | None = None):
         self.address, self.jobs, self.timeout, self.tls = address, jobs, timeout, tls
-        self.cluster = self.client = self.security = None
+        self.cluster: Any = None             # the local cluster (address local), once opened
+        self.client: Any = None              # a distributed.Client, once opened
+        self.security: Any = None
 
     def __enter__(self) -> "DaskCluster":
         import logging

@@ -79,7 +79,9 @@ def success(gs: Sequence, path: Path) -> Path:
             s, n = g.pooled([k])
             r = s / n if n else np.nan
             a, b = wilson(s, n)
-            rate.append(r), lo.append(max(0.0, r - a) if n else 0), hi.append(max(0.0, b - r) if n else 0)
+            rate.append(r)
+            lo.append(max(0.0, r - a) if n else 0)
+            hi.append(max(0.0, b - r) if n else 0)
         xs = np.arange(1, m + 1) - 0.4 + width * (i + 0.5)
         ax.bar(xs, rate, width, yerr=[lo, hi], capsize=2, label=_short(g).replace("\n", " / "))
     ax.set_xticks(range(1, m + 1))
@@ -171,7 +173,7 @@ def against(gs: Sequence, key: str, path: Path, suitable_of: Callable) -> Path:
         mine = sorted(mine, key=lambda g: dict(g.grid)[key])
         xs = np.array([dict(g.grid)[key] for g in mine], dtype=float)
         suit = suitable_of(part)
-        series = [("converged", lambda g: g.converged, "--")]
+        series: list[tuple[str, Callable, str]] = [("converged", lambda g: g.converged, "--")]
         if suit:
             series.append((f"into {{{', '.join(map(str, suit))}}}", lambda g, s=suit: g.into(s), "-"))
         for name, count, style in series:

@@ -150,7 +150,8 @@ def phases(cycles: Sequence[Cycle], stop_probability: float = 0.9,
     for j, (start, change) in enumerate(starts):
         end = starts[j + 1][0] - 1 if j + 1 < len(starts) else last
         mine = [c for c in cycles if start <= c.cycle <= end]
-        into = None if suitable is None or j >= len(suitable) or suitable[j] is None else set(suitable[j])
+        sj = suitable[j] if suitable is not None and j < len(suitable) else None
+        into = None if sj is None else set(sj)
         converged, winner, strayed, left = None, None, None, start == 1
         for c in mine:
             top = max(c.probabilities)

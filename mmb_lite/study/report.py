@@ -28,7 +28,7 @@ from __future__ import annotations
 import statistics
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Sequence
+from typing import Mapping, Sequence
 
 from ..errors import ScenarioError
 from ..files import write_output
@@ -122,7 +122,7 @@ def _claims_section(st: _Study, arms: Sequence[Arm] | None = None) -> tuple[list
         return [], []
     backends = list(dict.fromkeys(g.backend for g in st.gs))
 
-    def phased(c: dict, b: str):
+    def phased(c: Mapping, b: str):
         return phase_comparison(c, _arm(arms or [], c["part"], b), _arm(arms or [], c["reference"], b))
 
     verdicts = judge(claims, st.gs, backends, phased)

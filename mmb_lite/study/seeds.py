@@ -6,18 +6,20 @@ from __future__ import annotations
 import bisect
 import math
 import re
+from collections.abc import Sequence
 from typing import Any, Iterable
 
 from ..errors import ScenarioError
 from ..grammar import shown
 
 
-class Seeds:
+class Seeds(Sequence[int]):
     """An immutable set of seeds, held as sorted, merged ranges: counted (:attr:`size`,
     ``len``), tested (``in``), indexed and printed (``"1-20,25"``) without being expanded,
     so ``--seeds 1-1000000000`` costs two integers until its cells are made.
 
-    Iterating gives the seeds in ascending order. A :class:`Seeds` equals another with the
+    A sequence of ints (``index``, ``count`` and ``reversed`` come with it), iterated in
+    ascending order. A :class:`Seeds` equals another with the
     same seeds, and a tuple or list of the same seeds in ascending order (``parse_seeds("4,1")
     == (1, 4)``). Every seed is checked by :func:`mmb_lite.scenario.check_seed`.
     """
@@ -25,6 +27,7 @@ class Seeds:
     __slots__ = ("_ranges", "_size")
 
     def __init__(self, seeds: Iterable[int] = (), source: str = "seeds", key: str = ""):
+        ranges: Iterable[tuple[int, int]]
         if isinstance(seeds, Seeds):
             ranges = seeds._ranges
         else:
@@ -38,7 +41,7 @@ class Seeds:
         out._set(list(ranges), source, key)
         return out
 
-    def _set(self, ranges: list[tuple[int, int]], source: str, key: str) -> None:
+    def _set(self, ranges: Iterable[tuple[int, int]], source: str, key: str) -> None:
         from ..scenario import check_seed
 
         merged: list[list[int]] = []

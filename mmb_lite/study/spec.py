@@ -24,7 +24,7 @@ import math
 from dataclasses import dataclass, field, replace
 from itertools import product
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Iterable, Mapping, Sequence
 
 from ..errors import ScenarioError
 from ..grammar import NAME_RULE, check_name, is_name, override_text
@@ -113,7 +113,7 @@ class Study:
         out = []
         for p in chosen:
             if seeds is not None:           # the same seeds on each of the part's backends
-                p = replace(p, seeds=seeds, seeds_by_backend={},
+                p = replace(p, seeds=Seeds(seeds), seeds_by_backend={},
                             backends=p.backends or tuple(p.seeds_by_backend) or None)
             if backends is not None:
                 have = p.backends or tuple(p.seeds_by_backend) or None
@@ -167,7 +167,7 @@ class Study:
                         reg.load("backends", backend, "--backend", "")
                         return sc.backend_params(backend, reg)
                     validated(check_backend, label)
-                    seeds = part.seeds_by_backend.get(backend, part.seeds)
+                    seeds: Iterable[int] | None = part.seeds_by_backend.get(backend, part.seeds)
                     if seeds is None:
                         seeds = (base["scenario"]["seed"],)
                     template = None             # one TOML round trip per grid point and backend
@@ -195,7 +195,7 @@ def study_from_scenario(scenario: str | Path, seeds: Sequence[int] | None = None
 
     grid = check_command_line(grid, sets)
     label = load(scenario).name if name is None else check_name(name, "--name")   # overrides: per cell, by Study.cells
-    part = Part(label, str(scenario), seeds, {}, tuple(backends) if backends else None,
+    part = Part(label, str(scenario), None if seeds is None else Seeds(seeds), {}, tuple(backends) if backends else None,
                 tuple(grid), tuple(sets))
     return Study(label, (part,), source=str(scenario))
 

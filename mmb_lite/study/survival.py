@@ -114,7 +114,8 @@ def kaplan_meier(times: Sequence[float], observed: Sequence[bool], z: float = Z9
                 out[key].append(val)
         at_risk -= j - i
         i = j
-    return KaplanMeier(*(tuple(out[k]) for k in ("times", "at_risk", "events", "survival", "lower", "upper")),
+    return KaplanMeier(times=tuple(out["times"]), at_risk=tuple(out["at_risk"]), events=tuple(out["events"]),
+                       survival=tuple(out["survival"]), lower=tuple(out["lower"]), upper=tuple(out["upper"]),
                        n=len(pairs), censored=tuple(t for t, e in pairs if not e))
 
 

@@ -82,8 +82,8 @@ def frames(run: Run, dpi: int = 80):
     pts = [np.array([[tx, ty]]), np.array([sc.protocol.start[:2]])]
     if paths:
         pts += paths
-    pts = np.concatenate(pts)
-    lo, hi = pts.min(axis=0) - 0.8, pts.max(axis=0) + 0.8
+    every = np.concatenate(pts)
+    lo, hi = every.min(axis=0) - 0.8, every.max(axis=0) + 0.8
     gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], 120), np.linspace(lo[1], hi[1], 120))
     ax1.imshow(field(gx, gy), origin="lower", extent=(lo[0], hi[0], lo[1], hi[1]), cmap="Blues",
                interpolation="bilinear", aspect="equal")
@@ -197,6 +197,7 @@ def write(rundir: str | Path, out: str | Path | None = None, fps: float = 2.0) -
                        duration=[duration] * (len(images) - 1) + [4 * duration], optimize=False)
         write_output(out, buf.getvalue(), "an animation")
     else:
+        assert ffmpeg is not None                      # found above, or refused
         write_output(out, _mp4(list(frames(run)), fps, ffmpeg), "an animation")
     return out
 
