@@ -253,8 +253,8 @@ def figure(arms: Sequence[Arm], path: str | Path, title: str = "study", by: str 
            pairs: Sequence[tuple[Arm, Arm]] | None = None) -> Path:
     """One panel per pair of arms and change (with no pair, one per change with every arm):
     the Kaplan-Meier curves of the runs not yet re-converged into the phase's suitable set
-    against the cycles from the change (| a censored run), and, with an observation window, a last panel of every run's failures
-    in it (a dot per run, the arm's mean a bar)."""
+    against the cycles from the change (| a censored run), and, with an observation window,
+    a last panel of every run's failures in it (a dot per run, the arm's mean a bar)."""
     import numpy as np
     from matplotlib.ticker import MaxNLocator
 
