@@ -105,3 +105,17 @@ def test_an_unforced_run_writes_no_force_k_and_a_k_beyond_M_is_refused(tmp_path,
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "protocol.force_k" in err[0] and "1..8" in err[0]
     assert not (tmp_path / "bad").exists()
+
+
+@pytest.mark.parametrize("rows, says", [
+    ([[1, 0, 0, 0], [0, 1, 0, 0], [1, 0, 0, 0]], "reward.instantiations[2]: duplicate instantiation [1, 0, 0, 0]: k = 3 is k = 1"),
+    ([[1, 0, 0, 0], [1, 0, 1, 0]], "reward.instantiations[1]: instantiation k = 2 violates the exclusivity rule"),
+    ([[0, 0, 0, 0]], "the all-zero instantiation (k = 1)"),
+    ([[1, 0, 0, 0], [1, 0]], "instantiation k = 2: expected a list of 4 zeros and ones"),
+])
+def test_a_bad_instantiation_is_named_by_its_k_too(rows, says):
+    from mmb_lite import ScenarioError
+
+    with pytest.raises(ScenarioError) as err:
+        load(SCENARIOS / "paper_exp1.toml", overrides=[f"reward.instantiations={rows}"])
+    assert says in str(err.value)        # the list index of the key path, and the paper's k (1-based)

@@ -193,15 +193,17 @@ def _build_reward(table: dict, chemicals: list[str], source: str) -> RewardSpec:
             key = f"reward.instantiations[{i}]"
             if (not isinstance(row, list) or len(row) != len(units)
                     or any(isinstance(a, bool) or a not in (0, 1) for a in row)):
-                raise ScenarioError(source, key, f"expected a list of {len(units)} zeros and ones (one per unit), got {row!r}")
+                raise ScenarioError(source, key, f"instantiation k = {i + 1}: expected a list of {len(units)} zeros and ones "
+                                                 f"(one per unit), got {row!r}")
             row = tuple(int(a) for a in row)
             if not any(row):
-                raise ScenarioError(source, key, "the all-zero instantiation carries no reward signal")
+                raise ScenarioError(source, key, f"the all-zero instantiation (k = {i + 1}) carries no reward signal")
             clash = exclusivity_violation(units, row)
             if clash:
-                raise ScenarioError(source, key, f"violates the exclusivity rule: {clash[0]!r} and {clash[1]!r} together")
+                raise ScenarioError(source, key, f"instantiation k = {i + 1} violates the exclusivity rule: {clash[0]!r} and "
+                                                 f"{clash[1]!r} together")
             if row in out:
-                raise ScenarioError(source, key, f"duplicate instantiation {list(row)}")
+                raise ScenarioError(source, key, f"duplicate instantiation {list(row)}: k = {i + 1} is k = {out.index(row) + 1}")
             out.append(row)
         inst = tuple(out)
     return RewardSpec(**head, instantiations=inst)
