@@ -188,7 +188,7 @@ def _build_reward(table: dict, chemicals: list[str], source: str) -> RewardSpec:
             raise ScenarioError(source, "reward.instantiations", "expected a non-empty list of 0/1 vectors")
         if len(rows) > MAX_INSTANTIATIONS:
             raise ScenarioError(source, "reward.instantiations", f"{len(rows)} vectors: more than {MAX_INSTANTIATIONS}")
-        out = []
+        out: list[tuple[int, ...]] = []
         for i, row in enumerate(rows):
             key = f"reward.instantiations[{i}]"
             if (not isinstance(row, list) or len(row) != len(units)
