@@ -92,6 +92,11 @@ class Baseline:
             raise ValueError(f"inputs: the {cls.NAME} behaviour reads {what}, got {len(inputs)} ({', '.join(inputs)}); "
                              "set behavior.inputs")
 
+    @classmethod
+    def check_detectors(cls, inputs: tuple[str, ...], detectors: dict[str, tuple[str, tuple[float, ...]]]) -> None:
+        """The detectors the inputs name fit the rule (``detectors``: name -> (chemical,
+        position in the body frame)); a ``ValueError`` says why not. Most rules read anything."""
+
     def reset(self, first_input: np.ndarray) -> None:
         """Nothing to reset: a baseline has no weights."""
 
@@ -215,6 +220,24 @@ class Tropotaxis(Baseline):
         Param("gain", float, 20.0, "turn (rad) per unit relative difference (L - R) / (L + R)", low=0.0, high=1e6, low_open=True),
         Param("max_turn_deg", float, 90.0, "largest turn of one decision (deg)", low=0.0, high=180.0, low_open=True),
     )
+
+    @classmethod
+    def check_detectors(cls, inputs: tuple[str, ...], detectors: dict[str, tuple[str, tuple[float, ...]]]) -> None:
+        """The rule compares one chemical at two points across the body: ``inputs = [LEFT,
+        RIGHT]`` must be two detectors of the same chemical with LEFT further left (larger
+        body-frame y) than RIGHT. Two chemicals (the paper's ``[I1, I2]``), one detector twice
+        or two detectors side by side are refused: (L - R) / (L + R) would then say nothing
+        about the side the source is on."""
+        (left, (chem_l, pos_l)), (right, (chem_r, pos_r)) = ((name, detectors[name]) for name in inputs)
+        fix = ("place two [[sensors]] of one chemical across the body, e.g. name = \"I1L\", chemical = \"I1\", "
+               "position = [0.1, 0.08] and name = \"I1R\", position = [0.1, -0.08], and set inputs = [\"I1L\", \"I1R\"]")
+        if chem_l != chem_r:
+            raise ValueError(f"inputs: the tropotaxis behaviour compares two detectors of one chemical across the body, "
+                             f"got {left} (of {chem_l}) and {right} (of {chem_r}); {fix}")
+        if not pos_l[1] > pos_r[1]:
+            where = "the same detector twice" if left == right else (
+                f"{left} at y = {pos_l[1]:g} m, not to the left of {right} at y = {pos_r[1]:g} m")
+            raise ValueError(f"inputs: the tropotaxis behaviour reads [LEFT, RIGHT] across the body, got {where}; {fix}")
 
     def act(self, x: np.ndarray, explore: bool = True) -> tuple[float, int]:
         left, right = float(x[0]), float(x[1])

@@ -129,6 +129,13 @@ def build(raw: dict, source: str, reg: Registry) -> Scenario:
         if name not in detectors:
             raise ScenarioError(source, f"behavior.inputs[{i}]", f"expected the name of a chemical or a detector "
                                                                  f"({', '.join(detectors)}), got {name!r}")
+    check = getattr(reg.load("behaviors", head["plugin"], source, "behavior.plugin"), "check_detectors", None)
+    if check is not None:       # a behaviour's rule on what its inputs read, e.g. tropotaxis: one chemical, left and right
+        where = {n: (n, (0.0, 0.0)) for n in names} | {s.name: (s.chemical, tuple(s.position)) for s in sensors}
+        try:
+            check(tuple(head["inputs"]), where)
+        except ValueError as exc:
+            raise ScenarioError(source, "behavior", str(exc)) from None
     behavior = BehaviorSpec(**head, params=MappingProxyType(own))
 
     reward = _build_reward(_table(raw, "reward", source, required=True), names, source)
