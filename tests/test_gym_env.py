@@ -17,7 +17,7 @@ from mmb_lite.envs.pursuing_target import PursuingTargetEnv
 from mmb_lite.errors import ScenarioError
 from mmb_lite.experiment import Experiment
 
-from helpers import SCENARIOS
+from helpers import ROOT, SCENARIOS
 
 EXP2 = SCENARIOS / "paper_exp2.toml"       # detector 2 is noisy: seeding matters
 
@@ -187,3 +187,47 @@ def test_the_3d_robot_is_an_option():
     obs2, r, te, tr, info2 = env.step(np.array([0.0], np.float32))
     assert env.backend_name == "dart" and type(env.exp.cosim.backend).__name__ == "DartBackend"
     assert obs2[0] > obs[0] and info2["distance_m"] < info["distance_m"] - 0.1   # one stride toward the source
+
+
+# ---------------------------------------------------------------------- examples/ppo_pursuit.py
+
+def _ppo_example():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("ppo_pursuit", ROOT / "examples" / "ppo_pursuit.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("argv, says", [
+    (["--steps", "0"], "--steps: expected a positive integer"),
+    (["--rate", "1.5"], "--rate: expected a success rate"),
+    (["--reward", "fast"], "--reward: expected an instantiation k or 'distance'"),
+    (["--reward", "9"], "reward: expected 'distance' or an instantiation"),
+    (["--scenario", "scenarios/none.toml"], "no such scenario file"),
+])
+def test_the_ppo_example_refuses_bad_input_before_any_work(argv, says, capsys):
+    assert _ppo_example().main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and says in err and err.count("\n") == 1
+
+
+def test_the_ppo_example_keeps_a_file_it_did_not_write(tmp_path, capsys):
+    (tmp_path / "ppo.json").write_text("mine")
+    assert _ppo_example().main(["--steps", "1", "--out", str(tmp_path)]) == 2
+    assert "ppo.json" in capsys.readouterr().err and (tmp_path / "ppo.json").read_text() == "mine"
+
+
+@pytest.mark.slow
+def test_the_ppo_example_trains_judges_and_writes_the_grid(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    out = tmp_path / "ppo"
+    assert _ppo_example().main(["--steps", "128", "--envs", "2", "--n-steps", "64", "--checks", "2",
+                                "--bearings", "2", "--headings", "1", "--distances", "2.5", "--out", str(out)]) == 0
+    import json
+
+    summary = json.loads((out / "ppo.json").read_text())
+    assert [c["steps"] for c in summary["curve"]] == [0, 128]      # the untrained policy, then after the update
+    assert summary["curve"][1]["sim_time_s"] > 128 * 0.6            # every decision is at least a stride of 0.667 s
+    assert {p.name for p in out.iterdir()} >= {"ppo.json", "evaluation.csv", "evaluation.json", "evaluation.png"}
