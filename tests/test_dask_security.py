@@ -2,7 +2,8 @@
 (a trust boundary); `--tls-ca-file/--tls-cert/--tls-key` take a real cluster's
 credentials, and bad ones are bad input (exit 2, one `error:` line).
 
-One LocalCluster of one worker serves the module. Each refused connection is followed by
+One LocalCluster of two workers (conftest's ``local_dask``, shared with the sweep's Dask
+test) serves the module. Each refused connection is followed by
 a check that a canary function never ran; the positive control (the cluster's own
 credentials run the same canary) shows the canary would have been seen.
 """
@@ -46,10 +47,12 @@ def _forget_failed_clients():
     gc.collect()
 
 
-@pytest.fixture(scope="module")
-def local():
-    with DaskCluster("local", jobs=1) as dc:
-        yield dc
+pytestmark = pytest.mark.xdist_group("dask")      # one test process starts the cluster they share
+
+
+@pytest.fixture
+def local(local_dask):
+    return local_dask
 
 
 @pytest.fixture(scope="module")
@@ -63,7 +66,7 @@ def test_the_local_cluster_listens_on_loopback_over_tls_only(local):
     assert addr.startswith("tls://127.0.0.1:")
     assert local.client.scheduler.address == addr
     workers = local.client.scheduler_info()["workers"]
-    assert len(workers) == 1
+    assert len(workers) == 2
     for waddr, info in workers.items():
         assert waddr.startswith("tls://127.0.0.1:")
         assert info["nanny"].startswith("tls://127.0.0.1:")

@@ -20,6 +20,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -48,9 +49,13 @@ def _without_wall(rows):
     return [{k: v for k, v in r.items() if not k.startswith("wall")} for r in rows]
 
 
+DASK = pytest.mark.xdist_group("dask")       # with tests/test_dask_security.py: one process starts the cluster
+
+
 @pytest.fixture(scope="module")
 def pool_study(tmp_path_factory):
-    """Seeds 1-3 x protocol.epochs in {2, 3} on the local pool, one process (runs share it)."""
+    """Seeds 1-3 x protocol.epochs in {2, 3} on the local pool, one process (runs share it);
+    its tests are in the Dask group, so that the pool's study is made once."""
     out = tmp_path_factory.mktemp("sweep") / "study"
     args = ["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "1-3", "--grid", "protocol.epochs=2,3",
             "--set", "protocol.max_cycles=2", "--out", str(out), "--jobs", "1", "--quiet"]
@@ -58,6 +63,7 @@ def pool_study(tmp_path_factory):
     return out
 
 
+@DASK
 def test_a_cell_is_exactly_the_run_it_names(pool_study, tmp_path):
     # seed 3 ran last in its worker process, after other runs: no state leaks between runs
     for epochs in (2, 3):
@@ -74,6 +80,7 @@ def test_a_cell_is_exactly_the_run_it_names(pool_study, tmp_path):
     assert any(c.endswith("--seed 3 --set protocol.max_cycles=2 --set protocol.epochs=3") for c in cmds)
 
 
+@DASK
 def test_results_and_cycles_tables_are_tidy_and_agree(pool_study):
     results = _csv(pool_study / "results.csv")
     cycles = _csv(pool_study / "cycles.csv")
@@ -233,19 +240,39 @@ def test_a_failed_run_is_recorded_and_the_others_go_on(tmp_path, capsys):
     assert "failed: paper_exp1-nanbot-1" in capsys.readouterr().err
 
 
-def test_a_local_dask_cluster_gives_the_pools_results(pool_study, tmp_path):
-    pytest.importorskip("distributed")
-    out = tmp_path / "dask"
+def _dask_sweep_gives_the_pools_results(pool_study, out, *scheduler):
     # seed 3's two cells (one per worker): the pool ran them too, after other runs in its process
     args = ["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "3", "--grid", "protocol.epochs=2,3",
-            "--set", "protocol.max_cycles=2", "--out", str(out), "--scheduler", "local", "--jobs", "2", "--quiet"]
+            "--set", "protocol.max_cycles=2", "--out", str(out), *scheduler, "--jobs", "2", "--quiet"]
     assert cli.main(args) == 0
     for table in ("results.csv", "cycles.csv"):
         dask = _without_wall(_csv(out / table))
         pool = [r for r in _without_wall(_csv(pool_study / table)) if r["seed"] == "3"]
         assert dask and dask == pool
-    hosts = json.loads((out / "study.json").read_text())["engine"]
-    assert "local Dask cluster (2 workers)" in hosts
+    return json.loads((out / "study.json").read_text())["engine"]
+
+
+@DASK
+def test_a_running_tls_dask_cluster_gives_the_pools_results(pool_study, local_dask, tmp_path):
+    """The sweep as a client of a running cluster (the session's local one), with its
+    credentials as PEM files, as --tls-ca-file/--tls-cert/--tls-key take a real cluster's."""
+    sec, pem = local_dask.security, {}
+    for name, text in (("ca", sec.tls_ca_file), ("cert", sec.tls_client_cert), ("key", sec.tls_client_key)):
+        pem[name] = tmp_path / f"{name}.pem"
+        pem[name].write_text(text)
+    address = local_dask.cluster.scheduler_address
+    engine = _dask_sweep_gives_the_pools_results(
+        pool_study, tmp_path / "dask", "--scheduler", address,
+        "--tls-ca-file", str(pem["ca"]), "--tls-cert", str(pem["cert"]), "--tls-key", str(pem["key"]))
+    assert engine == f"Dask scheduler {address} (2 workers)"
+
+
+@pytest.mark.slow
+def test_a_local_dask_cluster_gives_the_pools_results(pool_study, tmp_path):
+    """--scheduler local: the sweep starts its own cluster (2 workers), runs on it and closes it."""
+    pytest.importorskip("distributed")
+    engine = _dask_sweep_gives_the_pools_results(pool_study, tmp_path / "dask", "--scheduler", "local")
+    assert engine == "a local Dask cluster (2 workers)"
 
 
 # --------------------------------------------------------------------------- specs
@@ -317,7 +344,7 @@ def test_bootstrap_intervals_are_seeded_and_cover_the_median():
     assert d == 10 and dlo <= 10 <= dhi
 
 
-def test_report_on_a_table_with_known_numbers(tmp_path):
+def test_report_on_a_table_with_known_numbers(tmp_path, capsys):
     """10 seeds: 9 converge (8 into {2, 5, 6}); k = 1 succeeds 1 of 20 times."""
     d = tmp_path / "study"
     d.mkdir()
@@ -337,7 +364,7 @@ def test_report_on_a_table_with_known_numbers(tmp_path):
               {"text": "k1 fails", "part": "exp1", "kind": "success_rate", "of": [1], "suitable": None, "at_most": 0.15}]
     (d / "study.json").write_text(json.dumps({"study": "s", "grid_keys": ["protocol.d_threshold_m"], "claims": claims,
                                               "parts": [{"name": "exp1", "suitable": [2, 5, 6]}]}))
-    path, lines = cli_report(d, "--suitable", "2,5,6")
+    path, lines = cli_report(capsys, d, "--suitable", "2,5,6")
     text = path.read_text()
     # decided by the interval, not the rate: 0.9 and 0.15 are inside them (tests/test_stats.py has more)
     assert ("| into | ≥ 0.9 of seeds converge into {2, 5, 6} (part `exp1`) | 8/10 = 0.80 [0.49, 0.94] "
@@ -350,12 +377,13 @@ def test_report_on_a_table_with_known_numbers(tmp_path):
                                                   "report-vs-protocol_d_threshold_m.png"}
 
 
-def cli_report(d, *extra):
-    from mmb_lite.study.report import write_report
-
+def cli_report(capsys, d, *extra):
+    """``mmb-lite report D ...``: the report's path and the claim lines it printed before it."""
+    capsys.readouterr()
     assert cli.main(["report", str(d), *extra]) == 0
-    suitable = parse_seeds(extra[1]) if extra else None
-    return write_report(d, suitable=suitable)
+    *lines, wrote = capsys.readouterr().out.splitlines()
+    assert wrote.startswith("wrote ")
+    return Path(wrote.removeprefix("wrote ")), lines
 
 
 def test_a_reduced_reproduction_end_to_end(tmp_path, capsys):
