@@ -1,5 +1,9 @@
 """Every lesson runs headless, writes its figures, and shows what its text says: the
-numbers a docstring states are checked here on the data behind the figures."""
+numbers a docstring states are checked here on the data behind the figures.
+
+Each lesson runs once in the default suite (:func:`lesson_run`, shared by its tests, which
+share one xdist worker): its ``--fast`` run, or for lesson 04 its default run (the one its
+claims are about). Runs of a lesson with other options are marked ``slow``."""
 
 import importlib.util
 import os
@@ -40,14 +44,16 @@ def run_lesson(name, tmp_path, *args):
     return load_lesson(name).main(["--out", str(tmp_path / name), *args])
 
 
-_FAST: dict = {}
+_RUNS: dict = {}
+DEFAULT_RUN = ("04_motor_map",)         # its claims are about the default run: that run is the one made
 
 
-def fast_run(name, tmp_path_factory):
-    """The lesson's ``--fast`` run, once per test process (the smoke test and the claim tests share it)."""
-    if name not in _FAST:
-        _FAST[name] = run_lesson(name, tmp_path_factory.mktemp(name[:2]), "--fast")
-    return _FAST[name]
+def lesson_run(name, tmp_path_factory):
+    """The lesson's one run in this test process (its smoke test and its claim tests share it):
+    ``--fast``, or the default run for the lessons of :data:`DEFAULT_RUN`."""
+    if name not in _RUNS:
+        _RUNS[name] = run_lesson(name, tmp_path_factory.mktemp(name[:2]), *(() if name in DEFAULT_RUN else ("--fast",)))
+    return _RUNS[name]
 
 
 def test_every_lesson_is_listed_teaches_and_is_a_percent_notebook():
@@ -71,7 +77,7 @@ def same_worker(lesson: str):
 def test_lesson_runs_headless_and_writes_its_figures(lesson, tmp_path_factory):
     if lesson in ("08_dart_backend", "09_backend_comparison"):
         pytest.importorskip("dartpy")
-    res = fast_run(lesson, tmp_path_factory)
+    res = lesson_run(lesson, tmp_path_factory)
     for name in LESSONS[lesson]:
         f = Path(res["out"]) / name
         assert f.is_file() and f.stat().st_size > 0, name
@@ -85,36 +91,41 @@ def test_lessons_use_only_the_public_api():
 
 @same_worker("01")
 def test_lesson01_lone_cell_swings_about_28_percent_and_mu_07_has_no_cycle(tmp_path_factory):
-    res = fast_run("01_cnn_cell", tmp_path_factory)
+    res = lesson_run("01_cnn_cell", tmp_path_factory)
     assert 0.25 < res["swing_fraction"] < 0.31                 # docstring: "about 28%"
     assert res["limit_cycle"] == {0.5: True, 0.7: False}
 
 
 @same_worker("02")
 def test_lesson02_gaits_lock_and_swing_longer_than_the_lone_cell(tmp_path_factory):
-    res = fast_run("02_cpg_gaits", tmp_path_factory)["gaits"]
+    res = lesson_run("02_cpg_gaits", tmp_path_factory)["gaits"]
     assert res["tripod"]["lock_error"] < 1e-3                  # "locks exactly"
     assert res["ripple"]["lock_error"] < 0.05 and res["wave"]["lock_error"] < 0.05
     for gait in res.values():
         assert gait["swing_fraction"] > 0.31                   # longer than lesson 1's lone cell
     assert res["tripod"]["most_in_swing"] == 3
     assert res["wave"]["most_in_swing"] > 1                    # "more than one leg in the air"
-    relock = fast_run("02_cpg_gaits", tmp_path_factory)["relock_cycles"]
+    relock = lesson_run("02_cpg_gaits", tmp_path_factory)["relock_cycles"]
     assert set(relock) == {"wave", "ripple"} and max(relock.values()) <= 5   # "within a few cycles"
 
 
+@pytest.mark.slow
 @same_worker("02")
-def test_lesson02_runs_on_the_students_cell_and_refuses_an_unwritten_one(tmp_path, tmp_path_factory, capsys):
-    """--cell FILE: exercise 1's solution locks every gait as mmb-lite's cell does; the
-    untouched exercise (its gaps raise) stops with one error line, exit 2."""
-    exercises = TUTORIALS / "exercises"
-    default = fast_run("02_cpg_gaits", tmp_path_factory)["gaits"]
-    mine = run_lesson("02_cpg_gaits", tmp_path, "--fast", "--cell", str(exercises / "solutions" / "ex1_cnn_cell.py"))
+def test_lesson02_runs_on_the_students_cell_as_on_mmb_lites(tmp_path, tmp_path_factory):
+    """--cell FILE: exercise 1's solution locks every gait as mmb-lite's cell does (a second
+    run of the lesson; tests/test_cell_definition.py shows the two cells' templates are the
+    same bits and that the solution walks the robot)."""
+    default = lesson_run("02_cpg_gaits", tmp_path_factory)["gaits"]
+    mine = run_lesson("02_cpg_gaits", tmp_path, "--fast", "--cell", str(EXERCISES / "solutions" / "ex1_cnn_cell.py"))
     for gait, numbers in default.items():
         assert mine["gaits"][gait]["lock_error"] == pytest.approx(numbers["lock_error"], abs=1e-6), gait
         assert mine["gaits"][gait]["swing_fraction"] == pytest.approx(numbers["swing_fraction"], abs=1e-6), gait
+
+
+def test_lesson02_refuses_an_unwritten_cell_before_it_simulates(tmp_path, capsys):
+    """The untouched exercise 1 (its gaps raise) stops lesson 02 with one error line, exit 2."""
     with pytest.raises(SystemExit) as stop:
-        run_lesson("02_cpg_gaits", tmp_path / "gap", "--fast", "--cell", str(exercises / "ex1_cnn_cell.py"))
+        run_lesson("02_cpg_gaits", tmp_path / "gap", "--fast", "--cell", str(EXERCISES / "ex1_cnn_cell.py"))
     assert stop.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: --cell") and "not written yet" in err[0], err
@@ -122,7 +133,7 @@ def test_lesson02_runs_on_the_students_cell_and_refuses_an_unwritten_one(tmp_pat
 
 @same_worker("03")
 def test_lesson03_the_robot_reaches_every_heading_set_point(tmp_path_factory):
-    res = fast_run("03_planar_walking", tmp_path_factory)
+    res = lesson_run("03_planar_walking", tmp_path_factory)
     for target, heading in res["reached"]:
         assert abs((heading - target + 180) % 360 - 180) < 10, (target, heading)
     t, p = res["trace"]
@@ -136,8 +147,9 @@ def test_lesson03_the_robot_reaches_every_heading_set_point(tmp_path_factory):
     assert (stance[:, 0] != stance[:, 1]).mean() > 0.6        # ...and take turns
 
 
-def test_lesson04_heading_error_to_each_bearing_ends_small_and_amplitude_stays_high(tmp_path):
-    res = run_lesson("04_motor_map", tmp_path)
+@same_worker("04")
+def test_lesson04_heading_error_to_each_bearing_ends_small_and_amplitude_stays_high(tmp_path_factory):
+    res = lesson_run("04_motor_map", tmp_path_factory)
     for bearing, err in res["errors"].items():
         assert np.all((0 <= err) & (err <= 180))               # wrapped: never jumps across +-180
         assert np.median(err[-50:]) < 45, bearing             # ends within 45 deg of the bearing
@@ -150,7 +162,7 @@ def test_lesson04_heading_error_to_each_bearing_ends_small_and_amplitude_stays_h
 
 @same_worker("05")
 def test_lesson05_lrp_picks_a_good_instantiation_and_fig2_is_one_run(tmp_path_factory):
-    res = fast_run("05_learning_automaton", tmp_path_factory)
+    res = lesson_run("05_learning_automaton", tmp_path_factory)
     won = res["L_R-P (0.5, 0.6)"]["winners"]
     assert won[[1, 4, 5]].sum() > 0.9                          # k = 2, 5, 6: success .74 .75 .81
     fig2 = res["fig2"]                                         # the one-panel Fig. 2: p before each cycle
@@ -216,7 +228,7 @@ def lrp_moved_p_the_right_way(res):
 @same_worker("08")
 def test_lesson08_fast_cycle_is_judged_and_updates_p(tmp_path_factory):
     pytest.importorskip("dartpy")
-    res = fast_run("08_dart_backend", tmp_path_factory)
+    res = lesson_run("08_dart_backend", tmp_path_factory)
     lrp_moved_p_the_right_way(res)
     assert 90 < res["agree"] < 100                              # "more than 90 % of the steps ... but not all"
 
@@ -233,7 +245,7 @@ def test_lesson08_default_cycle_reaches_the_target_and_raises_p2(tmp_path):
 def test_lesson09_reaches_every_set_point_and_says_how_long_it_took(tmp_path_factory):
     pytest.importorskip("dartpy")
     lesson = load_lesson("09_backend_comparison")
-    res = fast_run("09_backend_comparison", tmp_path_factory)
+    res = lesson_run("09_backend_comparison", tmp_path_factory)
     assert res["setpoints"] == lesson.FAST_SETPOINTS == res["summary"]["decisions"]
     runs = res["summary"]["duration_s"]                         # each backend's own simulated time
     assert runs == [round(d, 2) for d in res["duration_s"]]
@@ -260,7 +272,7 @@ def test_lesson07_part_a_names_the_right_instantiations():
 
 @same_worker("07")
 def test_lesson07_fast_smoke_marks_the_fault(tmp_path_factory):
-    res = fast_run("07_experiment2_and_faults", tmp_path_factory)
+    res = lesson_run("07_experiment2_and_faults", tmp_path_factory)
     assert all(0 <= w <= res["trials"] for w in res["wins"].values())
     assert res["fault"] == 7 and len(res["cycles"]) == 8       # the short run reaches past the fault
     # the fault is what the run saw: the old winner, used in converged mode, fails from cycle 7 on
@@ -314,10 +326,13 @@ def test_at_least_four_exercises_with_solutions():
         assert ">>> EXERCISE" in p.read_text()
 
 
-@pytest.mark.parametrize("lesson, run", [("06_paper_experiment1", ""), ("07_experiment2_and_faults", "fault"),
-                                         ("08_dart_backend", "run")])
+@pytest.mark.parametrize("lesson, run", [("06_paper_experiment1", ""),
+                                         # these two run a part of the lesson before their run: slow
+                                         pytest.param("07_experiment2_and_faults", "fault", marks=pytest.mark.slow),
+                                         pytest.param("08_dart_backend", "run", marks=pytest.mark.slow)])
 def test_a_lesson_whose_out_holds_another_file_stops_with_one_line(lesson, run, tmp_path):
-    """The run folder a lesson writes holds a file it did not write: one error line, exit 2, the file kept."""
+    """The run folder a lesson writes holds a file it did not write: one error line, exit 2, the file kept
+    (lesson 06 stops at once: its run is its first step)."""
     if lesson.startswith("08"):
         pytest.importorskip("dartpy")
     foreign = tmp_path / "out" / run / "notes.txt"
