@@ -6,6 +6,8 @@ Tests import it as ``from helpers import ...`` (pytest puts ``tests/`` on the pa
 
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 """The repository's root folder."""
 
@@ -21,3 +23,12 @@ def run_cli(scenario, out, overrides, *extra) -> int:
     for ov in overrides:
         args += ["--set", ov]
     return cli.main(args + list(extra))
+
+
+def examples(default: int, more: int):
+    """Parametrize a hypothesis test by ``examples``, its number of examples: ``default`` in
+    the default suite and ``more`` under ``-m slow`` (the same derandomized search, taken
+    further). The test applies it: ``@settings(max_examples=examples)`` on its inner
+    ``@given`` function, which it calls."""
+    return pytest.mark.parametrize("examples", [pytest.param(default, id=f"{default}-examples"),
+                                                pytest.param(more, id=f"{more}-examples", marks=pytest.mark.slow)])

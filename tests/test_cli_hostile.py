@@ -13,6 +13,8 @@ from hypothesis import strategies as st
 
 from mmb_lite import cli
 
+from helpers import examples
+
 ROOT = Path(__file__).resolve().parent.parent
 EXP1 = (ROOT / "scenarios" / "paper_exp1.toml").read_text()
 TINY = ["--set", "protocol.epochs=1", "--set", "protocol.leg_cycles_per_epoch=1",
@@ -92,33 +94,38 @@ def argv(draw, tmp: Path):
     return args
 
 
-@settings(max_examples=30, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
-@given(data=st.data())
-def test_cli_exit_codes_no_traceback_nothing_outside_out(data):
-    with tempfile.TemporaryDirectory() as d:
-        tmp = Path(d).resolve()
-        (tmp / "scen.toml").write_text(data.draw(scenario_text()))
-        (tmp / "adir").mkdir()
-        (tmp / "afile").write_text("a file")
-        before = _files(tmp)
-        cwd = os.getcwd()
-        os.chdir(tmp)                         # default run directories land in tmp/runs
-        try:
-            args = data.draw(argv(tmp))
-            code, out, err = _call(args)
-        finally:
-            os.chdir(cwd)
-        assert code in (0, 1, 2), (args, code, err)
-        if code == 2:
-            assert "Traceback" not in err, (args, err)
-            lines = [line for line in err.splitlines() if line.strip()]
-            assert lines and lines[-1].startswith(("error:", "mmb-lite")) or "error:" in err, (args, err)
-        if code == 1:
-            assert "Traceback" not in err or "SimulationError" in err, (args, err)   # no internal bug
-        new = _files(tmp) - before
-        outside = [p for p in new if not (p == "out" or p.startswith("out/") or p == "runs" or p.startswith("runs/"))]
-        assert not outside, (args, outside)
+@examples(10, 60)                   # about 0.3 s an example
+def test_cli_exit_codes_no_traceback_nothing_outside_out(examples):
+    @settings(max_examples=examples, deadline=None, derandomize=True,
+              suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+    @given(data=st.data())
+    def case(data):
+        with tempfile.TemporaryDirectory() as d:
+            tmp = Path(d).resolve()
+            (tmp / "scen.toml").write_text(data.draw(scenario_text()))
+            (tmp / "adir").mkdir()
+            (tmp / "afile").write_text("a file")
+            before = _files(tmp)
+            cwd = os.getcwd()
+            os.chdir(tmp)                         # default run directories land in tmp/runs
+            try:
+                args = data.draw(argv(tmp))
+                code, out, err = _call(args)
+            finally:
+                os.chdir(cwd)
+            assert code in (0, 1, 2), (args, code, err)
+            if code == 2:
+                assert "Traceback" not in err, (args, err)
+                lines = [line for line in err.splitlines() if line.strip()]
+                assert lines and lines[-1].startswith(("error:", "mmb-lite")) or "error:" in err, (args, err)
+            if code == 1:
+                assert "Traceback" not in err or "SimulationError" in err, (args, err)   # no internal bug
+            new = _files(tmp) - before
+            outside = [p for p in new
+                       if not (p == "out" or p.startswith("out/") or p == "runs" or p.startswith("runs/"))]
+            assert not outside, (args, outside)
+
+    case()
 
 
 def _tiny_file(tmp_path, text=EXP1):

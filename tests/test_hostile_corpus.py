@@ -17,7 +17,8 @@ timeout, so a command that waits on a FIFO fails its case instead of hanging the
 Figures are built from what the command read but not rasterised (``Figure.savefig`` writes
 a stub): rendering valid figures is tested elsewhere, here it would cost seconds a case.
 Where it fits, hypothesis generates the input (random summary fields, random bytes as a
-summary, random results.csv cells and study.json keys, random override strings).
+summary, random results.csv cells and study.json keys, random override strings); the plot
+and report ones take a few examples by default and more under ``-m slow``.
 
 The same hostile input through a second command is marked ``slow`` (``-m slow``); the
 read-only cases are skipped when running as root (root ignores permissions).
@@ -49,6 +50,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from mmb_lite import cli
+
+from helpers import examples
 
 ROOT = Path(__file__).resolve().parent.parent
 EXP1 = ROOT / "scenarios" / "paper_exp1.toml"
@@ -1758,16 +1761,20 @@ SUMMARY_KEYS = ["instantiations", "probabilities", "winner", "winner_alpha", "co
                 "scenario", "backend", "successful", "trials", "successes", "sim_time_s", "wall_time_s", "status"]
 
 
-@_HSETTINGS
-@given(key=st.sampled_from(SUMMARY_KEYS), value=JSON)
-def test_random_summary_fields_for_plot(world, key, value):
-    d = world.case_dir()
-    run = world.copy(world.finished, d)
-    _json_edit(run / "summary.json", **{key: value})
-    before = _snapshot(world.canary)
-    code, _, err = _call(["plot", run])
-    assert_handled(code, err, {0, 2}, f"plot with summary.{key} = {value!r}")
-    assert _snapshot(world.canary) == before
+@examples(3, 20)                    # a plot costs about half a second
+def test_random_summary_fields_for_plot(world, examples):
+    @settings(_HSETTINGS, max_examples=examples)
+    @given(key=st.sampled_from(SUMMARY_KEYS), value=JSON)
+    def case(key, value):
+        d = world.case_dir()
+        run = world.copy(world.finished, d)
+        _json_edit(run / "summary.json", **{key: value})
+        before = _snapshot(world.canary)
+        code, _, err = _call(["plot", run])
+        assert_handled(code, err, {0, 2}, f"plot with summary.{key} = {value!r}")
+        assert _snapshot(world.canary) == before
+
+    case()
 
 
 @_HSETTINGS
@@ -1799,16 +1806,20 @@ def test_random_results_csv_for_report(world, edits, drop):
     assert_handled(code, err, {0, 2}, f"report with {edits} without {drop}")
 
 
-@_HSETTINGS
-@given(meta=st.dictionaries(st.sampled_from(["parts", "claims", "grid_keys", "title", "description", "machine",
-                                             "machines", "commands", "last_sweep", "engine", "study"]),
-                            JSON, min_size=1, max_size=4))
-def test_random_study_json_for_report(world, meta):
-    d = world.case_dir()
-    st_ = world.copy(world.study, d, "st")
-    _study_json_edit(st_, **meta)
-    code, _, err = _call(["report", st_, "--out", d / "r.md"])
-    assert_handled(code, err, {0, 2}, f"report with study.json {meta}")
+@examples(3, 20)                    # a report costs about a second
+def test_random_study_json_for_report(world, examples):
+    @settings(_HSETTINGS, max_examples=examples)
+    @given(meta=st.dictionaries(st.sampled_from(["parts", "claims", "grid_keys", "title", "description", "machine",
+                                                 "machines", "commands", "last_sweep", "engine", "study"]),
+                                JSON, min_size=1, max_size=4))
+    def case(meta):
+        d = world.case_dir()
+        st_ = world.copy(world.study, d, "st")
+        _study_json_edit(st_, **meta)
+        code, _, err = _call(["report", st_, "--out", d / "r.md"])
+        assert_handled(code, err, {0, 2}, f"report with study.json {meta}")
+
+    case()
 
 
 @_HSETTINGS
