@@ -57,11 +57,18 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
 from .errors import MMBError, ScenarioError, SimulationError
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from .plugins import Registry
+    from .scenario import Scenario
+    from .study.survival import KaplanMeier
 
 OUTPUTS = {"evaluation.csv": "an evaluation table", "evaluation.png": "a figure", "evaluation.json": "an evaluation summary"}
 """What :meth:`Evaluation.write` writes into its folder, and as what kind of output."""
@@ -154,13 +161,14 @@ class Subject:
     k: int | None = None                #: the instantiation the map was trained with
     trained_start: tuple[float, float, float] | None = None    #: the map's learning example (x, y, heading rad)
 
-    def scenario(self, reg=None):
+    def scenario(self, reg: Registry | None = None) -> Scenario:
         from .scenario import loads
 
         return loads(self.text, source=self.source, reg=reg)
 
 
-def from_run(run_dir: str | Path, cycle: int | None = None, overrides: Sequence[str] = (), reg=None) -> Subject:
+def from_run(run_dir: str | Path, cycle: int | None = None, overrides: Sequence[str] = (),
+             reg: Registry | None = None) -> Subject:
     """The Motor Map as trained in ``cycle`` (1-based; default the last) of the run in
     ``run_dir``, with the run's resolved scenario (``overrides`` applied: another field, a
     dead detector; not another map)."""
@@ -195,7 +203,8 @@ def from_run(run_dir: str | Path, cycle: int | None = None, overrides: Sequence[
                    int(cycle), weights, where, c.k, (float(c.start[0]), float(c.start[1]), float(c.start[2])))
 
 
-def from_scenario(scenario, behavior: str | None = None, overrides: Sequence[str] = (), reg=None) -> Subject:
+def from_scenario(scenario: str | Path | Scenario, behavior: str | None = None, overrides: Sequence[str] = (),
+                  reg: Registry | None = None) -> Subject:
     """The behaviour of a scenario (a path or a :class:`~mmb_lite.scenario.Scenario`); with
     ``behavior`` (a plugin name) its ``[behavior]`` table is replaced by that plugin's, the
     ``inputs`` kept, before ``overrides`` apply (``behavior.heading_deg=90``)."""
@@ -216,8 +225,8 @@ def from_scenario(scenario, behavior: str | None = None, overrides: Sequence[str
 
 # --------------------------------------------------------------------------- one start
 
-def run_start(sc, start: dict, backend: str | None, seed: int, cycle: int = 1,
-              weights: dict[str, np.ndarray] | None = None, reg=None) -> dict[str, Any]:
+def run_start(sc: Scenario, start: dict, backend: str | None, seed: int, cycle: int = 1,
+              weights: dict[str, np.ndarray] | None = None, reg: Registry | None = None) -> dict[str, Any]:
     """Evaluate the scenario's behaviour (with ``weights``, a trained Motor Map) from one
     start of a :meth:`Grid.starts` list; the CSV row (without the behaviour's label)."""
     from .experiment import Experiment
@@ -280,7 +289,7 @@ class Evaluation:
     def successes(self) -> int:
         return sum(bool(r["success"]) for r in self.rows)
 
-    def time_to_target(self):
+    def time_to_target(self) -> KaplanMeier:
         """The Kaplan-Meier estimate of the time to the target, unreached starts censored at t_max_s."""
         from .study.survival import kaplan_meier
 
@@ -344,7 +353,7 @@ class Evaluation:
             w.writerow(["" if row[c] is None else (repr(row[c]) if isinstance(row[c], float) else row[c]) for c in COLUMNS])
         return buf.getvalue().encode()
 
-    def figure(self):
+    def figure(self) -> Figure:
         """The success map (:func:`mmb_lite.viz.evaluation.success_map`)."""
         from .viz.evaluation import success_map
 
@@ -364,10 +373,10 @@ class Evaluation:
                 write_output(out / "evaluation.png", render(fig, dpi=120), OUTPUTS["evaluation.png"])]
 
 
-def evaluate(source, *, cycle: int | None = None, behavior: str | None = None, overrides: Sequence[str] = (),
+def evaluate(source: str | Path | Scenario | Subject, *, cycle: int | None = None, behavior: str | None = None, overrides: Sequence[str] = (),
              grid: Grid | None = None, backend: str | None = None, seed: int = 0, jobs: int = 1,
              scheduler: str | None = None, tls: tuple[str, str, str | None] | None = None,
-             out: str | Path | None = None, progress: bool = False, reg=None) -> Evaluation:
+             out: str | Path | None = None, progress: bool = False, reg: Registry | None = None) -> Evaluation:
     """Evaluate a behaviour from every start of ``grid`` (default :class:`Grid`) on ``backend``.
 
     ``source`` is a run directory (its Motor Map as trained in ``cycle``, default the last),
@@ -421,8 +430,8 @@ def evaluate(source, *, cycle: int | None = None, behavior: str | None = None, o
     return ev
 
 
-def _run(subject: Subject, sc, starts: list[dict], backend: str, seed: int, jobs: int, scheduler: str | None,
-         tls, progress: bool, reg) -> list[dict]:
+def _run(subject: Subject, sc: Scenario, starts: list[dict], backend: str, seed: int, jobs: int, scheduler: str | None,
+         tls: tuple[str, str, str | None] | None, progress: bool, reg: Registry | None) -> list[dict]:
     from tqdm import tqdm
 
     bar = tqdm(total=len(starts), disable=not progress, desc="evaluate", unit="start", leave=False)

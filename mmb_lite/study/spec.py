@@ -24,13 +24,16 @@ import math
 from dataclasses import dataclass, field, replace
 from itertools import product
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
 
 from ..errors import ScenarioError
 from ..grammar import NAME_RULE, check_name, is_name, override_text
 from .cells import Cell, cell_id, distinct, first_cell, resolved_scenario, unique_ids, validated
 from .options import check_command_line
 from .seeds import Seeds
+
+if TYPE_CHECKING:
+    from ..plugins import Registry
 
 
 @dataclass(frozen=True)
@@ -47,7 +50,7 @@ class Part:
     suitable: tuple[int, ...] | None = None
     description: str = ""
 
-    def __post_init__(self):            # seeds given as a tuple or list become Seeds (checked)
+    def __post_init__(self) -> None:    # seeds given as a tuple or list become Seeds (checked)
         if self.seeds is not None and not isinstance(self.seeds, Seeds):
             object.__setattr__(self, "seeds", Seeds(self.seeds))
         if not all(isinstance(s, Seeds) for s in self.seeds_by_backend.values()):
@@ -130,7 +133,7 @@ class Study:
         claims = tuple(c for c in self.claims if c["part"] in {p.name for p in out})
         return replace(self, parts=tuple(out), claims=claims)
 
-    def cells(self, reg=None) -> list[Cell]:
+    def cells(self, reg: Registry | None = None) -> list[Cell]:
         """Every cell, each validated (scenario, overrides, backend and its table).
 
         Raises :class:`ScenarioError` naming the first bad cell; nothing has run then.
@@ -163,7 +166,7 @@ class Study:
                 for backend in backends:
                     label = cell_id(part.name, backend, "*", grid)
 
-                    def check_backend(backend=backend):
+                    def check_backend(backend: str = backend) -> dict[str, Any]:
                         reg.load("backends", backend, "--backend", "")
                         return sc.backend_params(backend, reg)
                     validated(check_backend, label)

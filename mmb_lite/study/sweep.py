@@ -24,7 +24,7 @@ import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
 
 from ..errors import ScenarioError
 from ..runlog import check_replaceable
@@ -85,7 +85,7 @@ def check_runs(study: Study, max_runs: int = MAX_RUNS) -> int:
 
 
 def sweep(study: Study, out: str | Path, jobs: int | None = None, scheduler: str | None = None,
-          quiet: bool = False, argv: Sequence[str] | None = None, engine=None, run: bool = True,
+          quiet: bool = False, argv: Sequence[str] | None = None, engine: Any = None, run: bool = True,
           merge: Sequence[str | Path] = (), tls: tuple[str, str, str | None] | None = None,
           max_runs: int | None = None) -> SweepOutcome:
     """Run every cell of ``study`` into ``out`` (see the module docstring); returns what it did.
