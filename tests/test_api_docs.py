@@ -64,3 +64,32 @@ def test_the_package_ships_py_typed():
     cfg = tomllib.loads((ROOT / "pyproject.toml").read_text())
     assert "py.typed" in cfg["tool"]["setuptools"]["package-data"]["mmb_lite"]
     assert (ROOT / "mmb_lite" / "py.typed").is_file() and os.path.getsize(ROOT / "mmb_lite" / "py.typed") == 0
+
+
+@pytest.mark.slow
+def test_a_script_type_checks_against_the_installed_wheel(tmp_path):
+    """What a user's type checker sees: the wheel installed into a new environment (no
+    dependencies: they are Any there), and this page's examples checked against it."""
+    import subprocess
+    import sys
+
+    def run(*cmd):
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+
+    built = run(sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "--no-build-isolation", "-q",
+                "-w", str(tmp_path / "wheel"))
+    assert built.returncode == 0, built.stderr
+    wheel = next((tmp_path / "wheel").glob("mmb_lite-*.whl"))
+    venv = tmp_path / "venv"
+    assert run(sys.executable, "-m", "venv", str(venv)).returncode == 0
+    python = venv / "bin" / "python"
+    assert run(str(python), "-m", "pip", "install", "-q", "--no-deps", str(wheel)).returncode == 0
+    script = tmp_path / "script.py"
+    script.write_text("\n".join(_blocks()) + "\nreveal_type(run)\nreveal_type(run.cycles)\nreveal_type(done)\n"
+                      "reveal_type(ev)\nreveal_type(summary)\n")
+    checked = run(sys.executable, "-m", "mypy", "--python-executable", str(python), "--follow-imports=silent",
+                  "--check-untyped-defs", "--no-incremental", str(script))
+    assert checked.returncode == 0, checked.stdout
+    for want in ('"mmb_lite.record.Run"', '"tuple[mmb_lite.record.Cycle, ...]"', '"mmb_lite.study.sweep.SweepOutcome"',
+                 '"mmb_lite.evaluation.Evaluation"', '"dict[str, Any]"'):
+        assert want in checked.stdout, (want, checked.stdout)
