@@ -77,9 +77,10 @@ class Behavior(Protocol):
     def learn(self, x: np.ndarray, c: int, y: float, delta_reward: float) -> bool: ...
 
 
-def set_point(behavior: Behavior, world: MotorMapWorld, action: float) -> float:
+def set_point(behavior: object, world: MotorMapWorld, action: float) -> float:
     """The world-frame heading set-point of ``action``: itself for a behaviour in the world
-    frame (the default), ``wrap(heading + action)`` for one in the body frame."""
+    frame (the default), ``wrap(heading + action)`` for one in the body frame (``behavior``:
+    anything with that ``frame`` attribute, e.g. a Gymnasium agent's environment)."""
     if getattr(behavior, "frame", "world") == "body":
         return float(wrap_angle(world.pose()[2] + action))
     return action
