@@ -58,6 +58,8 @@ def parse(argv=None) -> argparse.Namespace:
     p.add_argument("--backend", default=None, help="planar (default: the scenario's) or dart")
     p.add_argument("--reward", default="2", help="an instantiation k (1-based) or 'distance' (default 2)")
     p.add_argument("--observe-heading", action="store_true", help="the observation includes cos and sin of the heading")
+    p.add_argument("--frame", choices=("world", "body"), default="world",
+                   help="the action's heading is a world heading (default) or a turn from the robot's heading")
     p.add_argument("--steps", type=int, default=20480, help="training steps (decisions), over all environments")
     p.add_argument("--envs", type=int, default=4, help="environments stepped together (one process)")
     p.add_argument("--n-steps", type=int, default=128, help="PPO's rollout length per environment")
@@ -106,7 +108,7 @@ def make_env(a: argparse.Namespace):
     from gymnasium.wrappers import TransformAction
 
     env = gymnasium.make(PURSUING_TARGET, scenario=a.scenario, backend=a.backend, reward=a.reward,
-                         observe_heading=a.observe_heading, overrides=a.overrides)
+                         observe_heading=a.observe_heading, frame=a.frame, overrides=a.overrides)
     return TransformAction(env, heading, Box(-1.0, 1.0, shape=(2,), dtype=np.float32))
 
 
@@ -238,7 +240,7 @@ def main(argv=None) -> int:
     ev = grid_evaluation(model, a)
     print(ev.table())
     summary = {"scenario": ev.subject.source, "backend": ev.backend, "reward": make_env(a).unwrapped.reward_name,
-               "observe_heading": a.observe_heading, "steps": a.steps, "envs": a.envs, "n_steps": a.n_steps,
+               "observe_heading": a.observe_heading, "frame": a.frame, "steps": a.steps, "envs": a.envs, "n_steps": a.n_steps,
                "seed": a.seed, "checks": a.checks, "rate": a.rate, "reached": hit, "curve": curve,
                "grid_success_rate": ev.successes / ev.n, "wall_time_s": time.perf_counter() - wall0,
                "versions": _versions()}

@@ -109,6 +109,24 @@ def test_a_step_is_the_runs_decision():
     assert info["sim_time_s"] == pytest.approx(times[-1])
 
 
+def test_a_body_frame_action_is_a_turn_from_the_heading_at_the_decision():
+    """frame="body" reads the action as a Motor Map with output = "relative" is read: from
+    heading 90 deg a turn of -90 deg is the world set-point 0, and the episodes are the same."""
+    paths = []
+    for frame, first, then in (("world", 0.0, 0.0), ("body", -np.pi / 2, 0.0)):
+        env = make(frame=frame).unwrapped
+        env.reset(seed=6, options={"start": (0.0, 0.0, 90.0)})
+        env.step(np.array([first]))
+        for _ in range(3):
+            if frame == "body":            # keep the world heading 0: turn by minus the heading now
+                then = -float(env.exp.cosim.backend.pose()[2])
+            env.step(np.array([then]))
+        paths.append(env.trace)
+    (t_w, p_w), (t_b, p_b) = paths
+    assert np.array_equal(t_w, t_b) and np.array_equal(p_w, p_b)
+    assert abs(p_b[-1, 2]) < math.radians(5) and p_b[-1, 0] > 0.5            # it turned east and walked there
+
+
 def test_walking_away_is_truncated_at_t_max_and_judged_a_failure():
     env = make(overrides=["protocol.t_max_s=8"]).unwrapped
     env.reset(seed=2, options={"start": (0.0, 0.0, 180.0)})
@@ -160,6 +178,7 @@ def test_vector_environments_step_each_copy_as_its_own_seed(vector):
     ({"overrides": "protocol.t_max_s=3"}, "overrides: expected a list"),
     ({"observe_heading": "yes"}, "observe_heading: expected True or False"),
     ({"render_mode": "human"}, "render_mode: expected None"),
+    ({"frame": "robot"}, "frame: expected 'world' or 'body'"),
 ])
 def test_bad_arguments_are_one_clear_line(kw, says):
     with pytest.raises(ScenarioError) as err:

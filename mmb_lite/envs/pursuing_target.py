@@ -25,7 +25,7 @@ from ..experiment import Experiment
 from ..plugins import Registry, registry
 from ..scenario import Scenario, check_seed, load
 from ..cosim import Trace
-from ..training import RobotWorld
+from ..training import RobotWorld, set_point
 
 #: the scenario an environment is built from when none is named
 DEFAULT_SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "paper_exp1.toml"
@@ -62,8 +62,10 @@ class PursuingTargetEnv(gymnasium.Env):
     ## Action Space
 
     ``Box(-pi, pi, (1,), float32)``: the heading set-point, in radians in the world frame
-    (counter-clockwise from +x), what the Motor Map outputs. Any finite value is taken
-    modulo 2 pi; a non-finite one is refused with ``ValueError``.
+    (counter-clockwise from +x), what the Motor Map outputs. With ``frame="body"`` it is a
+    turn from the robot's heading at the decision instead (counter-clockwise positive), as a
+    Motor Map with ``output = "relative"`` outputs: the set-point is wrap(heading + action).
+    Any finite value is taken modulo 2 pi; a non-finite one is refused with ``ValueError``.
 
     ## Observation Space
 
@@ -103,6 +105,7 @@ class PursuingTargetEnv(gymnasium.Env):
     * ``scenario``: a scenario file (str or Path) or a loaded :class:`~mmb_lite.scenario.Scenario`.
     * ``backend``: a backend plugin name (``"planar"``, ``"dart"``); default the scenario's.
     * ``reward``: ``"distance"``, an instantiation index k (1-based) or an alpha vector.
+    * ``frame``: ``"world"`` (default), the action is a world heading; ``"body"``, a turn.
     * ``observe_heading``: append cos and sin of the heading to the observation.
     * ``overrides``: ``key.path=value`` strings, as ``mmb-lite run --set`` takes them.
     * ``render_mode``: None (nothing is drawn).
@@ -122,7 +125,7 @@ class PursuingTargetEnv(gymnasium.Env):
     metadata = {"render_modes": []}
 
     def __init__(self, scenario: str | Path | Scenario | None = None, backend: str | None = None,
-                 reward: int | str | Sequence[int] = DISTANCE, observe_heading: bool = False,
+                 reward: int | str | Sequence[int] = DISTANCE, observe_heading: bool = False, frame: str = "world",
                  overrides: Sequence[str] = (), render_mode: str | None = None, reg: Registry | None = None):
         self._reg = reg or registry()
         self.scenario = _scenario(scenario, overrides, self._reg)
@@ -130,6 +133,9 @@ class PursuingTargetEnv(gymnasium.Env):
             if not isinstance(backend, str):
                 raise ScenarioError("PursuingTargetEnv", "backend", f"expected a backend plugin name, got {backend!r}")
             self._reg.load("backends", backend, "PursuingTargetEnv", "backend")   # unknown: one line, the names
+        if frame not in ("world", "body"):
+            raise ScenarioError("PursuingTargetEnv", "frame", f"expected 'world' or 'body', got {frame!r}")
+        self.frame = frame
         if not isinstance(observe_heading, bool):
             raise ScenarioError("PursuingTargetEnv", "observe_heading", f"expected True or False, got {observe_heading!r}")
         if render_mode is not None:
@@ -206,7 +212,7 @@ class PursuingTargetEnv(gymnasium.Env):
         if a.size != 1 or not math.isfinite(a[0]):
             raise ValueError(f"PursuingTargetEnv.step: expected one finite heading set-point (rad), got {action!r}")
         before = trace.duration
-        world.act(float(a[0]))
+        world.act(set_point(self, world, float(a[0])))      # the run's reading of a world or body-frame action
         self._reading = z = self.exp.read(CYCLE)
         x, y, _ = self.exp.cosim.backend.pose()
         d = math.hypot(x - self.target[0], y - self.target[1])
