@@ -297,8 +297,8 @@ def test_ex4_rewrites_pass_the_parts(tmp_path):
 
 def test_ex2_wrong_answers_name_the_part_and_show_a_difference(tmp_path):
     sol = (SOLUTIONS / "ex2_lrp.py").read_text()
-    for old, new, part in [("new[k] = p[k] + beta * (1 - p[k])", "new[k] = p[k] + beta * p[k]", "p_k"),
-                           ("gamma / (M - 1) + (1 - gamma)", "gamma / M + (1 - gamma)", "p_l")]:
+    for old, new, part in [("new[i] = p[i] + beta * (1 - p[i])", "new[i] = p[i] + beta * p[i]", "p[i]"),
+                           ("gamma / (M - 1) + (1 - gamma)", "gamma / M + (1 - gamma)", "p[l]")]:
         path = tmp_path / "ex2.py"
         path.write_text(sol.replace(old, new))
         g = grading.grade_file("ex2", path, seed=2)

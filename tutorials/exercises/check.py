@@ -258,17 +258,17 @@ def ex1_oscillates(student, rng=None):
 
 def ex2_distribution(student, rng=None):
     p = np.full(8, 1 / 8)
-    for k, ok in [(1, True), (1, False), (5, True), (3, False)] * 10:
+    for i, ok in [(1, True), (1, False), (5, True), (3, False)] * 10:
         before = p
-        p, _ = student.call("lrp_update", before, k, ok, 0.5, 0.6)
+        p, _ = student.call("lrp_update", before, i, ok, 0.5, 0.6)
         arr = np.asarray(p, dtype=float)
-        text = f"lrp_update({show(before)}, k = {k}, success = {ok}, beta = 0.5, gamma = 0.6)"
+        text = f"lrp_update({show(before)}, i = {i}, success = {ok}, beta = 0.5, gamma = 0.6)"
         if arr.shape != (8,):
             raise CheckFailed("lrp_update must return one probability per instantiation", text, "shape (8,)",
                               f"shape {arr.shape}")
         if np.any(arr < 0):
-            i = int(np.argmin(arr))
-            raise CheckFailed(f"p[{i}] became negative", text, "p[i] >= 0", float(arr[i]))
+            low = int(np.argmin(arr))
+            raise CheckFailed(f"p[{low}] became negative", text, "p[l] >= 0 for every l", float(arr[low]))
         tol = TOL_ULPS * eps_of(p) * len(arr)
         if not abs(arr.sum() - 1.0) <= tol:
             raise CheckFailed("p no longer sums to 1", text, f"sum 1 (within {tol:.1g})", f"sum {arr.sum():.12g}")
@@ -280,8 +280,8 @@ def ex2_four_successes(student, rng=None):
         p, _ = student.call("lrp_update", p, 5, True, 0.5, 0.6)
     p5 = float(np.asarray(p, dtype=float).ravel()[5]) if np.size(p) > 5 else float("nan")
     if not p5 > 0.9:
-        raise CheckFailed("four successes of k = 5 from uniform p (8 instantiations, beta = 0.5) should pass 0.9",
-                          None, "p_5 > 0.9", p5)
+        raise CheckFailed("four successes of i = 5 (instantiation k = 6) from uniform p (8 instantiations, "
+                          "beta = 0.5) should take p[5] past 0.9", None, "p[5] > 0.9", p5)
 
 
 def ex2_no_mutation(student, rng=None):
@@ -290,7 +290,7 @@ def ex2_no_mutation(student, rng=None):
     diff = first_difference(p, after)
     if diff:
         raise CheckFailed(f"the input array p was changed (p{where(diff[0])}); return a new array",
-                          "lrp_update([0.25, 0.25, 0.25, 0.25], k = 0, success = True)", diff[1], diff[2])
+                          "lrp_update([0.25, 0.25, 0.25, 0.25], i = 0, success = True)", diff[1], diff[2])
 
 
 def ex3_rules(units, count: int):

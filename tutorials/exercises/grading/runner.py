@@ -3,7 +3,7 @@
 :class:`Submission` copies the student's one file (and ``_gap.py`` and
 :mod:`grading.child`) into a fresh temporary folder, starts ``python -I -S child.py`` there
 with a clean environment and resource limits, and then asks it for values:
-``sub.call("lrp_update", p, k, True, 0.5, 0.6)`` sends the inputs as JSON and returns the
+``sub.call("lrp_update", p, i, True, 0.5, 0.6)`` sends the inputs as JSON and returns the
 student's result and the arguments as the function left them. The checks, the reference
 and the verdict never leave this process.
 

@@ -6,15 +6,15 @@ import check as self_check
 from check import CheckFailed, first_difference, show
 
 
-def lrp_update(p, k, success, beta=0.5, gamma=0.6):
+def lrp_update(p, i, success, beta=0.5, gamma=0.6):
     p = np.asarray(p, dtype=float)
-    others = np.arange(len(p)) != k
+    others = np.arange(len(p)) != i
     new = p.copy()
     if success:
-        new[k] = p[k] + beta * (1 - p[k])
+        new[i] = p[i] + beta * (1 - p[i])
         new[others] = (1 - beta) * p[others]
     else:
-        new[k] = (1 - gamma) * p[k]
+        new[i] = (1 - gamma) * p[i]
         new[others] = gamma / (len(p) - 1) + (1 - gamma) * p[others]
     return new
 
@@ -34,12 +34,12 @@ def random_cases(success: bool):
     def check(student, rng):
         cases = [_case(rng, success) for _ in range(300)]
         for args, (got, _) in zip(cases, student.map("lrp_update", cases)):
-            p, k = args[0], args[1]
+            p, i = args[0], args[1]
             diff = first_difference(lrp_update(*args), got)
             if diff:
-                part = "p_k" if diff[0] == (k,) else "the shape" if diff[0] == () else f"p_l (l = {diff[0][0]} != k)"
+                part = "p[i]" if diff[0] == (i,) else "the shape" if diff[0] == () else f"p[l] (l = {diff[0][0]} != i)"
                 raise CheckFailed(f"eq. ({'2' if success else '3'}) is wrong for {part}",
-                                  f"p = {show(p)}, k = {k}, success = {success}, beta = {args[3]:.4g}, "
+                                  f"p = {show(p)}, i = {i} (k = {i + 1}), success = {success}, beta = {args[3]:.4g}, "
                                   f"gamma = {args[4]:.4g}", diff[1], diff[2])
     return check
 
