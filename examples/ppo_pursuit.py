@@ -167,13 +167,13 @@ def train(a: argparse.Namespace) -> tuple[object, list[dict]]:
             if curve and curve[-1]["steps"] == self.num_timesteps:
                 return                    # judged at the last rollout's start already
             rate = success_rate(self.model, judge, a.checks)
-            obs, _ = judge.reset(seed=CHECK_SEEDS)      # the first check's start: where the policy heads first
+            obs, _ = judge.reset(seed=CHECK_SEEDS)      # the first check's start: the policy's first set-point there
             first = math.degrees(heading(self.model.predict(obs, deterministic=True)[0])[0])
             curve.append({"steps": int(self.num_timesteps), "episodes": self.episodes,
-                          "sim_time_s": self.sim_time, "success_rate": rate, "first_heading_deg": first,
+                          "sim_time_s": self.sim_time, "success_rate": rate, "first_action_deg": first,
                           "wall_time_s": time.perf_counter() - self.wall0})
             print(f"steps {self.num_timesteps:>7}  episodes {self.episodes:>5}  simulated {self.sim_time:>9.0f} s  "
-                  f"success {rate:.2f}  first heading {first:6.1f} deg", flush=True)
+                  f"success {rate:.2f}  first {'heading' if a.frame == 'world' else 'turn'} {first:6.1f} deg", flush=True)
 
     model = PPO("MlpPolicy", venv, n_steps=a.n_steps, batch_size=64, seed=a.seed, device="cpu", verbose=0)
     model.learn(total_timesteps=a.steps, callback=Clock())

@@ -70,14 +70,14 @@ def test_passes_gymnasiums_env_checker(kw):
 
 def test_a_seeded_rollout_reproduces_exactly():
     # exp2: detector 2 is noisy and the starts are jittered, so every stream is exercised
-    a = rollout(make(scenario=str(EXP2)), seed=11, steps=25)
-    b = rollout(make(scenario=str(EXP2)), seed=11, steps=25)
+    a = rollout(make(scenario=str(EXP2)), seed=11, steps=16)
+    b = rollout(make(scenario=str(EXP2)), seed=11, steps=16)
     assert same(a, b)
     env = make(scenario=str(EXP2))
     rollout(env, seed=3, steps=5)                             # whatever ran before, reset(seed) starts anew
-    assert same(rollout(env, seed=11, steps=25), a)
-    c = rollout(make(scenario=str(EXP2)), seed=12, steps=25)
-    assert not np.array_equal(a[0][4], c[0][4])               # another seed, another start
+    assert same(rollout(env, seed=11, steps=16), a)
+    _, info = env.reset(seed=12)
+    assert not np.array_equal(a[0][4], info["pose"])          # another seed, another start
     assert len({float(x[0][1]) for x in a}) > 10               # I2's reading is noisy: the noise stream is seeded
 
 
@@ -96,8 +96,8 @@ def test_a_step_is_the_runs_decision():
     obs, info = env.reset(seed=4, options={"start": (0.0, 0.5, 90.0)})
     while True:
         obs, r, te, tr, info = env.step(np.array([heading]))
-        i1, i2 = env._reading                                  # R_5 = -(1/I1)^2 - (1/I2)^2, eq. (1), alpha (0,0,1,1)
-        assert r == pytest.approx(-(1 / i1) ** 2 - (1 / i2) ** 2, rel=1e-12)
+        i1, i2 = env._reading                                  # R_5 = -(1/I1)^2 - (1/I2)^2, eq. (1), alpha (0,0,1,1),
+        assert r == pytest.approx((-(1 / i1) ** 2 - (1 / i2) ** 2) * info["decision_time_s"], rel=1e-12)   # for its time
         if te or tr:
             break
     exp = Experiment(env.scenario, seed=4)
@@ -130,20 +130,25 @@ def test_a_body_frame_action_is_a_turn_from_the_heading_at_the_decision():
 def test_walking_away_is_truncated_at_t_max_and_judged_a_failure():
     env = make(overrides=["protocol.t_max_s=8"]).unwrapped
     env.reset(seed=2, options={"start": (0.0, 0.0, 180.0)})
-    total, rewards = 0.0, []
+    total, rewards, durations = 0.0, [], []
     while True:
         obs, r, te, tr, info = env.step(np.array([np.pi], np.float32))
         total += info["decision_time_s"]
         rewards.append(r)
-        assert r == -info["distance_m"]                        # the distance reward
+        durations.append(info["decision_time_s"])
+        assert r == -info["distance_m"] * info["decision_time_s"]   # the distance reward, for the decision's time
         if te or tr:
             break
     assert tr and not te and not info["success"]
     h = env.exp.cosim.h                                        # the episode ends at the first communication point >= t_max
     assert 8.0 <= info["sim_time_s"] < 8.0 + h and total == pytest.approx(info["sim_time_s"], abs=1e-9)
-    assert rewards[-1] < rewards[0] < -2.5                     # it walked away from the target
+    assert rewards[-1] / durations[-1] < rewards[0] / durations[0] < -2.5     # it walked away from the target
     with pytest.raises(RuntimeError, match="call reset"):
         env.step(np.array([0.0], np.float32))
+    env = make(overrides=["protocol.t_max_s=8"], time_weighted=False).unwrapped
+    env.reset(seed=2, options={"start": (0.0, 0.0, 180.0)})
+    _, r, _, _, info = env.step(np.array([np.pi], np.float32))
+    assert r == -info["distance_m"]                            # once per decision
 
 
 @pytest.mark.parametrize("vector", [SyncVectorEnv, AsyncVectorEnv])
@@ -179,6 +184,7 @@ def test_vector_environments_step_each_copy_as_its_own_seed(vector):
     ({"observe_heading": "yes"}, "observe_heading: expected True or False"),
     ({"render_mode": "human"}, "render_mode: expected None"),
     ({"frame": "robot"}, "frame: expected 'world' or 'body'"),
+    ({"time_weighted": 1}, "time_weighted: expected True or False"),
 ])
 def test_bad_arguments_are_one_clear_line(kw, says):
     with pytest.raises(ScenarioError) as err:

@@ -82,8 +82,13 @@ class PursuingTargetEnv(gymnasium.Env):
     after the step (m). With an instantiation of the scenario's reward set, ``reward=k``
     (1-based, the paper's numbering in paper files) or ``reward=alpha`` (e.g.
     ``(0, 0, 1, 0)``): R_k of eq. (1), R = sum_j -alpha_j r_j^2, from the readings after the
-    step (what the Motor Map's reward increase is computed from). Both are never positive,
-    so reaching the target sooner earns more.
+    step (what the Motor Map's reward increase is computed from). The step's reward is that
+    value times the decision's simulated duration (s): an episode's return is then the time
+    integral of R (or of minus the distance) up to its end, and a slow decision (a long
+    turn) costs the time it takes. Both are never positive, so reaching the target sooner
+    earns more. With ``time_weighted=False`` the value itself, once per decision: a policy
+    that does not reach the target then collects fewer penalties before t_max by turning
+    longer (seen: PPO in the body frame, turning about 180 deg at every decision).
 
     ## Starting State
 
@@ -107,6 +112,7 @@ class PursuingTargetEnv(gymnasium.Env):
     * ``reward``: ``"distance"``, an instantiation index k (1-based) or an alpha vector.
     * ``frame``: ``"world"`` (default), the action is a world heading; ``"body"``, a turn.
     * ``observe_heading``: append cos and sin of the heading to the observation.
+    * ``time_weighted``: the step's reward is the value times the decision's duration (default).
     * ``overrides``: ``key.path=value`` strings, as ``mmb-lite run --set`` takes them.
     * ``render_mode``: None (nothing is drawn).
 
@@ -126,6 +132,7 @@ class PursuingTargetEnv(gymnasium.Env):
 
     def __init__(self, scenario: str | Path | Scenario | None = None, backend: str | None = None,
                  reward: int | str | Sequence[int] = DISTANCE, observe_heading: bool = False, frame: str = "world",
+                 time_weighted: bool = True,
                  overrides: Sequence[str] = (), render_mode: str | None = None, reg: Registry | None = None):
         self._reg = reg or registry()
         self.scenario = _scenario(scenario, overrides, self._reg)
@@ -136,6 +143,9 @@ class PursuingTargetEnv(gymnasium.Env):
         if frame not in ("world", "body"):
             raise ScenarioError("PursuingTargetEnv", "frame", f"expected 'world' or 'body', got {frame!r}")
         self.frame = frame
+        if not isinstance(time_weighted, bool):
+            raise ScenarioError("PursuingTargetEnv", "time_weighted", f"expected True or False, got {time_weighted!r}")
+        self.time_weighted = time_weighted
         if not isinstance(observe_heading, bool):
             raise ScenarioError("PursuingTargetEnv", "observe_heading", f"expected True or False, got {observe_heading!r}")
         if render_mode is not None:
@@ -216,10 +226,12 @@ class PursuingTargetEnv(gymnasium.Env):
         self._reading = z = self.exp.read(CYCLE)
         x, y, _ = self.exp.cosim.backend.pose()
         d = math.hypot(x - self.target[0], y - self.target[1])
-        reward = -d if self.k is None else self.exp.reward(self.k, z)
+        value = -d if self.k is None else self.exp.reward(self.k, z)
+        duration = trace.duration - before
+        reward = value * duration if self.time_weighted else value
         terminated = bool(self.exp.critic.settled(d))
         truncated = not terminated and not world.running
-        info = self._info(trace.duration - before)
+        info = self._info(duration)
         if terminated or truncated:
             times, poses = self.trace
             dist = np.hypot(poses[:, 0] - self.target[0], poses[:, 1] - self.target[1])
