@@ -1,6 +1,7 @@
 """scenarios/pursuit_bearing.toml: a Motor Map whose inputs carry bearing; and tropotaxis's
 inputs checked at scenario load (two detectors of one chemical, left of right)."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -24,8 +25,10 @@ def test_pursuit_bearing_is_experiment_1_with_two_detectors_and_a_relative_outpu
     assert sc.behavior.inputs == ("I1L", "I1R") and sc.behavior.params["output"] == "relative"
     assert {d.name: (d.chemical, d.position) for d in sc.detectors()}["I1L"] == ("I1", (0.0, 0.15))
     # the rest is experiment 1's: the world, the reward set (read at the centre), learner, critic, protocol
-    for part in ("world", "reward", "learner", "critic", "protocol", "cpg", "locomotion", "robot"):
+    for part in ("world", "reward", "learner", "critic", "cpg", "locomotion", "robot"):
         assert getattr(sc, part) == getattr(paper, part), part
+    assert dataclasses.replace(sc.protocol, max_cycles=paper.protocol.max_cycles) == paper.protocol
+    assert sc.protocol.max_cycles == 40
 
 
 def test_its_inputs_say_which_side_the_target_is_on_and_the_papers_do_not():

@@ -1,0 +1,722 @@
+"""What the Motor Map learns (#23): the study behind docs/studies/what_the_map_learns.md.
+
+The paper trains its "Pursuing target" Motor Map "in one input configuration": a start
+about 2.5 m west of the target (bearing 180 deg seen from the target), the inputs (I1, I2)
+read at the body's centre, the output a world heading. This script asks what such a map
+does elsewhere, and whether a map with inputs that carry bearing (two I1 detectors across
+the body) and a relative-yaw output does better, with the reward-structure learning on top:
+
+1. **train** — experiment 1 (``scenarios/paper_exp1.toml``) and the bearing map
+   (``scenarios/pursuit_bearing.toml``) on the planar robot, held-out seeds (21 onward), each
+   until the automaton converges (``mmb-lite run``, one run directory per seed; finished runs
+   are kept, interrupted ones resumed);
+2. **evaluate** — every converged run's map as trained in its last cycle (the cycle that
+   converged) and every baseline (oracle, fixed_heading toward the training bearing,
+   random_heading, klinotaxis, tropotaxis) from one grid of starts around the target
+   (``mmb-lite evaluate``: 3 distances x 8 bearings x 4 initial headings, seed 0), and a
+   reduced grid on the 3-D robot (``--backend dart``) for a few of them;
+3. **write** — the document: tables, figures and verdicts, every number computed here.
+
+Usage (from the repository's root; everything already measured is reused, so a stopped
+run continues where it stopped)::
+
+    python studies/what_the_map_learns.py --jobs 2                   # train, evaluate, write
+    python studies/what_the_map_learns.py --seeds 21-28 --jobs 2     # more seeds
+    python studies/what_the_map_learns.py --no-dart                  # skip the 3-D robot
+    python studies/what_the_map_learns.py --no-train                 # evaluate the finished runs only
+    python studies/what_the_map_learns.py --write-only               # the document from what is measured
+
+Run directories go under ``--runs`` (default ``runs/what-the-map-learns``); the document and
+its figures to ``--doc`` (default ``docs/studies/what_the_map_learns.md``), which is replaced
+only if this script wrote it (its first line says so).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+MARK = "<!-- written by studies/what_the_map_learns.py: edit the script, not this file -->"
+
+FAMILIES = {
+    "paper": ("scenarios/paper_exp1.toml", "the paper's map",
+              "paper_exp1: inputs (I1, I2) at the body's centre, output a world heading"),
+    "bearing": ("scenarios/pursuit_bearing.toml", "the bearing map",
+                "pursuit_bearing: inputs I1 at y = +-0.15 m (I1L, I1R), output a turn from the body's heading"),
+}
+SUITABLE = (2, 5, 6)                  # experiment 1's: the instantiations that maximise I1
+TRAINING_BEARING = 180.0              # the paper's start (0, 0), target (2.5, 0): b = 180 deg from the target
+EVAL_SEED = 0
+BOUND = 0.8                           # "reaches the target": at least 0.8 of the starts
+
+# (label, scenario, plugin, --set overrides, what it stands for)
+BASELINES = (
+    ("oracle", "scenarios/paper_exp1.toml", "oracle", (), "steers to the true bearing of the target"),
+    ("fixed_heading 0°", "scenarios/paper_exp1.toml", "fixed_heading", ("behavior.heading_deg=0",),
+     "the compass course toward the target as seen from the training start (east)"),
+    ("random_heading", "scenarios/paper_exp1.toml", "random_heading", (), "a random walk: chance"),
+    ("klinotaxis", "scenarios/paper_exp1.toml", "klinotaxis", ('behavior.inputs=["I1"]',),
+     "run and tumble on the change of I1 along its path"),
+    ("tropotaxis", "scenarios/pursuit_bearing.toml", "tropotaxis", (),
+     "turns toward the stronger of I1L, I1R (the bearing map's detectors)"),
+)
+DART_BASELINES = ("oracle", "fixed_heading 0°", "tropotaxis")
+DART_MAPS = 3                         # the first this many converged maps of each family on the 3-D robot
+
+
+def grids():
+    from mmb_lite.evaluation import Grid, even_angles
+
+    return {"planar": Grid((1.5, 2.5, 3.5), even_angles(8), (0.0, 180.0)),
+            "dart": Grid((2.5,), (0.0, 90.0, 180.0, 270.0), (0.0, 180.0))}
+
+
+def parse_seeds(text: str) -> list[int]:
+    out: list[int] = []
+    for part in text.split(","):
+        a, _, b = part.partition("-")
+        out += list(range(int(a), int(b or a) + 1))
+    return out
+
+
+# --------------------------------------------------------------------------- 1. train
+
+def run_dir(runs: Path, family: str, seed: int) -> Path:
+    name = Path(FAMILIES[family][0]).stem
+    return runs / "train" / f"{name}-planar-{seed}"
+
+
+def status(d: Path) -> str | None:
+    try:
+        return json.loads((d / "summary.json").read_text()).get("status")
+    except (OSError, ValueError):
+        return None
+
+
+def train(runs: Path, seeds: list[int], jobs: int) -> None:
+    """Every (family, seed) run not finished yet: ``mmb-lite run`` (or ``--resume``)."""
+    todo = []
+    for family, (scenario, _, _) in FAMILIES.items():
+        for s in seeds:
+            d = run_dir(runs, family, s)
+            st = status(d)
+            if st == "finished":
+                continue
+            cmd = ([sys.executable, "-m", "mmb_lite", "run", "--resume", str(d), "--quiet"] if st else
+                   [sys.executable, "-m", "mmb_lite", "run", str(ROOT / scenario), "--backend", "planar",
+                    "--seed", str(s), "--out", str(d), "--quiet"])
+            todo.append(cmd)
+    if not todo:
+        return
+    print(f"training {len(todo)} runs on {jobs} processes", flush=True)
+
+    def one(cmd):
+        r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+        print(("ok   " if r.returncode == 0 else f"FAIL ({r.returncode}) ") + " ".join(cmd[3:]), flush=True)
+        if r.returncode:
+            print(r.stderr.strip().splitlines()[-1] if r.stderr.strip() else "", flush=True)
+
+    with ThreadPoolExecutor(jobs) as pool:
+        list(pool.map(one, todo))
+
+
+@dataclass(frozen=True)
+class Trained:
+    family: str
+    seed: int
+    path: Path
+    converged: bool
+    winner: int | None
+    cycles: int
+    into_suitable: bool
+    map_cycle: int | None      # the cycle whose map is evaluated: the converged one, else the last suitable success
+    map_k: int | None          # the instantiation that map was trained with
+
+
+def trained(runs: Path, seeds: list[int]) -> list[Trained]:
+    """The finished runs, with their outcome."""
+    from mmb_lite.runlog import read_run
+
+    out = []
+    for family in FAMILIES:
+        for s in seeds:
+            d = run_dir(runs, family, s)
+            if status(d) != "finished":
+                continue
+            r = read_run(d, load_arrays=False)
+            best = [c for c in r.cycles if c.success and c.k in SUITABLE]
+            c = r.cycles[-1] if r.converged else best[-1] if best else None
+            out.append(Trained(family, s, d, r.converged, r.winner, len(r.cycles),
+                               bool(r.converged and r.winner in SUITABLE),
+                               None if c is None else c.cycle, None if c is None else c.k))
+    return out
+
+
+# --------------------------------------------------------------------------- 2. evaluate
+
+@dataclass(frozen=True)
+class Evaluated:
+    label: str                 # "paper 21", "oracle", ...
+    family: str                # "paper", "bearing", or "baseline"
+    backend: str
+    rows: tuple[dict, ...]
+    k: int | None = None
+    seed: int | None = None
+    converged: bool = True     # a map of a run that converged (else its last suitable success)
+
+
+def _cached(d: Path, grid, backend: str, run: Path | None, cycle: int | None):
+    from mmb_lite.evaluation import rows_from_csv
+
+    try:
+        s = json.loads((d / "evaluation.json").read_text())
+        rows = rows_from_csv((d / "evaluation.csv").read_text())
+    except (OSError, ValueError):
+        return None
+    same = (s["grid"] == {"distances_m": list(grid.distances_m), "bearings_deg": list(grid.bearings_deg),
+                          "headings_deg": list(grid.headings_deg)}
+            and s["seed"] == EVAL_SEED and s["backend"] == backend
+            and (run is None or (s["run"] == str(run) and s["cycle"] == cycle)))
+    return rows if same and len(rows) == grid.n else None
+
+
+def evaluate_all(runs: Path, done: list[Trained], jobs: int, dart: bool, measure: bool = True) -> list[Evaluated]:
+    """Every converged map and every baseline on the planar grid; some of them on the 3-D
+    robot's reduced grid. With ``measure`` False only what is already measured is read."""
+    from mmb_lite.evaluation import evaluate
+
+    g = grids()
+    out: list[Evaluated] = []
+    backends = ("planar", "dart") if dart else ("planar",)
+    for backend in backends:
+        grid = g[backend]
+        maps = [t for t in done if t.map_cycle is not None]
+        if backend == "dart":
+            maps = [t for f in FAMILIES for t in [m for m in maps if m.family == f][:DART_MAPS]]
+        for t in maps:
+            d = runs / "eval" / backend / f"{t.family}-{t.seed}"
+            rows = _cached(d, grid, backend, t.path, t.map_cycle)
+            if rows is None and measure:
+                print(f"evaluating {t.family} {t.seed}, cycle {t.map_cycle}, on {backend} ({grid.n} starts)", flush=True)
+                rows = list(evaluate(t.path, cycle=t.map_cycle, grid=grid, backend=backend, seed=EVAL_SEED, jobs=jobs,
+                                     out=d).rows)
+            if rows is not None:
+                out.append(Evaluated(f"{t.family} {t.seed}", t.family, backend, tuple(rows), t.map_k, t.seed,
+                                     t.converged))
+        for label, scenario, plugin, sets, _ in BASELINES:
+            if backend == "dart" and label not in DART_BASELINES:
+                continue
+            d = runs / "eval" / backend / label.split()[0]
+            rows = _cached(d, grid, backend, None, None)
+            if rows is None and measure:
+                print(f"evaluating {label} on {backend} ({grid.n} starts)", flush=True)
+                rows = list(evaluate(ROOT / scenario, behavior=plugin, overrides=list(sets), grid=grid, backend=backend,
+                                     seed=EVAL_SEED, jobs=jobs, out=d).rows)
+            if rows is not None:
+                out.append(Evaluated(label, "baseline", backend, tuple(rows)))
+    return out
+
+
+# --------------------------------------------------------------------------- statistics
+
+def at_training_bearing(r: dict) -> bool:
+    return abs(((r["bearing_deg"] - TRAINING_BEARING) + 180.0) % 360.0 - 180.0) < 1e-9
+
+
+def count(rows, keep=lambda r: True) -> tuple[int, int]:
+    rs = [r for r in rows if keep(r)]
+    return sum(bool(r["success"]) for r in rs), len(rs)
+
+
+def per_map_rates(evs: list[Evaluated], keep) -> list[float]:
+    out = []
+    for e in evs:
+        s, n = count(e.rows, keep)
+        if n:
+            out.append(s / n)
+    return out
+
+
+def fmt_rate(s: int, n: int) -> str:
+    from mmb_lite.study.wording import fmt_rate as f
+
+    return f(s, n)
+
+
+def fmt_maps(rates: list[float]) -> str:
+    """The mean of the maps' rates with its bootstrap 95 % interval over maps."""
+    from mmb_lite.study.stats import bootstrap_mean
+
+    if not rates:
+        return "–"
+    m, lo, hi = bootstrap_mean(rates)
+    return f"{m:.2f} [{lo:.2f}, {hi:.2f}] over {len(rates)} maps"
+
+
+def bound_verdict(text: str, evs: list[Evaluated], keep, bound: float = BOUND) -> dict:
+    """"At least ``bound`` of the starts reach the target", three-valued. For several maps both
+    intervals must agree: the Wilson interval of the pooled starts and the bootstrap interval
+    of the mean over maps (one map's starts are not independent of each other)."""
+    from mmb_lite.study.stats import bootstrap_mean, claim_side, wilson
+    from mmb_lite.study.verdicts import FAILS, HOLDS, UNDECIDED
+
+    s = sum(count(e.rows, keep)[0] for e in evs)
+    n = sum(count(e.rows, keep)[1] for e in evs)
+    if n == 0:
+        return {"text": text, "state": "not measured", "measured": "–"}
+    sides = [claim_side(*wilson(s, n), bound)]
+    measured = f"starts: {fmt_rate(s, n)}"
+    rates = per_map_rates(evs, keep)
+    if len(evs) > 1:
+        _, lo, hi = bootstrap_mean(rates)
+        sides.append(claim_side(lo, hi, bound))
+        measured += f"; mean of the maps {fmt_maps(rates)}"
+    state = HOLDS if all(x > 0 for x in sides) else FAILS if all(x < 0 for x in sides) else UNDECIDED
+    label = state if state != UNDECIDED else f"not decided at n = {len(evs)} maps" if len(evs) > 1 else \
+        f"not decided at n = {n}"
+    return {"text": text, "state": state, "label": label, "measured": measured}
+
+
+def runs_verdict(text: str, s: int, n: int, bound: float) -> dict:
+    from mmb_lite.study.verdicts import fraction_verdict
+
+    v = fraction_verdict({"at_least": bound}, s, n)
+    if v is None:
+        return {"text": text, "state": "not measured", "measured": "–"}
+    return {"text": text, "state": v.state, "label": v.label, "measured": v.measured + (f" ({v.note})" if v.note else "")}
+
+
+def comparisons(pairs: list[tuple[str, list[float], list[float]]]) -> list[dict]:
+    """Per-map rates of one family against another's (difference of means, bootstrap 95 %
+    interval, permutation test), Holm-adjusted together."""
+    from mmb_lite.study.stats import holm
+    from mmb_lite.study.verdicts import compare_means
+
+    cmps = [(text, compare_means({"kind": "failures"}, a, b, what="success rate")) for text, a, b in pairs]
+    adjusted = holm([c.p for _, c in cmps])
+    tested = sum(not math.isnan(c.p) for _, c in cmps)
+    out = []
+    for (text, c), p in zip(cmps, adjusted):
+        v = c.verdict(p, tested)
+        out.append({"text": text, "state": v.state, "label": v.label, "measured": v.measured + (f" ({v.note})" if v.note else "")})
+    return out
+
+
+# --------------------------------------------------------------------------- the maps' headings
+
+def map_headings(done: list[Trained], family: str):
+    """For each converged map of ``family``: the heading its first greedy decision commands
+    (world frame) from starts all around the target at 2.5 m facing it, next to the bearing
+    of the target; and its neurons' input and output weights."""
+    from mmb_lite.angles import wrap_angle
+    from mmb_lite.evaluation import from_run
+    from mmb_lite.experiment import Experiment
+    from mmb_lite.rng import Streams
+
+    out = []
+    for t in (t for t in done if t.family == family and t.map_cycle is not None):
+        subject = from_run(t.path, t.map_cycle)
+        exp = Experiment(subject.scenario(), backend="planar", seed=EVAL_SEED, streams=Streams(EVAL_SEED, spawn_key=(10**6,)))
+        exp.behavior.set_weights(**subject.weights)
+        tx, ty = exp.target
+        bearings = np.arange(0.0, 360.0, 5.0)
+        commanded = []
+        for b in bearings:
+            rb = math.radians(b)
+            pose = (tx + 2.5 * math.cos(rb), ty + 2.5 * math.sin(rb), float(wrap_angle(rb + math.pi)))
+            exp.cosim.place(pose)
+            y, _ = exp.behavior.act(exp.inputs(exp.read(1)), explore=False)
+            h = float(wrap_angle(pose[2] + y)) if getattr(exp.behavior, "frame", "world") == "body" else y
+            commanded.append(h)
+        target_bearing = np.radians(bearings) + math.pi                  # from the start to the target
+        err = np.degrees(wrap_angle(np.asarray(commanded) - target_bearing))
+        W, V, A = (subject.weights[k] for k in ("input_weights", "output_weights", "amplitudes"))
+        initial = subject.scenario().behavior.params["initial_amplitude"]       # a neuron never accepted keeps it
+        out.append({"seed": t.seed, "k": t.map_k, "bearings": bearings, "error_deg": err,
+                    "W": W, "V": np.degrees(V), "trained": A < initial - 1e-12,
+                    "scales": exp.senses.scales[exp._inputs]})
+    return out
+
+
+# --------------------------------------------------------------------------- figures
+
+def figure_headings(paper, bearing, path: Path) -> None:
+    from mmb_lite.viz.canvas import new_figure, save_figure
+
+    fig = new_figure(figsize=(12.5, 4.2), layout="constrained")
+    a, b, c = fig.subplots(1, 3)
+    # (a) the paper's maps: output heading along I1 (I2 is constant)
+    d = np.linspace(0.0, 4.5, 200)
+    for m in paper:
+        tr = m["trained"]
+        a.scatter(m["W"][tr, 0], m["V"][tr], s=28, label=f"seed {m['seed']} (k = {m['k']})", zorder=3)
+    a.scatter(np.concatenate([m["W"][~m["trained"], 0] for m in paper]) if paper else [],
+              np.concatenate([m["V"][~m["trained"]] for m in paper]) if paper else [],
+              s=10, color="0.7", marker="x", label="untrained neurons", zorder=2)
+    lo, hi = math.exp(-2.8 ** 2 / (2 * 1.5 ** 2)), math.exp(-2.2 ** 2 / (2 * 1.5 ** 2))
+    a.axvspan(lo, hi, color="#ffd92f", alpha=0.35, label="I1 over the training starts")
+    a.axhline(0.0, color="#d73027", lw=1.5, label="bearing of the target from the training start")
+    a.set_xlabel("neuron's input weight w_I1 (I1 / peak)")
+    a.set_ylabel("neuron's output: world heading (deg)")
+    a.set_ylim(-180, 180)
+    a.set_yticks(range(-180, 181, 90))
+    a.set_title("(a) the paper's maps: every neuron (w_I1, heading)", fontsize=9)
+    a.legend(fontsize=6, loc="lower right")
+    # (b) the bearing maps: neurons over the (I1L, I1R) plane, coloured by their turn
+    from matplotlib import colormaps
+    from matplotlib.colors import Normalize
+
+    norm, cmap = Normalize(-180, 180), colormaps["twilight_shifted"]
+    for m in bearing:
+        tr = m["trained"]
+        sc = b.scatter(m["W"][tr, 0], m["W"][tr, 1], c=m["V"][tr], cmap=cmap, norm=norm, s=30, edgecolors="k",
+                       linewidths=0.3)
+    top = max([float(m["W"].max()) for m in bearing] + [0.4]) * 1.1
+    b.plot([0, top], [0, top], color="#d73027", lw=1.2, label="I1L = I1R: the target ahead (turn 0)")
+    b.set_xlim(0, top)
+    b.set_ylim(0, top)
+    b.set_aspect("equal")
+    b.set_xlabel("input weight w_I1L (left detector)")
+    b.set_ylabel("input weight w_I1R (right detector)")
+    b.set_title("(b) the bearing maps' trained neurons, coloured by their turn", fontsize=9)
+    b.legend(fontsize=6, loc="lower right")
+    if bearing:
+        fig.colorbar(sc, ax=b, label="turn (deg, + left)", shrink=0.8)
+    # (c) both: the heading error of the first decision from every side
+    for ms, colour in ((paper, "#1f78b4"), (bearing, "#33a02c")):
+        for m in ms:
+            e = np.array(m["error_deg"], dtype=float)
+            e[1:][np.abs(np.diff(e)) > 180.0] = np.nan          # no line across the wrap at +-180 deg
+            c.plot(m["bearings"], e, color=colour, lw=1, alpha=0.8)
+    c.plot([], [], color="#1f78b4", label="the paper's maps")
+    c.plot([], [], color="#33a02c", label="the bearing maps")
+    c.axhline(0.0, color="#d73027", lw=1.5, label="heading at the target")
+    c.axvline(TRAINING_BEARING, color="0.4", ls="--", lw=1, label="the training bearing")
+    c.set_xlabel("bearing of the start from the target (deg); 2.5 m, facing it")
+    c.set_ylabel("commanded heading - bearing to the target (deg)")
+    c.set_xlim(0, 355)
+    c.set_xticks(range(0, 361, 90))
+    c.set_ylim(-180, 180)
+    c.set_yticks(range(-180, 181, 90))
+    c.set_title("(c) the first decision's heading error from every side", fontsize=9)
+    c.legend(fontsize=6, loc="lower left")
+    save_figure(fig, path)
+
+
+def figure_generalisation(evs: list[Evaluated], path: Path) -> None:
+    from mmb_lite.study.stats import wilson
+    from mmb_lite.viz.canvas import new_figure, save_figure
+
+    planar = [e for e in evs if e.backend == "planar"]
+    g = grids()["planar"]
+    groups = [(FAMILIES["paper"][1], [e for e in planar if e.family == "paper"], "#1f78b4"),
+              (FAMILIES["bearing"][1], [e for e in planar if e.family == "bearing"], "#33a02c")]
+    colours = {"oracle": "#d73027", "fixed_heading 0°": "#ff7f00", "random_heading": "0.5", "klinotaxis": "#6a3d9a",
+               "tropotaxis": "#b15928"}
+    groups += [(e.label, [e], colours.get(e.label, "k")) for e in planar if e.family == "baseline"]
+    fig = new_figure(figsize=(12, 4.2), layout="constrained")
+    a, b = fig.subplots(1, 2, gridspec_kw={"width_ratios": [2.2, 1]})
+    for i, (label, es, colour) in enumerate(groups):
+        if not es:
+            continue
+        shift = (i - (len(groups) - 1) / 2) * 3.0
+        for ax, axis, values in ((a, "bearing_deg", g.bearings_deg), (b, "distance_m", g.distances_m)):
+            xs, ys, lo, hi = [], [], [], []
+            for v in values:
+                s = sum(count(e.rows, lambda r: r[axis] == v)[0] for e in es)
+                n = sum(count(e.rows, lambda r: r[axis] == v)[1] for e in es)
+                w = wilson(s, n)
+                xs.append(v + (shift if axis == "bearing_deg" else shift / 40))
+                ys.append(s / n)
+                lo.append(s / n - w[0])
+                hi.append(w[1] - s / n)
+            ax.errorbar(xs, ys, yerr=[lo, hi], color=colour, marker="o", ms=4, lw=1.2, capsize=2,
+                        label=label + (f" ({len(es)})" if len(es) > 1 else ""))
+    a.axvline(TRAINING_BEARING, color="0.4", ls="--", lw=1)
+    a.text(TRAINING_BEARING + 3, 1.03, "training bearing", fontsize=7, color="0.3")
+    a.set_xticks(g.bearings_deg)
+    a.set_xlabel("bearing of the start seen from the target (deg)")
+    a.set_ylabel("reached the target (fraction of starts, Wilson 95 %)")
+    a.set_ylim(-0.03, 1.1)
+    a.set_title(f"by bearing, over {len(g.distances_m)} distances x {len(g.headings_deg)} initial headings", fontsize=9)
+    fig.legend(*a.get_legend_handles_labels(), fontsize=7, ncol=7, loc="outside lower center")
+    b.axvline(2.5, color="0.4", ls="--", lw=1)
+    b.set_xticks(g.distances_m)
+    b.set_xlabel("distance of the start from the target (m)")
+    b.set_ylim(-0.03, 1.1)
+    b.set_title(f"by distance, over {len(g.bearings_deg)} bearings x {len(g.headings_deg)} headings", fontsize=9)
+    save_figure(fig, path)
+
+
+# --------------------------------------------------------------------------- 3. the document
+
+def table(header: list[str], rows: list[list[str]]) -> list[str]:
+    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)] + ["| " + " | ".join(r) + " |" for r in rows]
+
+
+def other(r: dict) -> bool:
+    return not at_training_bearing(r)
+
+
+def behaviour_rows(evs: list[Evaluated], backend: str) -> list[list[str]]:
+    rows = []
+    for family in FAMILIES:
+        es = [e for e in evs if e.family == family and e.backend == backend]
+        if not es:
+            continue
+        cells = [f"{FAMILIES[family][1]} ({len(es)} maps)"]
+        for keep in (lambda r: True, at_training_bearing, other):
+            cells.append(f"{fmt_rate(*_pool(es, keep))}; maps {fmt_maps(per_map_rates(es, keep))}")
+        rows.append(cells)
+    for e in (e for e in evs if e.family == "baseline" and e.backend == backend):
+        rows.append([e.label] + [fmt_rate(*count(e.rows, keep)) for keep in (lambda r: True, at_training_bearing, other)])
+    return rows
+
+
+def _pool(es, keep) -> tuple[int, int]:
+    return sum(count(e.rows, keep)[0] for e in es), sum(count(e.rows, keep)[1] for e in es)
+
+
+def by_axis_rows(evs: list[Evaluated], axis: str, values) -> list[list[str]]:
+    rows = []
+    labels = [(FAMILIES[f][1], [e for e in evs if e.family == f]) for f in FAMILIES] + \
+             [(e.label, [e]) for e in evs if e.family == "baseline"]
+    for label, es in labels:
+        if es:
+            rows.append([label] + [fmt_rate(*_pool(es, lambda r, v=v: r[axis] == v)) for v in values])
+    return rows
+
+
+def _ours(path: Path) -> bool:
+    """Whether this script wrote ``path``: the document starts with :data:`MARK`; a figure
+    is recorded as mmb-lite's in its folder's manifest (:func:`mmb_lite.files.write_output`)."""
+    if path.suffix == ".md":
+        return path.is_file() and path.read_text(errors="replace").startswith(MARK)
+    from mmb_lite.files import check_outputs
+
+    try:
+        check_outputs(path.parent, {path.name: "a figure"})
+    except Exception:              # noqa: BLE001 -- any refusal: not ours
+        return False
+    return True
+
+
+def write(runs: Path, doc: Path, seeds: list[int], done: list[Trained], evs: list[Evaluated]) -> str:
+    from mmb_lite import load
+
+    for path in (doc, doc.parent / f"{doc.stem}-headings.png", doc.parent / f"{doc.stem}-generalise.png"):
+        if path.is_symlink() or (path.exists() and not _ours(path)):
+            raise SystemExit(f"error: {path} exists and was not written by this script: it is left alone")
+    g = grids()
+    planar = [e for e in evs if e.backend == "planar"]
+    dart = [e for e in evs if e.backend == "dart"]
+    fam = {f: [e for e in planar if e.family == f] for f in FAMILIES}
+    stem = doc.stem
+    figs = {"headings": doc.parent / f"{stem}-headings.png", "generalise": doc.parent / f"{stem}-generalise.png"}
+    paper_h, bearing_h = map_headings(done, "paper"), map_headings(done, "bearing")
+    figure_headings(paper_h, bearing_h, figs["headings"])
+    figure_generalisation(planar, figs["generalise"])
+
+    L = [MARK, "", "# What the Motor Map learns", ""]
+    L += ["The paper trains its \"Pursuing target\" Motor Map \"in one input configuration\": from a start about "
+          "2.5 m west of the target (bearing 180° seen from the target, ±0.3 m, any initial heading), with the inputs "
+          "(I1, I2) read at the body's centre and the output a world heading. This study asks what a map trained so does "
+          "from every other side, against baselines that do not learn, and whether a map whose inputs carry bearing "
+          "(two I1 detectors across the body) and whose output is a turn does better, with the paper's reward-structure "
+          "learning on top. Written by `studies/what_the_map_learns.py`; every number here is computed by it from the "
+          "run directories under `runs/what-the-map-learns/`.", ""]
+    L += ["```bash", "python studies/what_the_map_learns.py --jobs 2     # trains, evaluates and writes this page",
+          "```", ""]
+    # what was trained
+    L += ["## What was trained", ""]
+    trows = []
+    for family, (scenario, name, what) in FAMILIES.items():
+        ts = [t for t in done if t.family == family]
+        conv = [t for t in ts if t.converged]
+        into = sum(t.into_suitable for t in ts)
+        winners = ", ".join(f"{k}: {sum(t.winner == k for t in conv)}" for k in sorted({t.winner for t in conv}))
+        cyc = sorted(t.cycles for t in conv)
+        trows.append([f"{name} (`{scenario}`: {what})", f"{len(ts)} ({', '.join(str(t.seed) for t in ts)})",
+                      fmt_rate(len(conv), len(ts)) if ts else "–", fmt_rate(into, len(ts)) if ts else "–",
+                      winners or "–", f"{cyc[len(cyc) // 2]} ({cyc[0]}–{cyc[-1]})" if cyc else "–"])
+    L += table(["map", "seeds finished", "converged", f"converged into {{{', '.join(map(str, SUITABLE))}}}",
+                "winners (k: runs)", "cycles of the converged: median (range)"], trows)
+    missing = [f"{f} {s}" for f in FAMILIES for s in seeds if status(run_dir(runs, f, s)) != "finished"]
+    caps = ", ".join(f"{load(ROOT / sc).protocol.max_cycles} for {name}" for sc, name, _ in FAMILIES.values())
+    L += ["", f"Seeds asked for: {seeds[0]}–{seeds[-1]} on the planar robot, each until the automaton converged (p_k > 0.9) "
+          f"or its scenario's cap on cycles ({caps})." + (f" Not finished yet (not counted): {', '.join(missing)}." if missing else ""), ""]
+    L += ["Each converged run's map is evaluated as trained in its last cycle, the cycle in which the automaton "
+          "converged (its map was trained with the winner and passed the critic from that cycle's start). A run that "
+          "did not converge within its cap contributes the map of its last cycle that passed the critic with a "
+          "suitable instantiation, if it has one (marked *not converged* below): the best map it trained.", ""]
+
+    # the grid
+    pg = g["planar"]
+    L += ["## The grid of starts", "",
+          f"`mmb-lite evaluate` (docs/evaluate.md), seed {EVAL_SEED}: start (d, b, o) at target + d (cos b, sin b), "
+          f"heading b + 180° + o, for d in {', '.join(f'{v:g}' for v in pg.distances_m)} m, b in "
+          f"{', '.join(f'{v:g}' for v in pg.bearings_deg)}° and o in {', '.join(f'{v:g}' for v in pg.headings_deg)}° "
+          f"({pg.n} starts); success is the scenario's critic: within 1 m of the target within 25 s. The training "
+          f"bearing is b = {TRAINING_BEARING:g}° ({len(pg.distances_m) * len(pg.headings_deg)} of the {pg.n} starts; "
+          "its d = 2.5 m starts are the training configuration itself, up to the ±0.3 m jitter).", ""]
+    L += ["Baselines (docs/evaluate.md), none of which learns:", ""]
+    L += [f"* `{label}` — {what}" for label, _, _, _, what in BASELINES]
+    L += ["", "Rates are successes/starts [Wilson 95 %]. A map's starts are not independent draws (one map serves "
+          "them all), so a family of maps also gets the mean of its maps' rates with a percentile-bootstrap 95 % "
+          "interval over maps.", ""]
+
+    # results: every behaviour
+    L += ["## Every behaviour from the same starts (planar robot)", ""]
+    L += table(["behaviour", "all starts", f"from the training bearing ({TRAINING_BEARING:g}°)", "from the other bearings"],
+               behaviour_rows(planar, "planar"))
+    L += ["", "### By bearing", ""]
+    L += table(["behaviour"] + [f"b = {b:g}°" for b in pg.bearings_deg], by_axis_rows(planar, "bearing_deg", pg.bearings_deg))
+    L += ["", "### By distance", ""]
+    L += table(["behaviour"] + [f"d = {d:g} m" for d in pg.distances_m], by_axis_rows(planar, "distance_m", pg.distances_m))
+    L += ["", f"![success by bearing and distance]({figs['generalise'].name})", ""]
+
+    # per map
+    L += ["### Each map", ""]
+    mrows = []
+    for e in [e for f in FAMILIES for e in fam[f]]:
+        s_all, n_all = count(e.rows)
+        mrows.append([FAMILIES[e.family][1] + ("" if e.converged else " (*not converged*)"), str(e.seed), str(e.k),
+                      fmt_rate(s_all, n_all),
+                      fmt_rate(*count(e.rows, at_training_bearing)), fmt_rate(*count(e.rows, other))])
+    L += table(["map", "seed", "k", "all starts", "training bearing", "other bearings"], mrows)
+    L += [""]
+
+    # the headings
+    L += ["## The trained map's heading against its inputs", ""]
+    L += [f"![the maps' headings]({figs['headings'].name})", ""]
+    lines = []
+    for m in paper_h:
+        tr = m["trained"]
+        if tr.any():
+            lines.append(f"seed {m['seed']} (k = {m['k']}): {int(tr.sum())} trained neurons, w_I1 "
+                         f"{m['W'][tr, 0].min():.2f}–{m['W'][tr, 0].max():.2f}, headings "
+                         f"{m['V'][tr].min():+.0f}° to {m['V'][tr].max():+.0f}°")
+    L += ["(a) The paper's maps: every neuron's input weight w_I1 and its output, a world heading (trained neurons "
+          "coloured, untrained grey). I2 is constant, so the map's input varies with the distance to the target only, "
+          "never with the side the target is on: " + ("; ".join(lines) if lines else "–") + ".", ""]
+    blines = []
+    for m in bearing_h:
+        tr = m["trained"]
+        if tr.any():
+            diff = (m["W"][tr, 0] - m["W"][tr, 1]) / (m["W"][tr, 0] + m["W"][tr, 1])
+            blines.append(f"seed {m['seed']} (k = {m['k']}): {int(tr.sum())} trained neurons, (w_L − w_R)/(w_L + w_R) "
+                          f"{diff.min():+.2f} to {diff.max():+.2f}, turns {m['V'][tr].min():+.0f}° to {m['V'][tr].max():+.0f}°")
+    L += ["(b) The bearing maps' trained neurons over the (I1L, I1R) plane, coloured by their turn; on the diagonal "
+          "the target is straight ahead: " + ("; ".join(blines) if blines else "–") + ".", ""]
+    def err_at(ms, keep):
+        vals = [abs(e) for m in ms for b, e in zip(m["bearings"], m["error_deg"]) if keep(b)]
+        return f"{np.median(vals):.0f}°" if vals else "–"
+    near = lambda b: abs(b - TRAINING_BEARING) <= 10          # noqa: E731
+    far = lambda b: abs(b - TRAINING_BEARING) >= 90           # noqa: E731
+    L += ["(c) The first greedy decision from 72 starts at 2.5 m around the target, facing it: the heading the map "
+          "commands minus the bearing of the target. Median |error| within 10° of the training bearing: paper "
+          f"{err_at(paper_h, near)}, bearing {err_at(bearing_h, near)}; 90° or more away from it: paper "
+          f"{err_at(paper_h, far)}, bearing {err_at(bearing_h, far)}.", ""]
+
+    # verdicts
+    paper, bear = fam["paper"], fam["bearing"]
+    tb = [t for t in done if t.family == "bearing"]
+    verdicts = [
+        bound_verdict(f"the paper's maps reach the target from the bearing they trained on (at least {BOUND:g} of the starts)",
+                      paper, at_training_bearing),
+        bound_verdict(f"the paper's maps reach the target from the other bearings (at least {BOUND:g})", paper, other),
+        runs_verdict("with the bearing map, the automaton still converges into the suitable set {2, 5, 6} "
+                     "(at least 0.5 of the runs)", sum(t.into_suitable for t in tb), len(tb), 0.5),
+        bound_verdict(f"the bearing maps reach the target from the bearing they trained on (at least {BOUND:g})",
+                      bear, at_training_bearing),
+        bound_verdict(f"the bearing maps reach the target from the other bearings (at least {BOUND:g})", bear, other),
+    ]
+    verdicts += comparisons([
+        ("the bearing maps reach the target from the other bearings more often than the paper's maps "
+         "(per-map rates, Holm over the two comparisons)", per_map_rates(bear, other), per_map_rates(paper, other)),
+        ("... and from the training bearing", per_map_rates(bear, at_training_bearing), per_map_rates(paper, at_training_bearing)),
+    ])
+    L += ["## Verdicts", ""]
+    L += ["Three-valued, as `mmb-lite report` judges a study's claims (mmb_lite/study/verdicts.py): a bound **holds** when "
+          "its 95 % interval lies at or above it, **does not hold** when the interval lies below it, and is **not "
+          "decided** otherwise; for a family of maps both the Wilson interval of the pooled starts and the bootstrap "
+          "interval over maps must lie on one side. A difference of two families' per-map rates holds when the "
+          "permutation test's Holm-adjusted p < 0.05 (bootstrap 95 % interval of the difference), and is otherwise not "
+          "detected at this n.", ""]
+    L += table(["claim", "measured", "verdict"], [[v["text"], v["measured"], f"**{v.get('label', v['state'])}**"]
+                                                  for v in verdicts])
+    L += [""]
+
+    # dart
+    dg = g["dart"]
+    L += ["## On the 3-D robot (reduced grid)", ""]
+    L += [f"The maps trained on the planar robot (the first {DART_MAPS} converged seeds of each family) and "
+          f"{', '.join(DART_BASELINES)} on the dartpy robot (`--backend dart`): d = {', '.join(f'{v:g}' for v in dg.distances_m)} m, "
+          f"b in {', '.join(f'{v:g}' for v in dg.bearings_deg)}°, o in {', '.join(f'{v:g}' for v in dg.headings_deg)}° "
+          f"({dg.n} starts each). Training on the 3-D robot was not run (a run there costs hours here); this measures "
+          "whether a map learned on the planar robot steers the 3-D one the same way.", ""]
+    if dart:
+        L += table(["behaviour", "all starts", f"from the training bearing ({TRAINING_BEARING:g}°)",
+                    "from the other bearings"], behaviour_rows(dart, "dart"))
+        # planar rows of the same maps on the same reduced grid, for comparison
+        same = []
+        for e in dart:
+            if e.family == "baseline":
+                continue
+            p = next((q for q in planar if q.label == e.label), None)
+            if p is None:
+                continue
+            keep = lambda r: any(abs(r["distance_m"] - d) < 1e-9 for d in dg.distances_m) and \
+                any(abs(r["bearing_deg"] - b) < 1e-9 for b in dg.bearings_deg) and \
+                any(abs(r["heading_offset_deg"] - o) < 1e-9 for o in dg.headings_deg)          # noqa: E731
+            same.append([e.label, f"{count(e.rows)[0]}/{count(e.rows)[1]}", "{}/{}".format(*count(p.rows, keep))])
+        L += ["", "The same maps' starts, 3-D against planar (the planar grid's starts that are in the reduced grid):", ""]
+        L += table(["map", "3-D", "planar"], same)
+        dv = [bound_verdict(f"on the 3-D robot the paper's maps reach the target from the other bearings (at least {BOUND:g})",
+                            [e for e in dart if e.family == "paper"], other),
+              bound_verdict(f"on the 3-D robot the bearing maps reach the target from the other bearings (at least {BOUND:g})",
+                            [e for e in dart if e.family == "bearing"], other)]
+        L += ["", *table(["claim", "measured", "verdict"], [[v["text"], v["measured"], f"**{v.get('label', v['state'])}**"]
+                                                            for v in dv]), ""]
+    else:
+        L += ["Not measured yet.", ""]
+    text = "\n".join(L) + "\n"
+    doc.parent.mkdir(parents=True, exist_ok=True)
+    tmp = doc.with_suffix(".md.tmp")
+    tmp.write_text(text)
+    tmp.replace(doc)
+    summary = [f"{v['text']}: {v['measured']} -> {v.get('label', v['state'])}" for v in verdicts]
+    return "\n".join(summary)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", default="21-26", help="training seeds (default 21-26)")
+    ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--runs", default=str(ROOT / "runs" / "what-the-map-learns"))
+    ap.add_argument("--doc", default=str(ROOT / "docs" / "studies" / "what_the_map_learns.md"))
+    ap.add_argument("--no-dart", action="store_true", help="do not evaluate on the 3-D robot")
+    ap.add_argument("--no-train", action="store_true", help="train nothing: evaluate the runs already finished")
+    ap.add_argument("--write-only", action="store_true", help="train and evaluate nothing: the document from what is measured")
+    args = ap.parse_args()
+    runs, seeds = Path(args.runs), parse_seeds(args.seeds)
+    if not (args.write_only or args.no_train):
+        train(runs, seeds, args.jobs)
+    done = trained(runs, seeds)
+    evs = evaluate_all(runs, done, args.jobs, dart=not args.no_dart, measure=not args.write_only)
+    print(write(runs, Path(args.doc), seeds, done, evs))
+    print(f"wrote {args.doc}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
