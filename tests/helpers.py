@@ -4,6 +4,7 @@ Tests import it as ``from helpers import ...`` (pytest puts ``tests/`` on the pa
 ``conftest.py`` holds only fixtures and hooks and is never imported by a test.
 """
 
+import contextlib
 from pathlib import Path
 
 import pytest
@@ -13,6 +14,28 @@ ROOT = Path(__file__).resolve().parent.parent
 
 SCENARIOS = ROOT / "scenarios"
 """The shipped scenario files."""
+
+
+@contextlib.contextmanager
+def no_raster():
+    """Within the block figures are built (every value a command read goes into them) but
+    not drawn: a PNG or any ``savefig`` is a stub file. For tests about what a command
+    does with files and input, where drawing would cost a second a figure; drawing real
+    figures is what tests/test_viz_figures.py and the lessons' tests check."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    stub = b"\x89PNG\r\n\x1a\n(not drawn: tests/helpers.no_raster)"
+
+    def write(self, fname, *args, **kwargs):
+        fname.write(stub) if hasattr(fname, "write") else Path(fname).write_bytes(stub)
+
+    real = Figure.savefig, FigureCanvasAgg.print_png
+    Figure.savefig = FigureCanvasAgg.print_png = write
+    try:
+        yield
+    finally:
+        Figure.savefig, FigureCanvasAgg.print_png = real
 
 
 def run_cli(scenario, out, overrides, *extra) -> int:

@@ -15,7 +15,7 @@ from mmb_lite.scenario import Sensor, Fault, load
 from mmb_lite.world.fields import Constant, Gaussian, InverseDistance, Plume
 from mmb_lite.world.sensors import Detector
 
-from helpers import run_cli
+from helpers import no_raster, run_cli
 
 SMALL = ["protocol.epochs=3", "protocol.leg_cycles_per_epoch=2", "protocol.t_max_s=6",
          "protocol.max_cycles=3"]
@@ -27,7 +27,8 @@ def _run(exp1_path, out, *extra):
 
 def test_run_directory_contract(exp1_path, tmp_path, capsys):
     out = tmp_path / "run"
-    assert _run(exp1_path, out, "--plots") == 0
+    with no_raster():                   # the figures' files, not their pixels (tests/test_viz_figures.py)
+        assert _run(exp1_path, out, "--plots") == 0
     printed = capsys.readouterr().out
     assert "run directory:" in printed
     names = {p.name for p in out.iterdir()}
@@ -48,7 +49,8 @@ def test_run_directory_contract(exp1_path, tmp_path, capsys):
         assert e["min_distance_m"] <= e["final_distance_m"] + 1e-9
     # the resolved scenario runs again as it is
     assert load(out / "scenario.toml").protocol.epochs == 3
-    assert cli.main(["plot", str(out)]) == 0
+    with no_raster():                   # plot replaces the figures the run drew
+        assert cli.main(["plot", str(out)]) == 0
 
 
 def test_same_seed_same_events_and_other_seed_differs(exp1_path, tmp_path):

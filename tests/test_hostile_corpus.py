@@ -14,8 +14,8 @@ ends in exactly one ``error:`` line (notes before it are one line each) with no 
 character; the canaries untouched. Most run in-process through :func:`mmb_lite.cli.main`;
 the FIFO cases run in a forked child (the package already imported) killed after a
 timeout, so a command that waits on a FIFO fails its case instead of hanging the suite.
-Figures are built from what the command read but not rasterised (``Figure.savefig`` writes
-a stub): rendering valid figures is tested elsewhere, here it would cost seconds a case.
+Figures are built from what the command read but not drawn (:func:`helpers.no_raster`: a
+PNG is a stub): drawing valid figures is tested elsewhere, here it would cost seconds a case.
 Where it fits, hypothesis generates the input (random summary fields, random bytes as a
 summary, random results.csv cells and study.json keys, random override strings); the plot
 and report ones take a few examples by default and more under ``-m slow``.
@@ -51,7 +51,7 @@ from hypothesis import strategies as st
 
 from mmb_lite import cli
 
-from helpers import examples
+from helpers import examples, no_raster
 
 ROOT = Path(__file__).resolve().parent.parent
 EXP1 = ROOT / "scenarios" / "paper_exp1.toml"
@@ -66,26 +66,6 @@ FORK_TIMEOUT_S = 10.0
 
 # --------------------------------------------------------------------------- calling the CLI
 
-@contextlib.contextmanager
-def _no_raster():
-    """Figures are built (every value the command read goes into them) but not rasterised:
-    ``Figure.savefig`` writes a stub. Rendering valid figures is tested elsewhere; here it
-    would only cost seconds per case."""
-    from matplotlib.figure import Figure
-
-    real = Figure.savefig
-
-    def savefig(self, fname, *args, **kwargs):
-        stub = b"\x89PNG\r\n\x1a\n(not rasterised by tests/test_hostile_corpus.py)"
-        fname.write(stub) if hasattr(fname, "write") else Path(fname).write_bytes(stub)
-
-    Figure.savefig = savefig
-    try:
-        yield
-    finally:
-        Figure.savefig = real
-
-
 def _call(argv: list[str], cwd: Path | None = None) -> tuple[int, str, str]:
     """``mmb-lite ARGV`` in this process: (exit code, stdout, stderr)."""
     out, err = io.StringIO(), io.StringIO()
@@ -93,7 +73,7 @@ def _call(argv: list[str], cwd: Path | None = None) -> tuple[int, str, str]:
     try:
         if cwd is not None:
             os.chdir(cwd)
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), _no_raster():
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), no_raster():
             try:
                 code = cli.main([str(a) for a in argv])
             except SystemExit as exc:            # argparse
@@ -119,7 +99,7 @@ def _forked(argv: list[str], cwd: Path | None = None, timeout: float = FORK_TIME
                 if cwd is not None:
                     os.chdir(cwd)
                 try:
-                    with _no_raster():
+                    with no_raster():
                         code = cli.main([str(a) for a in argv])
                 except SystemExit as exc:
                     code = exc.code if isinstance(exc.code, int) else 2

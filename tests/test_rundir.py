@@ -12,7 +12,7 @@ import pytest
 from mmb_lite import cli, plugins
 from mmb_lite.runlog import RunDirError, RunWriter, read_run, strip_wall_times
 
-from helpers import run_cli
+from helpers import no_raster, run_cli
 
 TINY = ["protocol.epochs=1", "protocol.leg_cycles_per_epoch=2", "protocol.t_max_s=3",
         "protocol.max_cycles=3"]
@@ -91,7 +91,8 @@ def test_a_killed_holders_lock_is_taken_over(exp1_path, tmp_path, capsys):
 
 def test_an_earlier_run_is_replaced_as_a_whole(exp1_path, tmp_path):
     out = tmp_path / "run"
-    assert _run(exp1_path, out, "--plots") == 0
+    with no_raster():                   # figure files, not pixels, are what is replaced
+        assert _run(exp1_path, out, "--plots") == 0
     old = read_run(out)
     assert (out / "probabilities.png").is_file()
     (out / "cycles").mkdir()
@@ -108,7 +109,8 @@ def plotted_run(tmp_path_factory):
     from helpers import SCENARIOS
 
     out = tmp_path_factory.mktemp("plotted") / "run"
-    assert _run(SCENARIOS / "paper_exp1.toml", out, "--plots") == 0
+    with no_raster():                   # figure files, not pixels, are what must be kept
+        assert _run(SCENARIOS / "paper_exp1.toml", out, "--plots") == 0
     return out
 
 

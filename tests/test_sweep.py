@@ -31,7 +31,7 @@ from mmb_lite.runlog import read_events, strip_wall_times
 from mmb_lite.study import load_study, parse_grid, parse_seeds, study_from_scenario, sweep
 from mmb_lite.study.stats import bootstrap_median, bootstrap_median_difference, wilson
 
-from helpers import ROOT
+from helpers import ROOT, no_raster
 
 TINY = ["protocol.epochs=2", "protocol.max_cycles=2"]
 
@@ -138,22 +138,27 @@ def test_a_forked_worker_does_not_keep_the_lock_its_parent_released(tmp_path):
     made the resume test above fail now and then on a loaded machine: "in use")."""
     folder = Folder.open(tmp_path / "s", create=True)
     lock = folder.lock({"doing": "a sweep"})
-    r, w = os.pipe()
+    r, w = os.pipe()                                # the parent tells the child when to end
+    ready_r, ready_w = os.pipe()                    # the child tells the parent it runs
     pid = os.fork()
     if pid == 0:                                    # the worker: alive until the parent has looked
         try:
             os.close(w)
+            os.write(ready_w, b"1")                 # past fork: its fork hooks have run
             os.read(r, 1)
         finally:
             os._exit(0)
     os.close(r)
+    os.close(ready_w)
     try:
+        assert os.read(ready_r, 1) == b"1"
         lock.release()
         assert not folder.held()
         with folder.lock({"doing": "the next sweep"}):       # taken while the child still lives
             assert folder.held()
     finally:
         os.close(w)
+        os.close(ready_r)
         os.waitpid(pid, 0)
         folder.close()
 
@@ -380,7 +385,8 @@ def test_report_on_a_table_with_known_numbers(tmp_path, capsys):
 def cli_report(capsys, d, *extra):
     """``mmb-lite report D ...``: the report's path and the claim lines it printed before it."""
     capsys.readouterr()
-    assert cli.main(["report", str(d), *extra]) == 0
+    with no_raster():                   # figure files; the reduced reproduction below draws its own
+        assert cli.main(["report", str(d), *extra]) == 0
     *lines, wrote = capsys.readouterr().out.splitlines()
     assert wrote.startswith("wrote ")
     return Path(wrote.removeprefix("wrote ")), lines
@@ -520,7 +526,8 @@ def test_merge_brings_in_runs_made_elsewhere_and_never_replaces_a_finished_one(t
     import socket
 
     assert [m["host"] for m in meta["machines"]] == [socket.gethostname()]      # one machine made them all
-    assert cli.main(["report", str(b)]) == 0
+    with no_raster():                   # what the report says of the commands, not its figures
+        assert cli.main(["report", str(b)]) == 0
     report = (b / "report.md").read_text()
     assert report.count("`mmb-lite sweep ") == 3 and f"The runs were made on {socket.gethostname()} (" in report
     # resuming after the merge runs nothing

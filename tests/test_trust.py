@@ -16,6 +16,8 @@ from mmb_lite import cli
 from mmb_lite.files import FileError, Folder, json_depth, load_npz, write_output
 from mmb_lite.runlog import RunDirError, read_run
 
+from helpers import no_raster
+
 ROOT = Path(__file__).resolve().parent.parent
 EXP1 = ROOT / "scenarios" / "paper_exp1.toml"
 TINY = ["protocol.epochs=1", "protocol.leg_cycles_per_epoch=1", "protocol.t_max_s=2", "protocol.max_cycles=2"]
@@ -39,7 +41,8 @@ def one_error(capsys) -> str:
 @pytest.fixture(scope="module")
 def finished(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("trust") / "run"
-    assert run_tiny(out, "--plots") == 0
+    with no_raster():                   # its figures are files to protect, not pictures to look at
+        assert run_tiny(out, "--plots") == 0
     return out
 
 
