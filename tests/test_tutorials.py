@@ -25,7 +25,8 @@ LESSONS = {
     "03_planar_walking": ["walk-planar.png", "walk-planar.gif", "setpoints.png"],
     "04_motor_map": ["motor_map.png"],
     "05_learning_automaton": ["fig2_lrp.png", "automata.png"],
-    "06_paper_experiment1": ["probabilities.png", "trajectories.png", "motor_map.png", "events.jsonl", "learning.gif"],
+    "06_paper_experiment1": ["probabilities.png", "trajectories.png", "motor_map.png", "events.jsonl", "learning.gif",
+                             "bearing_map.png"],
     "07_experiment2_and_faults": ["noise.png", "fault/probabilities.png", "fault/recovery.png", "fault/learning.gif"],
     "08_dart_backend": ["walk-dart.png", "walk-dart.gif", "run/trajectories.png", "run/motor_map.png"],
     "09_backend_comparison": ["compare.png", "compare.json"],
@@ -250,6 +251,28 @@ def test_lesson09_reaches_every_set_point_and_says_how_long_it_took(tmp_path_fac
     runs = res["summary"]["duration_s"]                         # each backend's own simulated time
     assert runs == [round(d, 2) for d in res["duration_s"]]
     assert abs(res["t_end_s"] - min(res["duration_s"])) <= 0.05   # "the figure covers the shorter"
+
+
+@same_worker("06")
+def test_lesson06_beyond_the_paper_counts_the_bearing_maps_neurons(tmp_path_factory):
+    res = lesson_run("06_paper_experiment1", tmp_path_factory)
+    c = res["bearing"]                                           # one cycle of scenarios/pursuit_bearing.toml
+    assert c.k == 2 and c.input_weights.shape == (12, 2) and res["sides"] is None      # --fast: no four sides
+    W, turn = c.input_weights, c.output_weights
+    side = (W[:, 0] - W[:, 1]) / (W[:, 0] + W[:, 1])
+    sided = (c.amplitudes < 1.0 - 1e-12) & (np.abs(side) > 0.03)
+    assert res["toward"] == (int(np.sum(np.sign(turn[sided]) == np.sign(side[sided]))), int(sided.sum()))
+
+
+@pytest.mark.slow
+def test_lesson06_most_trained_bearing_neurons_turn_toward_the_side_that_reads_more():
+    """"Over seeds, most of them do": one cycle of 40 epochs (the lesson's default) with k = 2,
+    seeds 1-4, pooled; the Wilson interval's lower end above one half."""
+    from mmb_lite.study.stats import wilson
+
+    lesson = load_lesson("06_paper_experiment1")
+    toward, sided = map(sum, zip(*(lesson.toward_stronger_side(lesson.bearing_cycle(40, seed)) for seed in range(1, 5))))
+    assert wilson(toward, sided)[0] > 0.5, (toward, sided)
 
 
 @pytest.mark.slow
