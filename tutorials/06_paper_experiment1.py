@@ -125,7 +125,7 @@ def neurons_figure(paper, bearing, path):
     b.axvline(0.0, color="0.6", lw=0.8)
     s, n = toward_stronger_side(bearing)
     edge = max(0.2, 1.2 * float(np.abs(side[m]).max())) if m.any() else 0.2
-    b.set(xlabel="(w_L - w_R) / (w_L + w_R): > 0, the left detector reads more", ylabel="turn (deg, + left)",
+    b.set(xlabel="(w_L - w_R) / (w_L + w_R)  (> 0: the left one reads more)", ylabel="turn (deg, + left)",
           xlim=(-edge, edge), ylim=(-180, 180))
     b.set_title(f"the bearing map (k = {bearing.k}): {s} of the {n} trained neurons with a side\n"
                 "turn toward the side that reads more", fontsize=8)
