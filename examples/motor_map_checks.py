@@ -13,7 +13,8 @@ time of the run up to the end of cycle c (training and the critic's evaluations)
     python examples/motor_map_checks.py runs/paper_exp1-planar-1 --rate 0.9
 
 prints, per cycle, k, the automaton's max p, the run's simulated time and the success rate
-on the checks, then the first cycle whose map reaches ``--rate``. Exit 2 on bad input.
+on the checks, then the first cycle whose map reaches ``--rate`` and the first from which
+every later map does. Exit 2 on bad input.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import argparse
 import json
 import sys
 
-from ppo_pursuit import CHECK_SEEDS
+from ppo_pursuit import CHECK_SEEDS, staying
 
 
 def checks(run_dir: str, n: int):
@@ -75,6 +76,9 @@ def main(argv=None) -> int:
     hit = next((r for r in rows if r["success_rate"] >= a.rate), None)
     print(f"first cycle at success rate >= {a.rate:g}: "
           + (f"{hit['cycle']} (k = {hit['k']}), {hit['sim_time_s']:.0f} s simulated" if hit else "none"))
+    kept = staying(rows, a.rate)
+    if kept:
+        print(f"and every cycle from {kept['cycle']} on ({kept['sim_time_s']:.0f} s simulated)")
     return 0
 
 

@@ -214,6 +214,14 @@ def first_reaching(curve: list[dict], rate: float) -> dict | None:
     return next((c for c in curve if c["success_rate"] >= rate), None)
 
 
+def staying(curve: list[dict], rate: float) -> dict | None:
+    """The first point of the learning curve from which every later point reaches ``rate``."""
+    for i, c in enumerate(curve):
+        if all(d["success_rate"] >= rate for d in curve[i:]):
+            return c
+    return None
+
+
 def main(argv=None) -> int:
     from mmb_lite.files import FileError, check_outputs, write_output
 
@@ -230,10 +238,12 @@ def main(argv=None) -> int:
         return 2
     wall0 = time.perf_counter()
     model, curve = train(a)
-    hit = first_reaching(curve, a.rate)
+    hit, kept = first_reaching(curve, a.rate), staying(curve, a.rate)
     if hit:
         print(f"success rate {hit['success_rate']:.2f} >= {a.rate:g} after {hit['steps']} steps, "
               f"{hit['episodes']} episodes, {hit['sim_time_s']:.0f} s of simulated walking")
+    if hit and kept:
+        print(f"and at every check from {kept['steps']} steps on ({kept['sim_time_s']:.0f} s simulated)")
     else:
         print(f"the success rate never reached {a.rate:g} in {a.steps} steps "
               f"({curve[-1]['sim_time_s']:.0f} s of simulated walking)")
@@ -241,7 +251,7 @@ def main(argv=None) -> int:
     print(ev.table())
     summary = {"scenario": ev.subject.source, "backend": ev.backend, "reward": make_env(a).unwrapped.reward_name,
                "observe_heading": a.observe_heading, "frame": a.frame, "steps": a.steps, "envs": a.envs, "n_steps": a.n_steps,
-               "seed": a.seed, "checks": a.checks, "rate": a.rate, "reached": hit, "curve": curve,
+               "seed": a.seed, "checks": a.checks, "rate": a.rate, "reached": hit, "kept": kept, "curve": curve,
                "grid_success_rate": ev.successes / ev.n, "wall_time_s": time.perf_counter() - wall0,
                "versions": _versions()}
     if a.out:
