@@ -20,18 +20,6 @@ def _close_figures():
     plt.close("all")
 
 
-@pytest.fixture(scope="session")
-def local_dask():
-    """One ``--scheduler local`` cluster (2 single-threaded worker processes, TLS on
-    loopback, credentials in memory) for the tests that need a running Dask cluster. They
-    are in the xdist group "dask", so one test process starts it, once."""
-    pytest.importorskip("distributed")
-    from mmb_lite.study.engines import DaskCluster
-
-    with DaskCluster("local", jobs=2) as cluster:
-        yield cluster
-
-
 @pytest.fixture
 def exp1_path() -> Path:
     return SCENARIOS / "paper_exp1.toml"

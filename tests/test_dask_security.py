@@ -2,13 +2,16 @@
 (a trust boundary); `--tls-ca-file/--tls-cert/--tls-key` take a real cluster's
 credentials, and bad ones are bad input (exit 2, one `error:` line).
 
-One LocalCluster of two workers (conftest's ``local_dask``, shared with the sweep's Dask
-test) serves the module. Each refused connection is followed by
+One LocalCluster of two workers serves the module (closed after it: an idle cluster's
+processes keep taking CPU). A sweep runs on it as a client with its credentials given as
+files, and gives the local pool's results. Each refused connection is followed by
 a check that a canary function never ran; the positive control (the cluster's own
 credentials run the same canary) shows the canary would have been seen.
 """
 
+import csv
 import gc
+import json
 import os
 import socket
 import ssl
@@ -50,9 +53,10 @@ def _forget_failed_clients():
 pytestmark = pytest.mark.xdist_group("dask")      # one test process starts the cluster they share
 
 
-@pytest.fixture
-def local(local_dask):
-    return local_dask
+@pytest.fixture(scope="module")
+def local():
+    with DaskCluster("local", jobs=2) as dc:
+        yield dc
 
 
 @pytest.fixture(scope="module")
@@ -139,6 +143,31 @@ def test_the_scheduler_refuses_plain_tcp_and_unknown_certificates(local, own, tm
 
     assert not handshake(own.tls_client_cert, own.tls_client_key)
     assert handshake(local.security.tls_client_cert, local.security.tls_client_key)     # the control
+
+
+def _csv(path):
+    with open(path, newline="") as fh:
+        return [{k: v for k, v in r.items() if not k.startswith("wall")} for r in csv.DictReader(fh)]
+
+
+def test_a_sweep_on_a_running_tls_cluster_gives_the_local_pools_results(local, tmp_path):
+    """The sweep as a client of a running cluster, its credentials as PEM files (what
+    --tls-ca-file/--tls-cert/--tls-key take of a real cluster's): two cells, one per worker."""
+    sec, pem = local.security, {}
+    for name, text in (("ca", sec.tls_ca_file), ("cert", sec.tls_client_cert), ("key", sec.tls_client_key)):
+        pem[name] = tmp_path / f"{name}.pem"
+        pem[name].write_text(text)
+    address = local.cluster.scheduler_address
+    sweep = ["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "3", "--grid", "protocol.epochs=2,3",
+             "--set", "protocol.max_cycles=2", "--jobs", "2", "--quiet"]
+    assert cli.main([*sweep, "--out", str(tmp_path / "pool")]) == 0
+    assert cli.main([*sweep, "--out", str(tmp_path / "dask"), "--scheduler", address, "--tls-ca-file", str(pem["ca"]),
+                     "--tls-cert", str(pem["cert"]), "--tls-key", str(pem["key"])]) == 0
+    for table in ("results.csv", "cycles.csv"):
+        dask = _csv(tmp_path / "dask" / table)
+        assert len(dask) >= 2 and dask == _csv(tmp_path / "pool" / table)
+    engine = json.loads((tmp_path / "dask" / "study.json").read_text())["engine"]
+    assert engine == f"Dask scheduler {address} (2 workers)"
 
 
 def _sweep(tmp_path, *extra):

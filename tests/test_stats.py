@@ -108,6 +108,10 @@ def _random_censored(rng, n):
     return np.minimum(t, cap), e
 
 
+CROSS_CHECK = pytest.mark.xdist_group("scipy")   # one test process imports lifelines and scipy (some 4 s)
+
+
+@CROSS_CHECK
 def test_kaplan_meier_agrees_with_lifelines():
     lifelines = pytest.importorskip("lifelines")
     from lifelines.utils import median_survival_times
@@ -130,6 +134,7 @@ def test_kaplan_meier_agrees_with_lifelines():
     assert compared >= 20
 
 
+@CROSS_CHECK
 def test_logrank_agrees_with_lifelines():
     stats = pytest.importorskip("lifelines.statistics")
     rng = np.random.default_rng(7)
@@ -171,6 +176,7 @@ def test_fisher_by_hand():
                for x1 in range(8) for x0 in range(6))
 
 
+@CROSS_CHECK
 def test_fisher_agrees_with_scipy():
     scipy_stats = pytest.importorskip("scipy.stats")
     rng = np.random.default_rng(3)

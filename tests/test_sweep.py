@@ -49,13 +49,12 @@ def _without_wall(rows):
     return [{k: v for k, v in r.items() if not k.startswith("wall")} for r in rows]
 
 
-DASK = pytest.mark.xdist_group("dask")       # with tests/test_dask_security.py: one process starts the cluster
+POOL = pytest.mark.xdist_group("pool-study")     # one test process makes the pool's study for its tests
 
 
 @pytest.fixture(scope="module")
 def pool_study(tmp_path_factory):
-    """Seeds 1-3 x protocol.epochs in {2, 3} on the local pool, one process (runs share it);
-    its tests are in the Dask group, so that the pool's study is made once."""
+    """Seeds 1-3 x protocol.epochs in {2, 3} on the local pool, one process (runs share it)."""
     out = tmp_path_factory.mktemp("sweep") / "study"
     args = ["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "1-3", "--grid", "protocol.epochs=2,3",
             "--set", "protocol.max_cycles=2", "--out", str(out), "--jobs", "1", "--quiet"]
@@ -63,7 +62,7 @@ def pool_study(tmp_path_factory):
     return out
 
 
-@DASK
+@POOL
 def test_a_cell_is_exactly_the_run_it_names(pool_study, tmp_path):
     # seed 3 ran last in its worker process, after other runs: no state leaks between runs
     for epochs in (2, 3):
@@ -80,7 +79,7 @@ def test_a_cell_is_exactly_the_run_it_names(pool_study, tmp_path):
     assert any(c.endswith("--seed 3 --set protocol.max_cycles=2 --set protocol.epochs=3") for c in cmds)
 
 
-@DASK
+@POOL
 def test_results_and_cycles_tables_are_tidy_and_agree(pool_study):
     results = _csv(pool_study / "results.csv")
     cycles = _csv(pool_study / "cycles.csv")
@@ -245,39 +244,22 @@ def test_a_failed_run_is_recorded_and_the_others_go_on(tmp_path, capsys):
     assert "failed: paper_exp1-nanbot-1" in capsys.readouterr().err
 
 
-def _dask_sweep_gives_the_pools_results(pool_study, out, *scheduler):
-    # seed 3's two cells (one per worker): the pool ran them too, after other runs in its process
+@pytest.mark.slow
+@POOL
+def test_a_local_dask_cluster_gives_the_pools_results(pool_study, tmp_path):
+    """--scheduler local: the sweep starts its own cluster (2 workers), runs on it and closes
+    it; seed 3's two cells (one per worker) as the pool ran them, after other runs in its
+    process. (tests/test_dask_security.py runs a sweep on a running TLS cluster by default.)"""
+    pytest.importorskip("distributed")
+    out = tmp_path / "dask"
     args = ["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "3", "--grid", "protocol.epochs=2,3",
-            "--set", "protocol.max_cycles=2", "--out", str(out), *scheduler, "--jobs", "2", "--quiet"]
+            "--set", "protocol.max_cycles=2", "--out", str(out), "--scheduler", "local", "--jobs", "2", "--quiet"]
     assert cli.main(args) == 0
     for table in ("results.csv", "cycles.csv"):
         dask = _without_wall(_csv(out / table))
         pool = [r for r in _without_wall(_csv(pool_study / table)) if r["seed"] == "3"]
         assert dask and dask == pool
-    return json.loads((out / "study.json").read_text())["engine"]
-
-
-@DASK
-def test_a_running_tls_dask_cluster_gives_the_pools_results(pool_study, local_dask, tmp_path):
-    """The sweep as a client of a running cluster (the session's local one), with its
-    credentials as PEM files, as --tls-ca-file/--tls-cert/--tls-key take a real cluster's."""
-    sec, pem = local_dask.security, {}
-    for name, text in (("ca", sec.tls_ca_file), ("cert", sec.tls_client_cert), ("key", sec.tls_client_key)):
-        pem[name] = tmp_path / f"{name}.pem"
-        pem[name].write_text(text)
-    address = local_dask.cluster.scheduler_address
-    engine = _dask_sweep_gives_the_pools_results(
-        pool_study, tmp_path / "dask", "--scheduler", address,
-        "--tls-ca-file", str(pem["ca"]), "--tls-cert", str(pem["cert"]), "--tls-key", str(pem["key"]))
-    assert engine == f"Dask scheduler {address} (2 workers)"
-
-
-@pytest.mark.slow
-def test_a_local_dask_cluster_gives_the_pools_results(pool_study, tmp_path):
-    """--scheduler local: the sweep starts its own cluster (2 workers), runs on it and closes it."""
-    pytest.importorskip("distributed")
-    engine = _dask_sweep_gives_the_pools_results(pool_study, tmp_path / "dask", "--scheduler", "local")
-    assert engine == "a local Dask cluster (2 workers)"
+    assert json.loads((out / "study.json").read_text())["engine"] == "a local Dask cluster (2 workers)"
 
 
 # --------------------------------------------------------------------------- specs
