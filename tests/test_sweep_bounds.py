@@ -2,7 +2,8 @@
 
 * seeds are ranges, counted without being expanded; a study's runs are counted (seeds x
   backends x grid product, summed over parts) before a cell is made, and more than
-  ``--max-runs`` (default 100 000) is exit 2 within a second, with or without ``--dry-run``;
+  ``--max-runs`` (default 100 000) is exit 2 before a cell is made, with or without
+  ``--dry-run`` (checked by what the refusal allocates: no list of seeds or runs);
 * ``--jobs`` is capped at the number of runs; ``--jobs 0`` is exit 2;
 * two cells that are the same run, a grid over or a ``--set`` of ``scenario.seed`` /
   ``scenario.backend``, a repeated ``--grid`` key: exit 2 naming them;
@@ -11,9 +12,10 @@
 Nothing here runs a simulation: ``--dry-run``, the count check or a stand-in engine.
 """
 
+import contextlib
 import importlib
 import os
-import time
+import tracemalloc
 
 import pytest
 
@@ -45,6 +47,19 @@ def _refused(capsys, args) -> str:
     return lines[0]
 
 
+@contextlib.contextmanager
+def at_most(megabytes: float):
+    """The block allocates at most ``megabytes`` at its peak (Python's tracemalloc): a list
+    of a million seeds or cells would not fit."""
+    tracemalloc.start()
+    try:
+        yield
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak <= megabytes * 2**20, f"allocated {peak / 2**20:.1f} MB"
+
+
 def _study_file(tmp_path, body: str):
     path = tmp_path / "s.toml"
     path.write_text(f'[study]\nname = "s"\nscenario = "{EXP1}"\n' + body)
@@ -54,9 +69,8 @@ def _study_file(tmp_path, body: str):
 # --------------------------------------------------------------------------- 1. counted, not enumerated
 
 def test_seeds_are_merged_ranges_counted_without_expansion():
-    t0 = time.perf_counter()
-    s = parse_seeds("30-1000000000,1-20,25,21-22,4")
-    assert time.perf_counter() - t0 < 0.05              # no billion-element list
+    with at_most(0.1):                                  # no billion-element list
+        s = parse_seeds("30-1000000000,1-20,25,21-22,4")
     assert isinstance(s, Seeds) and str(s) == "1-22,25,30-1000000000"
     assert s.ranges == ((1, 22), (25, 25), (30, 1000000000))
     assert len(s) == s.size == 22 + 1 + 999999971
@@ -72,19 +86,18 @@ def test_seeds_are_merged_ranges_counted_without_expansion():
 
 @pytest.fixture(scope="module")
 def warm(tmp_path_factory):
-    """One small dry run first: the timings below are of the check, not of importing numpy."""
+    """One small dry run first: what the refusals below allocate is the check's, not the imports'."""
     assert cli.main(["sweep", EXP1, "--out", str(tmp_path_factory.mktemp("warm") / "o"), "--dry-run"]) == 0
 
 
 @pytest.mark.parametrize("dry", [True, False], ids=["dry-run", "sweep"])
 @pytest.mark.parametrize("what", ["seeds", "grid"])
-def test_too_many_runs_is_refused_within_a_second(tmp_path, capsys, warm, what, dry):
+def test_too_many_runs_is_refused_before_a_cell_is_made(tmp_path, capsys, warm, what, dry):
     out = tmp_path / "out"
     extra = ["--seeds", "1-1000000000"] if what == "seeds" else BIG_GRID
     n = "1000000000" if what == "seeds" else "1000000"
-    t0 = time.perf_counter()
-    line = _refused(capsys, ["sweep", EXP1, *extra, "--out", str(out), *(["--dry-run"] if dry else [])])
-    assert time.perf_counter() - t0 < 1.0
+    with at_most(64):                                   # some 17 MB: the parser, the scenario, the count
+        line = _refused(capsys, ["sweep", EXP1, *extra, "--out", str(out), *(["--dry-run"] if dry else [])])
     assert f"{n} runs" in line and "--max-runs" in line and "100000" in line
     assert not out.exists()
 
@@ -96,9 +109,8 @@ def test_a_study_file_is_counted_over_its_parts_and_backends(tmp_path, capsys, w
     study = load_study(path)
     assert study.count() == 100001 + 2 * 100001
     out = tmp_path / "out"
-    t0 = time.perf_counter()
-    line = _refused(capsys, ["sweep", str(path), "--out", str(out)])
-    assert time.perf_counter() - t0 < 1.0
+    with at_most(64):
+        line = _refused(capsys, ["sweep", str(path), "--out", str(out)])
     assert "300003 runs" in line and "a: 100001" in line and "b: 200002" in line and "--max-runs" in line
     assert not out.exists()
     # the count is the number of cells the study makes
