@@ -11,6 +11,8 @@ from mmb_lite import Experiment, load, read_run
 from mmb_lite.cli import main
 from mmb_lite.viz import animate
 
+pytestmark = pytest.mark.xdist_group("animate")     # one test process: the run it animates is made once
+
 
 @pytest.fixture(scope="module")
 def rundir(tmp_path_factory):

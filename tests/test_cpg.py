@@ -13,6 +13,8 @@ from mmb_lite.control.gaits import GAITS, lag_error, measure_lags
 from mmb_lite.control.phase_cpg import PhaseCPG
 from mmb_lite.control.replay import OrbitReplay
 
+pytestmark = pytest.mark.xdist_group("cpg")     # one test process integrates the replay tests' orbit once
+
 CHECKED = dict(mu=0.5, eps=0.0, s=1.0, i1=-0.3, i2=0.3)
 
 

@@ -53,6 +53,8 @@ from mmb_lite import cli
 
 from helpers import examples, no_raster
 
+pytestmark = pytest.mark.xdist_group("hostile-corpus")     # one test process makes its world once
+
 ROOT = Path(__file__).resolve().parent.parent
 EXP1 = ROOT / "scenarios" / "paper_exp1.toml"
 TINY = ["protocol.epochs=1", "protocol.leg_cycles_per_epoch=1", "protocol.t_max_s=2", "protocol.max_cycles=1"]

@@ -18,6 +18,8 @@ from mmb_lite.rng import Streams
 from mmb_lite.runlog import read_run, strip_wall_times
 from mmb_lite.scenario import load
 
+pytestmark = pytest.mark.xdist_group("resume")     # one test process: the reference run is made once
+
 TINY = ["protocol.epochs=1", "protocol.leg_cycles_per_epoch=2", "protocol.t_max_s=3",
         "protocol.max_cycles=6", "protocol.start_jitter=[0.5, 30.0]"]
 

@@ -14,6 +14,8 @@ from mmb_lite.runlog import RunDirError, RunWriter, read_run, strip_wall_times
 
 from helpers import no_raster, run_cli
 
+pytestmark = pytest.mark.xdist_group("rundir")     # one test process: its finished runs are made once
+
 TINY = ["protocol.epochs=1", "protocol.leg_cycles_per_epoch=2", "protocol.t_max_s=3",
         "protocol.max_cycles=3"]
 

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from mmb_lite.errors import ScenarioError
 from mmb_lite.scenario import Scenario, from_dict
 
-from helpers import SCENARIOS
+from helpers import SCENARIOS, examples
 
 BASE = tomllib.loads((SCENARIOS / "paper_exp1.toml").read_text())
 
@@ -69,13 +69,17 @@ def mutations(draw):
     return data
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(mutations())
-def test_mutated_scenarios_raise_only_scenario_errors(data):
-    try:
-        sc = from_dict(data, source="fuzz.toml")
-    except ScenarioError as exc:
-        msg = str(exc)
-        assert msg.startswith("fuzz.toml") and "\n" not in msg
-    else:
-        assert isinstance(sc, Scenario)
+@examples(100, 1000)                # some 13 ms an example
+def test_mutated_scenarios_raise_only_scenario_errors(examples):
+    @settings(max_examples=examples, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+    @given(mutations())
+    def case(data):
+        try:
+            sc = from_dict(data, source="fuzz.toml")
+        except ScenarioError as exc:
+            msg = str(exc)
+            assert msg.startswith("fuzz.toml") and "\n" not in msg
+        else:
+            assert isinstance(sc, Scenario)
+
+    case()

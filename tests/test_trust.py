@@ -18,6 +18,8 @@ from mmb_lite.runlog import RunDirError, read_run
 
 from helpers import no_raster
 
+pytestmark = pytest.mark.xdist_group("trust")     # one test process: its finished run and study are made once
+
 ROOT = Path(__file__).resolve().parent.parent
 EXP1 = ROOT / "scenarios" / "paper_exp1.toml"
 TINY = ["protocol.epochs=1", "protocol.leg_cycles_per_epoch=1", "protocol.t_max_s=2", "protocol.max_cycles=2"]
