@@ -1,7 +1,7 @@
-"""The course: lessons open as notebooks that show their figures and run anywhere;
-``course notebooks`` never overwrites what differs or follows a link; the student pack
-holds no solution, names only its own files and checks a student's work; the teacher
-pack grades."""
+"""The course: lessons open as notebooks that show their figures and run anywhere (each
+notebook executed in a kernel: ``-m slow``, a second run of its lesson); ``course
+notebooks`` never overwrites what differs or follows a link; the student pack holds no
+solution, names only its own files and checks a student's work; the teacher pack grades."""
 
 import json
 import os
@@ -62,8 +62,8 @@ def test_notebooks_command_never_overwrites_a_changed_notebook_nor_follows_a_lin
     assert "02_cpg_gaits.ipynb" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("lesson", ["01_cnn_cell", *[pytest.param(n, marks=pytest.mark.slow) for n in LESSONS
-                                                      if n not in ("01_cnn_cell",)]])
+@pytest.mark.slow          # a second run of each lesson (tests/test_tutorials.py runs each once by default)
+@pytest.mark.parametrize("lesson", LESSONS)
 def test_notebooks_run_elsewhere_and_hold_every_figure(lesson, tmp_path):
     pytest.importorskip("nbclient")
     pytest.importorskip("ipykernel")
