@@ -5,6 +5,7 @@ Each lesson runs once in the default suite (:func:`lesson_run`, shared by its te
 share one xdist worker): its ``--fast`` run, or for lesson 04 its default run (the one its
 claims are about). Runs of a lesson with other options are marked ``slow``."""
 
+import csv
 import importlib.util
 import os
 import subprocess
@@ -308,30 +309,60 @@ def test_lesson07_fast_smoke_marks_the_fault(tmp_path_factory):
 EXERCISE_FILES = sorted(EXERCISES.glob("ex[0-9]_*.py"))
 
 
-def _grade(exercise: str, path: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, str(EXERCISES / "grade.py"), exercise, str(path)],
+def _grade(exercise: str, path: Path, *extra: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(EXERCISES / "grade.py"), exercise, str(path), *extra],
                           capture_output=True, text=True, timeout=300)
 
 
 SLOW_TO_GRADE = ("ex4_motor_map",)          # its training check calls the student's rule 6400 times, one by one
 
 
+@pytest.fixture(scope="module")
+def graded(tmp_path_factory) -> dict:
+    """The solutions (but those slow to grade) and the untouched exercises, each set graded
+    as a class folder, one file a student, by one grade.py each: {"solutions" | "untouched":
+    (the finished process, the grades.csv row of each exercise, the feedback folder)}."""
+    sets = {"solutions": [EXERCISES / "solutions" / p.name for p in EXERCISE_FILES if p.stem not in SLOW_TO_GRADE],
+            "untouched": EXERCISE_FILES}
+    out = {}
+    for name, files in sets.items():
+        cls, feedback = tmp_path_factory.mktemp(name), tmp_path_factory.mktemp(f"{name}-feedback")
+        for f in files:
+            (cls / f.name).write_bytes(f.read_bytes())
+        res = _grade("auto", cls, "--feedback", str(feedback))
+        with open(feedback / "grades.csv", newline="") as fh:
+            rows = {r["student"]: r for r in csv.DictReader(fh)}
+        assert sorted(rows) == sorted(f.stem for f in files), res.stdout + res.stderr
+        out[name] = res, rows, feedback
+    return out
+
+
 @pytest.mark.parametrize("path", [pytest.param(p, marks=pytest.mark.slow) if p.stem in SLOW_TO_GRADE else p
                                   for p in EXERCISE_FILES], ids=[p.stem for p in EXERCISE_FILES])
 @pytest.mark.xdist_group("grading")     # one worker grades at a time: the tests count sandbox processes
-def test_grader_passes_the_solution(path):
-    res = _grade("auto", EXERCISES / "solutions" / path.name)
-    assert res.returncode == 0, res.stdout + res.stderr
-    assert any(line.startswith(path.name[:3] + ":") and line.endswith(" passed, 0 failed")
-               for line in res.stdout.splitlines()), res.stdout
+def test_grader_passes_the_solution(path, request):
+    if path.stem in SLOW_TO_GRADE:      # graded alone, as a student's one file
+        res = _grade("auto", EXERCISES / "solutions" / path.name)
+        assert res.returncode == 0, res.stdout + res.stderr
+        assert any(line.startswith(path.name[:3] + ":") and line.endswith(" passed, 0 failed")
+                   for line in res.stdout.splitlines()), res.stdout
+        return
+    res, rows, _ = request.getfixturevalue("graded")["solutions"]
+    assert res.returncode == 0, res.stdout + res.stderr        # every solution passed every check
+    row = rows[path.stem]
+    assert row["exercise"] == path.name[:3] and int(row["passed"]) > 0 and row["failed"] == "0", row
+    assert f"{row['passed']} passed, 0 failed" in next(ln for ln in res.stdout.splitlines() if ln.startswith(path.stem))
 
 
 @pytest.mark.xdist_group("grading")     # one worker grades at a time: the tests count sandbox processes
 @pytest.mark.parametrize("path", EXERCISE_FILES, ids=[p.stem for p in EXERCISE_FILES])
-def test_grader_fails_the_untouched_exercise(path):
-    res = _grade("auto", path)
+def test_grader_fails_the_untouched_exercise(path, graded):
+    res, rows, feedback = graded["untouched"]
     assert res.returncode == 1, res.stdout + res.stderr
-    assert "FAIL" in res.stdout and "passed, 0 failed" not in res.stdout
+    row = rows[path.stem]
+    assert row["exercise"] == path.name[:3] and int(row["failed"]) > 0, row
+    text = (feedback / f"{path.stem}-{path.name[:3]}.txt").read_text()
+    assert "FAIL" in text and "passed, 0 failed" not in text
 
 
 @pytest.mark.xdist_group("grading")     # one worker grades at a time: the tests count sandbox processes
