@@ -22,7 +22,7 @@ run continues where it stopped)::
 
     python studies/what_the_map_learns.py --jobs 2                   # train, evaluate, write
     python studies/what_the_map_learns.py --seeds 21-28 --jobs 2     # more seeds
-    python studies/what_the_map_learns.py --no-dart                  # skip the 3-D robot
+    python studies/what_the_map_learns.py --backends planar          # measure nothing on the 3-D robot
     python studies/what_the_map_learns.py --no-train                 # evaluate the finished runs only
     python studies/what_the_map_learns.py --write-only               # the document from what is measured
 
@@ -57,6 +57,7 @@ SUITABLE = (2, 5, 6)                  # experiment 1's: the instantiations that 
 TRAINING_BEARING = 180.0              # the paper's start (0, 0), target (2.5, 0): b = 180 deg from the target
 EVAL_SEED = 0
 BOUND = 0.8                           # "reaches the target": at least 0.8 of the starts
+MIN_MAPS = 5                          # a family of fewer maps has no interval over maps worth the name
 
 # (label, scenario, plugin, --set overrides, what it stands for)
 BASELINES = (
@@ -70,14 +71,14 @@ BASELINES = (
      "turns toward the stronger of I1L, I1R (the bearing map's detectors)"),
 )
 DART_BASELINES = ("oracle", "fixed_heading 0°", "tropotaxis")
-DART_MAPS = 3                         # the first this many converged maps of each family on the 3-D robot
+DART_MAPS = 2                         # the first this many converged maps of each family on the 3-D robot
 
 
 def grids():
     from mmb_lite.evaluation import Grid, even_angles
 
     return {"planar": Grid((1.5, 2.5, 3.5), even_angles(8), (0.0, 180.0)),
-            "dart": Grid((2.5,), (0.0, 90.0, 180.0, 270.0), (0.0, 180.0))}
+            "dart": Grid((2.5,), (0.0, 90.0, 180.0, 270.0), (0.0,))}
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -189,15 +190,19 @@ def _cached(d: Path, grid, backend: str, run: Path | None, cycle: int | None):
     return rows if same and len(rows) == grid.n else None
 
 
-def evaluate_all(runs: Path, done: list[Trained], jobs: int, dart: bool, measure: bool = True) -> list[Evaluated]:
+def evaluate_all(runs: Path, done: list[Trained], jobs: int, backends=("planar", "dart"),
+                 measure: bool = True) -> list[Evaluated]:
     """Every converged map and every baseline on the planar grid; some of them on the 3-D
     robot's reduced grid. With ``measure`` False only what is already measured is read."""
     from mmb_lite.evaluation import evaluate
 
     g = grids()
     out: list[Evaluated] = []
-    backends = ("planar", "dart") if dart else ("planar",)
-    for backend in backends:
+    for backend in ("planar", "dart"):
+        if backend not in backends:
+            measure_here = False                 # read what is measured, measure nothing
+        else:
+            measure_here = measure
         grid = g[backend]
         maps = [t for t in done if t.map_cycle is not None]
         if backend == "dart":
@@ -205,7 +210,7 @@ def evaluate_all(runs: Path, done: list[Trained], jobs: int, dart: bool, measure
         for t in maps:
             d = runs / "eval" / backend / f"{t.family}-{t.seed}"
             rows = _cached(d, grid, backend, t.path, t.map_cycle)
-            if rows is None and measure:
+            if rows is None and measure_here:
                 print(f"evaluating {t.family} {t.seed}, cycle {t.map_cycle}, on {backend} ({grid.n} starts)", flush=True)
                 rows = list(evaluate(t.path, cycle=t.map_cycle, grid=grid, backend=backend, seed=EVAL_SEED, jobs=jobs,
                                      out=d).rows)
@@ -217,7 +222,7 @@ def evaluate_all(runs: Path, done: list[Trained], jobs: int, dart: bool, measure
                 continue
             d = runs / "eval" / backend / label.split()[0]
             rows = _cached(d, grid, backend, None, None)
-            if rows is None and measure:
+            if rows is None and measure_here:
                 print(f"evaluating {label} on {backend} ({grid.n} starts)", flush=True)
                 rows = list(evaluate(ROOT / scenario, behavior=plugin, overrides=list(sets), grid=grid, backend=backend,
                                      seed=EVAL_SEED, jobs=jobs, out=d).rows)
@@ -259,7 +264,7 @@ def fmt_maps(rates: list[float]) -> str:
     if not rates:
         return "–"
     m, lo, hi = bootstrap_mean(rates)
-    return f"{m:.2f} [{lo:.2f}, {hi:.2f}] over {len(rates)} maps"
+    return f"{m:.2f} [{lo:.2f}, {hi:.2f}] over {len(rates)} map{'s' if len(rates) != 1 else ''}"
 
 
 def bound_verdict(text: str, evs: list[Evaluated], keep, bound: float = BOUND) -> dict:
@@ -276,13 +281,16 @@ def bound_verdict(text: str, evs: list[Evaluated], keep, bound: float = BOUND) -
     sides = [claim_side(*wilson(s, n), bound)]
     measured = f"starts: {fmt_rate(s, n)}"
     rates = per_map_rates(evs, keep)
+    few = 1 < len(evs) < MIN_MAPS
     if len(evs) > 1:
         _, lo, hi = bootstrap_mean(rates)
-        sides.append(claim_side(lo, hi, bound))
+        sides.append(0 if few else claim_side(lo, hi, bound))
         measured += f"; mean of the maps {fmt_maps(rates)}"
     state = HOLDS if all(x > 0 for x in sides) else FAILS if all(x < 0 for x in sides) else UNDECIDED
     label = state if state != UNDECIDED else f"not decided at n = {len(evs)} maps" if len(evs) > 1 else \
         f"not decided at n = {n}"
+    if few:
+        measured += f" (fewer than {MIN_MAPS} maps: too few for an interval over maps, so not decided)"
     return {"text": text, "state": state, "label": label, "measured": measured}
 
 
@@ -305,9 +313,14 @@ def comparisons(pairs: list[tuple[str, list[float], list[float]]]) -> list[dict]
     adjusted = holm([c.p for _, c in cmps])
     tested = sum(not math.isnan(c.p) for _, c in cmps)
     out = []
-    for (text, c), p in zip(cmps, adjusted):
+    for (text, a, b), (_, c), p in zip(pairs, cmps, adjusted):
         v = c.verdict(p, tested)
-        out.append({"text": text, "state": v.state, "label": v.label, "measured": v.measured + (f" ({v.note})" if v.note else "")})
+        note = v.note
+        if a and b and math.comb(len(a) + len(b), len(a)) <= 10_000:       # the test enumerates every split
+            floor = 1 / math.comb(len(a) + len(b), len(a)) if len(a) != len(b) else 2 / math.comb(2 * len(a), len(a))
+            note = (note + "; " if note else "") + (f"at {len(a)} vs {len(b)} maps the permutation test's smallest "
+                                                    f"p-value is {floor:.2g}")
+        out.append({"text": text, "state": v.state, "label": v.label, "measured": v.measured + (f" ({note})" if note else "")})
     return out
 
 
@@ -339,9 +352,19 @@ def map_headings(done: list[Trained], family: str):
             commanded.append(h)
         target_bearing = np.radians(bearings) + math.pi                  # from the start to the target
         err = np.degrees(wrap_angle(np.asarray(commanded) - target_bearing))
+        # from the training bearing (2.5 m west of the target), the target phi off the heading: the turn commanded
+        offsets = np.arange(-180.0, 180.0, 5.0)
+        turns = []
+        for phi in offsets:
+            heading = float(wrap_angle(-math.radians(phi)))               # the target (due east) phi to the left
+            exp.cosim.place((tx - 2.5, ty, heading))
+            y, _ = exp.behavior.act(exp.inputs(exp.read(1)), explore=False)
+            h = float(wrap_angle(heading + y)) if getattr(exp.behavior, "frame", "world") == "body" else y
+            turns.append(math.degrees(float(wrap_angle(h - heading))))
         W, V, A = (subject.weights[k] for k in ("input_weights", "output_weights", "amplitudes"))
         initial = subject.scenario().behavior.params["initial_amplitude"]       # a neuron never accepted keeps it
-        out.append({"seed": t.seed, "k": t.map_k, "bearings": bearings, "error_deg": err,
+        out.append({"seed": t.seed, "k": t.map_k, "bearings": bearings, "error_deg": err, "offsets": offsets,
+                    "turn_deg": np.array(turns),
                     "W": W, "V": np.degrees(V), "trained": A < initial - 1e-12,
                     "scales": exp.senses.scales[exp._inputs]})
     return out
@@ -350,10 +373,10 @@ def map_headings(done: list[Trained], family: str):
 # --------------------------------------------------------------------------- figures
 
 def figure_headings(paper, bearing, path: Path) -> None:
-    from mmb_lite.viz.canvas import new_figure, save_figure
+    from mmb_lite.viz.canvas import new_figure
 
-    fig = new_figure(figsize=(12.5, 4.2), layout="constrained")
-    a, b, c = fig.subplots(1, 3)
+    fig = new_figure(figsize=(11, 9), layout="constrained")
+    (a, b), (c, dd) = fig.subplots(2, 2)
     # (a) the paper's maps: output heading along I1 (I2 is constant)
     d = np.linspace(0.0, 4.5, 200)
     for m in paper:
@@ -362,7 +385,13 @@ def figure_headings(paper, bearing, path: Path) -> None:
     a.scatter(np.concatenate([m["W"][~m["trained"], 0] for m in paper]) if paper else [],
               np.concatenate([m["V"][~m["trained"]] for m in paper]) if paper else [],
               s=10, color="0.7", marker="x", label="untrained neurons", zorder=2)
-    lo, hi = math.exp(-2.8 ** 2 / (2 * 1.5 ** 2)), math.exp(-2.2 ** 2 / (2 * 1.5 ** 2))
+    from mmb_lite import load
+
+    sc = load(ROOT / FAMILIES["paper"][0])        # I1 (gaussian, peak 1) over the square of training starts
+    (tx, ty), (sx, sy, _), (jx, _) = sc.world.target, sc.protocol.start, sc.protocol.start_jitter
+    sigma = sc.world.chemicals[0].params["sigma"]
+    near, far = math.hypot(tx - sx, ty - sy) - jx, math.hypot(abs(tx - sx) + jx, abs(ty - sy) + jx)
+    lo, hi = math.exp(-far ** 2 / (2 * sigma ** 2)), math.exp(-near ** 2 / (2 * sigma ** 2))
     a.axvspan(lo, hi, color="#ffd92f", alpha=0.35, label="I1 over the training starts")
     a.axhline(0.0, color="#d73027", lw=1.5, label="bearing of the target from the training start")
     a.set_xlabel("neuron's input weight w_I1 (I1 / peak)")
@@ -407,14 +436,32 @@ def figure_headings(paper, bearing, path: Path) -> None:
     c.set_xticks(range(0, 361, 90))
     c.set_ylim(-180, 180)
     c.set_yticks(range(-180, 181, 90))
-    c.set_title("(c) the first decision's heading error from every side", fontsize=9)
+    c.set_title("(c) the first decision's heading error from every side, facing the target", fontsize=9)
     c.legend(fontsize=6, loc="lower left")
-    save_figure(fig, path)
+    # (d) from the training bearing: the turn commanded against the target's angle off the heading
+    for ms, colour in ((paper, "#1f78b4"), (bearing, "#33a02c")):
+        for m in ms:
+            t = np.array(m["turn_deg"], dtype=float)
+            t[1:][np.abs(np.diff(t)) > 180.0] = np.nan
+            dd.plot(m["offsets"], t, color=colour, lw=1, alpha=0.8)
+    dd.plot([-180, 180], [-180, 180], color="#d73027", lw=1.5, label="the turn that faces the target")
+    dd.plot([], [], color="#1f78b4", label="the paper's maps")
+    dd.plot([], [], color="#33a02c", label="the bearing maps")
+    dd.set_xlabel("the target's angle off the heading (deg, + left); 2.5 m west of it")
+    dd.set_ylabel("turn commanded by the first decision (deg, + left)")
+    for ax in (dd,):
+        ax.set_xlim(-180, 180)
+        ax.set_ylim(-180, 180)
+        ax.set_xticks(range(-180, 181, 90))
+        ax.set_yticks(range(-180, 181, 90))
+    dd.set_title("(d) at the training start: the first turn against where the target is", fontsize=9)
+    dd.legend(fontsize=6, loc="upper left")
+    _write(path, render_png(fig))
 
 
 def figure_generalisation(evs: list[Evaluated], path: Path) -> None:
     from mmb_lite.study.stats import wilson
-    from mmb_lite.viz.canvas import new_figure, save_figure
+    from mmb_lite.viz.canvas import new_figure
 
     planar = [e for e in evs if e.backend == "planar"]
     g = grids()["planar"]
@@ -454,7 +501,7 @@ def figure_generalisation(evs: list[Evaluated], path: Path) -> None:
     b.set_xlabel("distance of the start from the target (m)")
     b.set_ylim(-0.03, 1.1)
     b.set_title(f"by distance, over {len(g.bearings_deg)} bearings x {len(g.headings_deg)} headings", fontsize=9)
-    save_figure(fig, path)
+    _write(path, render_png(fig))
 
 
 # --------------------------------------------------------------------------- 3. the document
@@ -473,7 +520,7 @@ def behaviour_rows(evs: list[Evaluated], backend: str) -> list[list[str]]:
         es = [e for e in evs if e.family == family and e.backend == backend]
         if not es:
             continue
-        cells = [f"{FAMILIES[family][1]} ({len(es)} maps)"]
+        cells = [f"{FAMILIES[family][1]} ({len(es)} map{'s' if len(es) != 1 else ''})"]
         for keep in (lambda r: True, at_training_bearing, other):
             cells.append(f"{fmt_rate(*_pool(es, keep))}; maps {fmt_maps(per_map_rates(es, keep))}")
         rows.append(cells)
@@ -496,18 +543,106 @@ def by_axis_rows(evs: list[Evaluated], axis: str, values) -> list[list[str]]:
     return rows
 
 
-def _ours(path: Path) -> bool:
-    """Whether this script wrote ``path``: the document starts with :data:`MARK`; a figure
-    is recorded as mmb-lite's in its folder's manifest (:func:`mmb_lite.files.write_output`)."""
-    if path.suffix == ".md":
-        return path.is_file() and path.read_text(errors="replace").startswith(MARK)
-    from mmb_lite.files import check_outputs
+def reading(planar: list[Evaluated], done: list[Trained], paper_h: list[dict]) -> list[str]:
+    """The page's conclusions, each sentence from the numbers it states."""
+    base = {e.label: e for e in planar if e.family == "baseline"}
+    fam = {f: [e for e in planar if e.family == f] for f in FAMILIES}
+    out = []
 
-    try:
-        check_outputs(path.parent, {path.name: "a figure"})
-    except Exception:              # noqa: BLE001 -- any refusal: not ours
+    def rates(es, keep):
+        return fmt_rate(*_pool(es, keep))
+
+    if fam["paper"]:
+        fh = base.get("fixed_heading 0°")
+        heads = [m["V"][m["trained"]] for m in paper_h if m["trained"].any()]
+        inside = sum(int(np.sum(np.abs(v) <= 45.0)) for v in heads)
+        total = sum(len(v) for v in heads)
+        s = (f"* **The paper's map behaves like a compass course.** From the bearing it trained on it reached the target from "
+             f"{rates(fam['paper'], at_training_bearing)} of the starts, from the other bearings {rates(fam['paper'], other)}")
+        if fh is not None:
+            s += (f"; the fixed heading toward the target as seen from the training start (east) did "
+                  f"{fmt_rate(*count(fh.rows, at_training_bearing))} and {fmt_rate(*count(fh.rows, other))}")
+        s += (f". {inside} of the {total} trained neurons of the {len(heads)} maps command a world heading within ±45° "
+              "of east, whatever their input (figure, panel a): its inputs, I1 and I2 at the body's centre, say how far "
+              "the target is, not where, and its output is a world heading, so what one start teaches it is the direction "
+              "of the target from that start.")
+        out.append(s)
+    parts = [f"`{label}` {rates([base[label]], lambda r: True)}" for label in base]
+    if parts:
+        out.append("* **Baselines from the same starts:** " + ", ".join(parts) + " (all starts). A reading of one "
+                   "chemical along the robot's own path (klinotaxis) or across its body (tropotaxis) carries the bearing "
+                   "the paper's inputs lack.")
+    tb = [t for t in done if t.family == "bearing"]
+    if tb:
+        judged = {f: critic_counts([t for t in done if t.family == f]) for f in FAMILIES}
+        conv = sum(t.converged for t in tb)
+        into = sum(t.into_suitable for t in tb)
+        with_map = sum(t.map_cycle is not None for t in tb)
+        s = (f"* **The bearing map and the automaton.** Of {len(tb)} finished runs of `pursuit_bearing`, {conv} converged "
+             f"within {load_cap('bearing')} cycles ({into} into {{2, 5, 6}}) and {with_map} trained at least one map that "
+             "passed the critic with a suitable instantiation. The critic passed the suitable instantiations in "
+             f"{fmt_rate(*judged['bearing'][0])} of their learning cycles (the paper's map: {fmt_rate(*judged['paper'][0])}), "
+             f"the others in {fmt_rate(*judged['bearing'][1])} ({fmt_rate(*judged['paper'][1])}); L_R-P (beta 0.5, "
+             "gamma 0.6) needs a run of successes of one instantiation to pass p > 0.9, and a suitable instantiation "
+             "whose maps pass the critic in few of its cycles rarely gets one."
+             + (" Every success was a suitable instantiation's: the critic still tells them from the others, but the "
+                "automaton does not settle on one." if judged["bearing"][1][0] == 0 else ""))
+        if fam["bearing"]:
+            s += (f" The maps evaluated here are each run's last one that passed the critic (a selected sample, not a "
+                  f"typical cycle's map); they reached the target from the training bearing from "
+                  f"{rates(fam['bearing'], at_training_bearing)}"
+                  f" of the starts and from the other bearings {rates(fam['bearing'], other)}; mean over maps "
+                  f"{fmt_maps(per_map_rates(fam['bearing'], other))} from the other bearings. By distance: "
+                  + ", ".join(f"{d:g} m {rates(fam['bearing'], lambda r, d=d: r['distance_m'] == d)}"
+                              for d in grids()["planar"].distances_m)
+                  + " (every map was trained about 2.5 m from the target).")
+        out.append(s)
+    return out
+
+
+def critic_counts(ts: list[Trained]) -> tuple[tuple[int, int], tuple[int, int]]:
+    """(successes, cycles) of the suitable instantiations and of the others over the runs' learning cycles."""
+    from mmb_lite.runlog import read_run
+
+    good, bad = [0, 0], [0, 0]
+    for t in ts:
+        for c in read_run(t.path, load_arrays=False).cycles:
+            tally = good if c.k in SUITABLE else bad
+            tally[0] += bool(c.success)
+            tally[1] += 1
+    return (good[0], good[1]), (bad[0], bad[1])
+
+
+def load_cap(family: str) -> int:
+    from mmb_lite import load
+
+    return load(ROOT / FAMILIES[family][0]).protocol.max_cycles
+
+
+def _ours(path: Path) -> bool:
+    """Whether this script wrote ``path``: the page starts with :data:`MARK`; a figure
+    ``STEM-NAME.png`` is the page ``STEM.md``'s when that page is ours and names it."""
+    if path.is_symlink() or not path.is_file():
         return False
-    return True
+    if path.suffix == ".md":
+        return path.read_text(errors="replace").startswith(MARK)
+    stem = path.name.rsplit("-", 1)[0]
+    page = path.parent / f"{stem}.md"
+    return _ours(page) and f"]({path.name})" in page.read_text(errors="replace")
+
+
+def render_png(fig) -> bytes:
+    from mmb_lite.viz.canvas import render
+
+    return render(fig, dpi=120)
+
+
+def _write(path: Path, data: bytes) -> None:
+    """Write ``path`` atomically (a temporary file beside it, then renamed over it)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_bytes(data)
+    tmp.replace(path)
 
 
 def write(runs: Path, doc: Path, seeds: list[int], done: list[Trained], evs: list[Evaluated]) -> str:
@@ -641,9 +776,10 @@ def write(runs: Path, doc: Path, seeds: list[int], done: list[Trained], evs: lis
         bound_verdict(f"the bearing maps reach the target from the other bearings (at least {BOUND:g})", bear, other),
     ]
     verdicts += comparisons([
-        ("the bearing maps reach the target from the other bearings more often than the paper's maps "
-         "(per-map rates, Holm over the two comparisons)", per_map_rates(bear, other), per_map_rates(paper, other)),
-        ("... and from the training bearing", per_map_rates(bear, at_training_bearing), per_map_rates(paper, at_training_bearing)),
+        ("from the other bearings, the bearing maps' rate differs from the paper's maps' (per-map rates, bearing minus "
+         "paper; Holm over the two comparisons)", per_map_rates(bear, other), per_map_rates(paper, other)),
+        ("from the training bearing, the bearing maps' rate differs from the paper's maps'",
+         per_map_rates(bear, at_training_bearing), per_map_rates(paper, at_training_bearing)),
     ])
     L += ["## Verdicts", ""]
     L += ["Three-valued, as `mmb-lite report` judges a study's claims (mmb_lite/study/verdicts.py): a bound **holds** when "
@@ -655,11 +791,12 @@ def write(runs: Path, doc: Path, seeds: list[int], done: list[Trained], evs: lis
     L += table(["claim", "measured", "verdict"], [[v["text"], v["measured"], f"**{v.get('label', v['state'])}**"]
                                                   for v in verdicts])
     L += [""]
+    L += ["## What it says", ""] + reading(planar, done, paper_h) + [""]
 
     # dart
     dg = g["dart"]
     L += ["## On the 3-D robot (reduced grid)", ""]
-    L += [f"The maps trained on the planar robot (the first {DART_MAPS} converged seeds of each family) and "
+    L += [f"The maps trained on the planar robot (of each family, the first {DART_MAPS} seeds with a map evaluated above) and "
           f"{', '.join(DART_BASELINES)} on the dartpy robot (`--backend dart`): d = {', '.join(f'{v:g}' for v in dg.distances_m)} m, "
           f"b in {', '.join(f'{v:g}' for v in dg.bearings_deg)}°, o in {', '.join(f'{v:g}' for v in dg.headings_deg)}° "
           f"({dg.n} starts each). Training on the 3-D robot was not run (a run there costs hours here); this measures "
@@ -689,11 +826,7 @@ def write(runs: Path, doc: Path, seeds: list[int], done: list[Trained], evs: lis
                                                             for v in dv]), ""]
     else:
         L += ["Not measured yet.", ""]
-    text = "\n".join(L) + "\n"
-    doc.parent.mkdir(parents=True, exist_ok=True)
-    tmp = doc.with_suffix(".md.tmp")
-    tmp.write_text(text)
-    tmp.replace(doc)
+    _write(doc, ("\n".join(L) + "\n").encode())
     summary = [f"{v['text']}: {v['measured']} -> {v.get('label', v['state'])}" for v in verdicts]
     return "\n".join(summary)
 
@@ -704,7 +837,8 @@ def main() -> int:
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--runs", default=str(ROOT / "runs" / "what-the-map-learns"))
     ap.add_argument("--doc", default=str(ROOT / "docs" / "studies" / "what_the_map_learns.md"))
-    ap.add_argument("--no-dart", action="store_true", help="do not evaluate on the 3-D robot")
+    ap.add_argument("--backends", default="planar,dart", help="where to evaluate (default planar,dart; the 3-D robot's "
+                    "grid is the reduced one)")
     ap.add_argument("--no-train", action="store_true", help="train nothing: evaluate the runs already finished")
     ap.add_argument("--write-only", action="store_true", help="train and evaluate nothing: the document from what is measured")
     args = ap.parse_args()
@@ -712,7 +846,7 @@ def main() -> int:
     if not (args.write_only or args.no_train):
         train(runs, seeds, args.jobs)
     done = trained(runs, seeds)
-    evs = evaluate_all(runs, done, args.jobs, dart=not args.no_dart, measure=not args.write_only)
+    evs = evaluate_all(runs, done, args.jobs, backends=tuple(args.backends.split(",")), measure=not args.write_only)
     print(write(runs, Path(args.doc), seeds, done, evs))
     print(f"wrote {args.doc}")
     return 0

@@ -41,12 +41,15 @@ def test_a_bound_holds_fails_or_is_not_decided(study):
 
 
 def test_many_starts_of_few_maps_do_not_decide_what_the_maps_do_not(study):
-    """Pooled, 144 + 0 + 144 of 432 starts is a rate of 0.67 whose Wilson interval lies below
-    0.8, but one map of three reached the target from every start: over maps the mean's
-    interval holds the bound, so the claim is not decided, not refuted."""
-    evs = [study.Evaluated(f"m{i}", "paper", "planar", rows(s, 144), seed=i) for i, s in enumerate((144, 0, 144))]
+    """Pooled, three maps that always reach the target and three that never do are 432 of 864
+    starts, a rate whose Wilson interval lies far below 0.8; over maps the mean's bootstrap
+    interval holds 0.8, so the claim is not decided, not refuted. Two maps, however many starts
+    each, give no interval over maps: not decided either."""
+    evs = [study.Evaluated(f"m{i}", "paper", "planar", rows(s, 144), seed=i) for i, s in enumerate((144,) * 3 + (0,) * 3)]
     v = study.bound_verdict("t", evs, lambda r: True)
-    assert "[0.62, 0.71]" in v["measured"] and v["state"] == "not decided"
+    assert "432/864 = 0.50 [0.47, 0.53]" in v["measured"] and v["state"] == "not decided"
+    two = study.bound_verdict("t", evs[:2], lambda r: True)
+    assert two["state"] == "not decided" and "fewer than 5 maps" in two["measured"]
     one = study.bound_verdict("t", evs[:1], lambda r: True)          # one map: its starts are what there is
     assert one["state"] == "holds"
 
@@ -64,6 +67,7 @@ def test_two_families_are_compared_by_their_maps_and_holm_adjusted(study):
                              ("same", [0.5, 0.4, 0.6], [0.5, 0.6, 0.4])])
     assert out[0]["state"] == "holds" and "(of 2)" in out[0]["measured"]
     assert out[1]["state"] == "not decided" and out[1]["label"].startswith("not detected at n = 3 vs 3")
+    assert "smallest p-value is 0.1" in out[1]["measured"]             # 2 of the 20 splits of 3 vs 3 maps
 
 
 def test_a_document_or_figure_it_did_not_write_stops_it_before_it_writes(study, tmp_path):
@@ -85,3 +89,4 @@ def test_with_nothing_measured_the_page_says_so_and_is_its_own(study, tmp_path):
     text = (docs / "page.md").read_text()
     assert text.startswith(study.MARK) and "Not finished yet (not counted): paper 21, bearing 21" in text
     assert study._ours(docs / "page.md") and study._ours(docs / "page-headings.png")
+    assert sorted(p.name for p in docs.iterdir()) == ["page-generalise.png", "page-headings.png", "page.md"]
