@@ -2,7 +2,7 @@
 (a trust boundary); `--tls-ca-file/--tls-cert/--tls-key` take a real cluster's
 credentials, and bad ones are bad input (exit 2, one `error:` line).
 
-One LocalCluster of two workers serves the module (closed after it: an idle cluster's
+One LocalCluster of one worker serves the module (closed after it: an idle cluster's
 processes keep taking CPU). A sweep runs on it as a client with its credentials given as
 files, and gives the local pool's results. Each refused connection is followed by
 a check that a canary function never ran; the positive control (the cluster's own
@@ -55,7 +55,7 @@ pytestmark = pytest.mark.xdist_group("dask")      # one test process starts the 
 
 @pytest.fixture(scope="module")
 def local():
-    with DaskCluster("local", jobs=2) as dc:
+    with DaskCluster("local", jobs=1) as dc:       # a worker is two processes (it and its nanny)
         yield dc
 
 
@@ -70,7 +70,7 @@ def test_the_local_cluster_listens_on_loopback_over_tls_only(local):
     assert addr.startswith("tls://127.0.0.1:")
     assert local.client.scheduler.address == addr
     workers = local.client.scheduler_info()["workers"]
-    assert len(workers) == 2
+    assert len(workers) == 1
     for waddr, info in workers.items():
         assert waddr.startswith("tls://127.0.0.1:")
         assert info["nanny"].startswith("tls://127.0.0.1:")
@@ -152,14 +152,15 @@ def _csv(path):
 
 def test_a_sweep_on_a_running_tls_cluster_gives_the_local_pools_results(local, tmp_path):
     """The sweep as a client of a running cluster, its credentials as PEM files (what
-    --tls-ca-file/--tls-cert/--tls-key take of a real cluster's): two cells, one per worker."""
+    --tls-ca-file/--tls-cert/--tls-key take of a real cluster's): two cells on its worker
+    (tests/test_sweep.py's slow --scheduler local test runs them one per worker)."""
     sec, pem = local.security, {}
     for name, text in (("ca", sec.tls_ca_file), ("cert", sec.tls_client_cert), ("key", sec.tls_client_key)):
         pem[name] = tmp_path / f"{name}.pem"
         pem[name].write_text(text)
     address = local.cluster.scheduler_address
     sweep = ["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "3", "--grid", "protocol.epochs=2,3",
-             "--set", "protocol.max_cycles=2", "--jobs", "2", "--quiet"]
+             "--set", "protocol.max_cycles=2", "--jobs", "1", "--quiet"]
     assert cli.main([*sweep, "--out", str(tmp_path / "pool")]) == 0
     assert cli.main([*sweep, "--out", str(tmp_path / "dask"), "--scheduler", address, "--tls-ca-file", str(pem["ca"]),
                      "--tls-cert", str(pem["cert"]), "--tls-key", str(pem["key"])]) == 0
@@ -167,7 +168,7 @@ def test_a_sweep_on_a_running_tls_cluster_gives_the_local_pools_results(local, t
         dask = _csv(tmp_path / "dask" / table)
         assert len(dask) >= 2 and dask == _csv(tmp_path / "pool" / table)
     engine = json.loads((tmp_path / "dask" / "study.json").read_text())["engine"]
-    assert engine == f"Dask scheduler {address} (2 workers)"
+    assert engine.startswith(f"Dask scheduler {address} (1 worker")
 
 
 def _sweep(tmp_path, *extra):
