@@ -117,9 +117,9 @@ def registered(group: str, name: str, target: str) -> Iterator[PluginInfo]:
             cli.main(["run", "scenarios/paper_exp1.toml", "--backend", "nanbot", "--out", "nan"])
 
     A process forked inside the block (the workers of ``mmb-lite sweep --jobs N``) has the
-    plugin too; one started afresh (a subprocess) does not. Raises
-    :class:`UnknownPluginError` for a group that does not exist and :class:`ValueError` for
-    a name the group already has (an installed plugin is never shadowed).
+    plugin too. Raises :class:`UnknownPluginError` for a group that does not exist and
+    :class:`ValueError` for a name the group already has (an installed plugin is never
+    shadowed).
     """
     global _default
     before = _default

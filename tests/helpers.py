@@ -20,8 +20,8 @@ SCENARIOS = ROOT / "scenarios"
 def no_raster():
     """Within the block figures are built (every value a command read goes into them) but
     not drawn: a PNG or any ``savefig`` is a stub file. For tests about what a command
-    does with files and input, where drawing would cost a second a figure; drawing real
-    figures is what tests/test_viz_figures.py and the lessons' tests check."""
+    does with files and input, where drawing costs about half a second a figure; drawing
+    real figures is what tests/test_viz_figures.py and the lessons' tests check."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
