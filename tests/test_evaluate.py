@@ -223,6 +223,7 @@ def test_cycle_arrays_keep_the_amplitudes():
     assert np.array_equal(cycle_arrays(c)["amplitudes"], exp.behavior.amplitudes)
 
 
+@pytest.mark.slow            # a cluster of its own: ~12 CPU-s; the default suite's Dask test is test_dask_security's
 def test_a_dask_cluster_gives_the_same_rows():
     """--scheduler local: a TLS Dask cluster of 2 workers on loopback, the starts in chunks: the rows of one process."""
     pytest.importorskip("distributed")
