@@ -220,7 +220,6 @@ class Scenario:
         chemicals = [c.name for c in self.world.chemicals]
         return [self.sensor(c) for c in chemicals] + [s for s in self.sensors if s.name not in chemicals]
 
-
     def backend_params(self, name: str, reg: Registry | None = None) -> dict[str, Any]:
         """The validated ``[backend.NAME]`` table, defaults filled in."""
         if name in self.backends:
