@@ -35,7 +35,7 @@ def success_map(ev, ncols: int = 4):
     n = len(headings)
     ncols = min(ncols, n)
     nrows = math.ceil(n / ncols)
-    fig = new_figure(figsize=(3.1 * ncols + 0.9, 3.1 * nrows + 0.9), layout="constrained")
+    fig = new_figure(figsize=(max(3.1 * ncols + 0.9, 6.4), 3.1 * nrows + 1.2), layout="constrained")  # the title's width
     axes = fig.subplots(nrows, ncols, squeeze=False)
     cmap, norm = colormaps["viridis"], Normalize(0.0, ev.t_max_s)
     tx, ty = ev.target
@@ -73,8 +73,8 @@ def success_map(ev, ncols: int = 4):
         ax.set_ylabel("y (m)", fontsize=7)
     fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), ax=axes, shrink=0.8, label="time to the target (s)")
     trained = "; triangle: its learning example" if ev.subject.trained_start is not None else ""
-    fig.suptitle(f"{ev.subject.label} on {ev.backend}: {ev.successes}/{ev.n} starts reached the target (star) within "
-                 f"{ev.d_threshold_m:g} m in {ev.t_max_s:g} s\ndot: time to the target; x: not reached; line: initial "
+    fig.suptitle(f"{ev.subject.label} on {ev.backend}: {ev.successes}/{ev.n} starts reached the target (star)\n"
+                 f"within {ev.d_threshold_m:g} m in {ev.t_max_s:g} s; dot: time to the target; x: not reached; line: initial "
                  f"heading{trained}", fontsize=9)
     return fig
 
