@@ -34,11 +34,8 @@ def copy_run(src: str | Path, dst: str | Path, flag: str = "--merge") -> bool:
         folder.close()
         raise
     try:
-        try:
-            if read_folder(folder, load_arrays=False).status == "finished":
-                return False
-        except FileError:
-            pass
+        if _holds_finished_run(folder):
+            return False
         clear_previous_run(folder)
         for name, raw in layout.items():
             if name != "summary.json":
@@ -63,13 +60,18 @@ def check_copy(src: str | Path, dst: str | Path) -> bool:
     with open_folder(dst, f"--merge destination {dst}") as folder:
         if folder.held():
             raise RunDirError(folder.label, f"in use: {folder.holder()} holds its lock")
-        try:
-            if read_folder(folder, load_arrays=False).status == "finished":
-                return False
-        except FileError:
-            pass
+        if _holds_finished_run(folder):
+            return False
         check_replaceable_folder(folder)
     return True
+
+
+def _holds_finished_run(folder) -> bool:
+    """True if ``folder`` holds a finished run (kept by a merge); an unreadable one is not."""
+    try:
+        return read_folder(folder, load_arrays=False).status == "finished"
+    except FileError:
+        return False
 
 
 def _copyable(src: str | Path) -> tuple[Run, dict[str, bytes], dict[str, bytes]]:
