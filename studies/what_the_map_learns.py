@@ -175,7 +175,7 @@ class Evaluated:
     converged: bool = True     # a map of a run that converged (else its last suitable success)
 
 
-def _cached(d: Path, grid, backend: str, run: Path | None, cycle: int | None):
+def _cached(d: Path, grid, backend: str, run: Path | None, cycle: int | None, seed: int = EVAL_SEED):
     from mmb_lite.evaluation import rows_from_csv
 
     try:
@@ -185,7 +185,7 @@ def _cached(d: Path, grid, backend: str, run: Path | None, cycle: int | None):
         return None
     same = (s["grid"] == {"distances_m": list(grid.distances_m), "bearings_deg": list(grid.bearings_deg),
                           "headings_deg": list(grid.headings_deg)}
-            and s["seed"] == EVAL_SEED and s["backend"] == backend
+            and s["seed"] == seed and s["backend"] == backend
             and (run is None or (s["run"] == str(run) and s["cycle"] == cycle)))
     return rows if same and len(rows) == grid.n else None
 
@@ -231,6 +231,152 @@ def evaluate_all(runs: Path, done: list[Trained], jobs: int, backends=("planar",
     return out
 
 
+# --------------------------------------------------------------------------- 2b. PPO against the Motor Map
+
+PPO_SEEDS = (0, 1, 2)
+PPO_REWARDS = ("2", "distance")       # R_2 of eq. (1), an instantiation the automaton converges to; minus the distance
+PPO_STEPS = 6144                      # 4 environments x 128-step rollouts x 12
+CHECKS = 10                           # the learning curve's episodes (seeds 1,000,000 + i), for PPO and the maps alike
+CHECK_RATE = 0.9                      # "reaches the checks": 9 of the 10
+PPO_NAMES = {"2": "PPO, R_2 = -(1/I1)²", "distance": "PPO, minus the distance"}
+MM_NAME = "Motor Map, the automaton choosing R"
+
+
+def ppo_dir(runs: Path, reward: str, seed: int) -> Path:
+    return runs / "ppo" / f"ppo-{'R' + reward if reward != 'distance' else reward}-{seed}"
+
+
+def checks_path(runs: Path, t: Trained) -> Path:
+    return runs / "checks" / f"{t.path.name}.json"
+
+
+def _ppo_done(d: Path, reward: str, seed: int) -> dict | None:
+    """The ``ppo.json`` of a finished PPO run of this study's settings (its grid evaluated), else None."""
+    try:
+        s = json.loads((d / "ppo.json").read_text())
+        rows = _cached(d, grids()["planar"], "planar", None, None, seed)        # PPO's grid: seeded by its seed
+    except (OSError, ValueError):
+        return None
+    same = (s.get("steps") == PPO_STEPS and s.get("checks") == CHECKS and s.get("seed") == seed
+            and str(s.get("reward", "")).startswith("distance" if reward == "distance" else f"R{reward} ")
+            and s.get("frame") == "world" and not s.get("observe_heading"))
+    return {**s, "rows": rows} if same and rows is not None else None
+
+
+def ppo_command(d: Path, reward: str, seed: int) -> list[str]:
+    g = grids()["planar"]
+    return [sys.executable, str(ROOT / "examples" / "ppo_pursuit.py"), "--scenario", str(ROOT / FAMILIES["paper"][0]),
+            "--reward", reward, "--seed", str(seed), "--steps", str(PPO_STEPS), "--checks", str(CHECKS),
+            "--rate", f"{CHECK_RATE:g}", "--distances", ",".join(f"{v:g}" for v in g.distances_m),
+            "--bearings", str(len(g.bearings_deg)), "--headings", str(len(g.headings_deg)), "--out", str(d)]
+
+
+def measure_ppo(runs: Path, seeds: list[int], done: list[Trained], jobs: int) -> None:
+    """PPO (``examples/ppo_pursuit.py``) for each reward and seed not measured yet, and each
+    finished run of the paper's map judged cycle by cycle on the same checks
+    (``examples/motor_map_checks.py``). What is measured is kept; a stopped PPO run starts again."""
+    todo: list[tuple[list[str], Path | None]] = []
+    for reward in PPO_REWARDS:
+        for s in seeds:
+            d = ppo_dir(runs, reward, s)
+            if _ppo_done(d, reward, s) is None:
+                todo.append((ppo_command(d, reward, s), None))
+    for t in (t for t in done if t.family == "paper"):
+        if _checks_done(runs, t) is None:
+            todo.append(([sys.executable, str(ROOT / "examples" / "motor_map_checks.py"), str(t.path),
+                          "--checks", str(CHECKS), "--json"], checks_path(runs, t)))
+    if not todo:
+        return
+    print(f"PPO and the maps' checks: {len(todo)} jobs on {jobs} processes", flush=True)
+
+    def one(job):
+        cmd, out = job
+        r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+        print(("ok   " if r.returncode == 0 else f"FAIL ({r.returncode}) ") + " ".join(Path(c).name for c in cmd[1:3]),
+              flush=True)
+        if r.returncode:
+            print(r.stderr.strip().splitlines()[-1] if r.stderr.strip() else "", flush=True)
+        elif out is not None:
+            rows = json.loads(r.stdout)
+            _write(out, (json.dumps({"run": cmd[2], "checks": CHECKS, "cycles": len(rows), "rows": rows}, indent=1)
+                         + "\n").encode())
+
+    with ThreadPoolExecutor(jobs) as pool:
+        list(pool.map(one, todo))
+
+
+def _checks_done(runs: Path, t: Trained) -> list[dict] | None:
+    try:
+        s = json.loads(checks_path(runs, t).read_text())
+    except (OSError, ValueError):
+        return None
+    return s["rows"] if s.get("run") == str(t.path) and s.get("checks") == CHECKS and s.get("cycles") == t.cycles \
+        else None
+
+
+@dataclass(frozen=True)
+class Learner:
+    """One learner's run, judged on the checks: when it first reached :data:`CHECK_RATE`, from
+    when on it kept it to the end of its training (simulated seconds; None: never), and how long
+    it trained; and its final policy (or map) from the grid of starts."""
+    name: str
+    seed: int
+    first: float | None
+    first_at: str               # "1024 steps" or "cycle 3 (k = 2)"
+    kept: float | None
+    kept_at: str
+    end: float                  # simulated time at the end of training (PPO's last step, the automaton's stop)
+    end_at: str
+    untrained: float | None     # PPO's success rate before any update
+    rows: tuple[dict, ...]      # the grid (the final policy, or the map of the converged cycle)
+    judged: tuple[float, ...]   # the simulated times at which it was judged
+
+
+def _staying(curve: list[dict]) -> dict | None:
+    """The first point from which every later point reaches :data:`CHECK_RATE` (as ppo_pursuit.staying)."""
+    for i, c in enumerate(curve):
+        if all(d["success_rate"] >= CHECK_RATE - 1e-12 for d in curve[i:]):
+            return c
+    return None
+
+
+def _first(curve: list[dict]) -> dict | None:
+    return next((c for c in curve if c["success_rate"] >= CHECK_RATE - 1e-12), None)
+
+
+def learners(runs: Path, seeds: list[int], done: list[Trained], evs: list[Evaluated]) -> list[Learner]:
+    """The PPO runs and the paper's maps' runs measured so far, as :class:`Learner` s."""
+    out = []
+    for reward in PPO_REWARDS:
+        for s in seeds:
+            p = _ppo_done(ppo_dir(runs, reward, s), reward, s)
+            if p is None:
+                continue
+            curve = p["curve"]
+            hit, kept = _first(curve), _staying(curve)
+            out.append(Learner(PPO_NAMES[reward], s, hit and hit["sim_time_s"], f"{hit['steps']} steps" if hit else "–",
+                               kept and kept["sim_time_s"], f"{kept['steps']} steps" if kept else "–",
+                               curve[-1]["sim_time_s"], f"{curve[-1]['steps']} steps", curve[0]["success_rate"],
+                               tuple(p["rows"]), tuple(c["sim_time_s"] for c in curve)))
+    grid = {e.seed: e for e in evs if e.family == "paper" and e.backend == "planar"}
+    for t in (t for t in done if t.family == "paper" and t.converged and t.seed in grid):
+        rows = _checks_done(runs, t)
+        if rows is None:
+            continue
+        hit, kept = _first(rows), _staying(rows)
+        at = lambda c: f"cycle {c['cycle']} (k = {c['k']})" if c else "–"          # noqa: E731
+        out.append(Learner(MM_NAME, t.seed, hit and hit["sim_time_s"], at(hit), kept and kept["sim_time_s"], at(kept),
+                           rows[-1]["sim_time_s"], f"cycle {rows[-1]['cycle']}, k = {rows[-1]['k']}", None,
+                           grid[t.seed].rows, (0.0,) + tuple(c["sim_time_s"] for c in rows)))
+    return out
+
+
+def _times(ls: list[Learner], which: str) -> tuple[list[float], list[bool]]:
+    """Times to :data:`CHECK_RATE` (``which``: "first" or "kept"), censored at the end of training when never."""
+    ts = [getattr(x, which) for x in ls]
+    return [x.end if t is None else t for x, t in zip(ls, ts)], [t is not None for t in ts]
+
+
 # --------------------------------------------------------------------------- statistics
 
 def at_training_bearing(r: dict) -> bool:
@@ -257,14 +403,14 @@ def fmt_rate(s: int, n: int) -> str:
     return f(s, n)
 
 
-def fmt_maps(rates: list[float]) -> str:
-    """The mean of the maps' rates with its bootstrap 95 % interval over maps."""
+def fmt_maps(rates: list[float], what: str = "map") -> str:
+    """The mean of the maps' rates with its bootstrap 95 % interval over maps (or runs: ``what``)."""
     from mmb_lite.study.stats import bootstrap_mean
 
     if not rates:
         return "–"
     m, lo, hi = bootstrap_mean(rates)
-    return f"{m:.2f} [{lo:.2f}, {hi:.2f}] over {len(rates)} map{'s' if len(rates) != 1 else ''}"
+    return f"{m:.2f} [{lo:.2f}, {hi:.2f}] over {len(rates)} {what}{'s' if len(rates) != 1 else ''}"
 
 
 def bound_verdict(text: str, evs: list[Evaluated], keep, bound: float = BOUND) -> dict:
@@ -600,6 +746,152 @@ def reading(planar: list[Evaluated], done: list[Trained], paper_h: list[dict]) -
     return out
 
 
+def ppo_section(runs: Path, ppo_seeds: list[int], done: list[Trained], evs: list[Evaluated]) -> list[str]:
+    """"PPO against the Motor Map": simulated time to :data:`CHECK_RATE` on the same checks, and
+    the grid, every number from the run directories."""
+    from mmb_lite.study.stats import holm
+    from mmb_lite.study.survival import kaplan_meier
+    from mmb_lite.study.verdicts import compare_means, compare_times
+    from mmb_lite.study.wording import fmt_median_cell, fmt_num
+
+    need = math.ceil(CHECK_RATE * CHECKS - 1e-9)
+    L = ["## PPO against the Motor Map", ""]
+    L += [f"Proximal Policy Optimization (Stable-Baselines3's defaults, `examples/ppo_pursuit.py`, docs/gym.md) learns "
+          f"the task of the paper's map in the Gymnasium environment `mmb_lite/PursuingTarget-v0` on "
+          f"`{FAMILIES['paper'][0]}` (planar robot): from the scenario's starts, one decision a step (a world heading), "
+          f"rewarded for each decision's time by R_2 = -(1/I1)² of eq. (1) or by minus the distance, {PPO_STEPS} steps "
+          f"(4 environments × 128-step rollouts), PPO seeds {_span(ppo_seeds)}. Every 2 rollouts its greedy policy is "
+          f"judged by the critic on {CHECKS} fixed episodes from the same start distribution (seeds 1,000,000 + i, never "
+          "trained on); its clock is the simulated time the robot walked in training. The Motor Map with the automaton "
+          "choosing its reward is each converged run of the paper's map above: the map each learning cycle trained is "
+          f"judged on the same {CHECKS} episodes (`examples/motor_map_checks.py`, through the protocol's own "
+          "evaluation), its clock the run's simulated time to the end of that cycle (training and the critic's "
+          f"evaluations). *First*: the first check (or cycle) passing at least {need} of the {CHECKS}; *kept*: the first "
+          "from which every later one does, to the end of training (PPO's last step, the automaton's stop). A learner "
+          "that never gets there is censored at the end of its training. Then each final policy, and each run's map of "
+          "its converged cycle, from the grid of starts above (PPO's episodes seeded by its seed plus the start's "
+          "index).", ""]
+    L += ["```bash", f"python studies/what_the_map_learns.py --ppo --ppo-seeds {','.join(map(str, ppo_seeds))} --no-train   "
+          "# PPO and the maps' checks (pip install -e \".[rl]\")", "```", ""]
+    ls = learners(runs, ppo_seeds, done, evs)
+    groups = [(name, [x for x in ls if x.name == name]) for name in [PPO_NAMES[r] for r in PPO_REWARDS] + [MM_NAME]]
+    missing = [f"{PPO_NAMES[r]} seed {s}" for r in PPO_REWARDS for s in ppo_seeds
+               if _ppo_done(ppo_dir(runs, r, s), r, s) is None]
+    missing += [f"the checks of paper {t.seed}" for t in done if t.family == "paper" and t.converged
+                and _checks_done(runs, t) is None]
+    if not any(g for _, g in groups):
+        return L + ["Not measured yet (`--ppo`).", ""]
+    if missing:
+        L += [f"Not measured yet (not counted): {', '.join(missing)}.", ""]
+    # the row: per learner
+    rows = []
+    for name, g in groups:
+        if not g:
+            continue
+        cells = [name, f"{len(g)} ({', '.join(str(x.seed) for x in g)})"]
+        for which in ("first", "kept"):
+            t, e = _times(g, which)
+            cells.append(fmt_median_cell(kaplan_meier(t, e), [v for v, ok in zip(t, e) if ok]))
+        ends = sorted(x.end for x in g)
+        cells.append(f"{fmt_num(ends[len(ends) // 2])} ({fmt_num(ends[0])}–{fmt_num(ends[-1])})")
+        for keep in (lambda r: True, at_training_bearing, other):
+            cells.append(f"{fmt_rate(*_pool_rows([x.rows for x in g], keep))}; runs "
+                         f"{fmt_maps([count(x.rows, keep)[0] / count(x.rows, keep)[1] for x in g], 'run')}")
+        rows.append(cells)
+    L += [f"Simulated seconds to {need} of {CHECKS} checks: the Kaplan-Meier median [95 % interval] (range of those that "
+          "got there), and how many never did; the grid's starts pooled [Wilson 95 %] and the mean of the runs' rates "
+          "[bootstrap 95 % over runs]:", ""]
+    L += table(["learner", "runs (seeds)", "first: simulated s", "kept: simulated s", "end of training: median (range), s",
+                "grid: all starts", f"grid: training bearing ({TRAINING_BEARING:g}°)", "grid: other bearings"], rows)
+    L += ["", "Each run:", ""]
+    prow = []
+    for name, g in groups:
+        for x in g:
+            prow.append([name, str(x.seed), f"{x.first_at}, {fmt_num(x.first)} s" if x.first is not None else "never",
+                         f"{x.kept_at}, {fmt_num(x.kept)} s" if x.kept is not None else "never",
+                         f"{x.end_at}, {fmt_num(x.end)} s",
+                         "–" if x.untrained is None else f"{round(x.untrained * CHECKS)} of {CHECKS}",
+                         "{}/{}".format(*count(x.rows)), "{}/{}".format(*count(x.rows, at_training_bearing)),
+                         "{}/{}".format(*count(x.rows, other))])
+    L += table(["learner", "seed", "first", "kept", "end of training", "checks before any update",
+                "grid: all", "training bearing", "other bearings"], prow)
+    # how often each is judged: the resolution of its times
+    gaps = {name: [b - a for x in g for a, b in zip(x.judged, x.judged[1:])] for name, g in groups if g}
+    ppo_gap = [v for name in gaps if name != MM_NAME for v in gaps[name]]
+    L += ["", "PPO is judged every 2 rollouts, "
+          + (f"about {fmt_num(float(np.median(ppo_gap)))} s of walking (median)" if ppo_gap else "–")
+          + "; a Motor Map after every cycle, "
+          + (f"about {fmt_num(float(np.median(gaps[MM_NAME])))} s" if gaps.get(MM_NAME) else "–")
+          + ": each time is an upper bound at its learner's resolution.", ""]
+    # verdicts: PPO's times and grid rates against the Motor Map's, Holm over the family
+    mm = dict(groups)[MM_NAME]
+    cmps = []
+    for r in PPO_REWARDS:
+        g = dict(groups)[PPO_NAMES[r]]
+        if not g or not mm:
+            continue
+        for which in ("first", "kept"):
+            cmps.append((f"{PPO_NAMES[r]} reaches {need} of {CHECKS} checks ({which}) in a different simulated time "
+                         f"than the {MM_NAME} (log-rank; hazard ratio > 1: PPO sooner)",
+                         compare_times({"kind": "cycles"}, *_times(g, which), *_times(mm, which))))
+        cmps.append((f"from the other bearings, the final policies of {PPO_NAMES[r]} reach the target at a different "
+                     f"rate than the maps of the {MM_NAME} (per-run rates, PPO minus the maps)",
+                     compare_means({"kind": "failures"}, [count(x.rows, other)[0] / count(x.rows, other)[1] for x in g],
+                                   [count(x.rows, other)[0] / count(x.rows, other)[1] for x in mm],
+                                   what="success rate")))
+    if cmps:
+        adjusted = holm([c.p for _, c in cmps])
+        tested = sum(not math.isnan(c.p) for _, c in cmps)
+        vrows = []
+        for (text, c), p in zip(cmps, adjusted):
+            v = c.verdict(p, tested)
+            vrows.append([text, v.measured + (f" ({v.note})" if v.note else ""), f"**{v.label}**"])
+        L += [f"Verdicts (Holm over these {len(cmps)}): a difference holds when its Holm-adjusted p < 0.05; with "
+              f"{_span_counts(groups)} runs a difference is detected only if it is large (each claim's note says how "
+              "large) — a handful of seeds decides nothing unless the interval says so.", ""]
+        L += table(["claim", "measured", "verdict"], vrows)
+        L += [""]
+    L += ppo_reading(groups)
+    return L
+
+
+def ppo_reading(groups: list[tuple[str, list[Learner]]]) -> list[str]:
+    """What the PPO row says, each sentence from the numbers it states."""
+    from mmb_lite.study.wording import fmt_num
+
+    out = []
+    for name, g in groups:
+        if not g:
+            continue
+        never = [x.seed for x in g if x.kept is None]
+        fell = [x.seed for x in g if x.first is not None and (x.kept is None or x.kept > x.first)]
+        seeds = lambda v: f"seed{'s' if len(v) > 1 else ''} {', '.join(map(str, v))}"          # noqa: E731
+        s = (f"* **{name}** ({len(g)} run{'s' if len(g) != 1 else ''}): first reached the checks in "
+             + ", ".join(fmt_num(x.first) if x.first is not None else "never" for x in g) + " s of simulated walking"
+             + (f"; fell below them again after the first time in {len(fell)} of {len(g)} ({seeds(fell)})"
+                if fell else "; none fell below them again once there")
+             + (f"; did not keep them to the end of training: {seeds(never)}" if never else "")
+             + f". From the grid: the training bearing {'{}/{}'.format(*_pool_rows([x.rows for x in g], at_training_bearing))}, "
+             f"the other bearings {'{}/{}'.format(*_pool_rows([x.rows for x in g], other))}.")
+        out.append(s)
+    out.append("")
+    return out
+
+
+def _pool_rows(rowss, keep) -> tuple[int, int]:
+    return sum(count(r, keep)[0] for r in rowss), sum(count(r, keep)[1] for r in rowss)
+
+
+def _span(seeds: list[int]) -> str:
+    return f"{seeds[0]}–{seeds[-1]}" if len(seeds) > 1 and seeds == list(range(seeds[0], seeds[-1] + 1)) else \
+        ", ".join(map(str, seeds))
+
+
+def _span_counts(groups) -> str:
+    n = [str(len(g)) for _, g in groups if g]
+    return ", ".join(n[:-1]) + " and " + n[-1] if len(n) > 1 else "".join(n)
+
+
 def critic_counts(ts: list[Trained]) -> tuple[tuple[int, int], tuple[int, int]]:
     """(successes, cycles) of the suitable instantiations and of the others over the runs' learning cycles."""
     from mmb_lite.runlog import read_run
@@ -645,7 +937,8 @@ def _write(path: Path, data: bytes) -> None:
     tmp.replace(path)
 
 
-def write(runs: Path, doc: Path, seeds: list[int], done: list[Trained], evs: list[Evaluated]) -> str:
+def write(runs: Path, doc: Path, seeds: list[int], done: list[Trained], evs: list[Evaluated],
+          ppo_seeds: list[int] | None = None) -> str:
     from mmb_lite import load
 
     for path in (doc, doc.parent / f"{doc.stem}-headings.png", doc.parent / f"{doc.stem}-generalise.png"):
@@ -826,6 +1119,7 @@ def write(runs: Path, doc: Path, seeds: list[int], done: list[Trained], evs: lis
                                                             for v in dv]), ""]
     else:
         L += ["Not measured yet.", ""]
+    L += ppo_section(runs, list(ppo_seeds if ppo_seeds is not None else PPO_SEEDS), done, evs)
     _write(doc, ("\n".join(L) + "\n").encode())
     summary = [f"{v['text']}: {v['measured']} -> {v.get('label', v['state'])}" for v in verdicts]
     return "\n".join(summary)
@@ -839,6 +1133,10 @@ def main() -> int:
     ap.add_argument("--doc", default=str(ROOT / "docs" / "studies" / "what_the_map_learns.md"))
     ap.add_argument("--backends", default="planar,dart", help="where to evaluate (default planar,dart; the 3-D robot's "
                     "grid is the reduced one)")
+    ap.add_argument("--ppo", action="store_true", help="also train PPO (examples/ppo_pursuit.py, needs the [rl] extra) "
+                    "for each reward and --ppo-seeds not measured yet, and judge each paper run's maps on its checks "
+                    "(examples/motor_map_checks.py)")
+    ap.add_argument("--ppo-seeds", default="0-2", help="PPO's seeds (default 0-2)")
     ap.add_argument("--no-train", action="store_true", help="train nothing: evaluate the runs already finished")
     ap.add_argument("--write-only", action="store_true", help="train and evaluate nothing: the document from what is measured")
     args = ap.parse_args()
@@ -847,7 +1145,10 @@ def main() -> int:
         train(runs, seeds, args.jobs)
     done = trained(runs, seeds)
     evs = evaluate_all(runs, done, args.jobs, backends=tuple(args.backends.split(",")), measure=not args.write_only)
-    print(write(runs, Path(args.doc), seeds, done, evs))
+    ppo_seeds = parse_seeds(args.ppo_seeds)
+    if args.ppo and not args.write_only:
+        measure_ppo(runs, ppo_seeds, done, args.jobs)
+    print(write(runs, Path(args.doc), seeds, done, evs, ppo_seeds))
     print(f"wrote {args.doc}")
     return 0
 

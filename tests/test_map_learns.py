@@ -90,3 +90,106 @@ def test_with_nothing_measured_the_page_says_so_and_is_its_own(study, tmp_path):
     assert text.startswith(study.MARK) and "Not finished yet (not counted): paper 21, bearing 21" in text
     assert study._ours(docs / "page.md") and study._ours(docs / "page-headings.png")
     assert sorted(p.name for p in docs.iterdir()) == ["page-generalise.png", "page-headings.png", "page.md"]
+
+
+# --------------------------------------------------------------------------- PPO against the Motor Map
+
+def grid_rows(study, successes_at_training: int, successes_elsewhere: int) -> list[dict]:
+    """The study's planar grid with the first starts of the training bearing and of the others reached."""
+    out, seen = [], {True: 0, False: 0}
+    for i, s in enumerate(study.grids()["planar"].starts((2.5, 0.0))):
+        home = study.at_training_bearing(s)
+        seen[home] += 1
+        out.append({**s, "start": i, "success": seen[home] <= (successes_at_training if home else successes_elsewhere)})
+    return out
+
+
+def write_ppo(study, runs, reward: str, seed: int, rates: list[float], grid: list[dict], steps: int | None = None):
+    """A PPO run directory as examples/ppo_pursuit.py writes it (the parts the study reads)."""
+    import csv
+    import io
+    import json
+
+    d = study.ppo_dir(runs, reward, seed)
+    d.mkdir(parents=True)
+    curve = [{"steps": 1024 * i, "sim_time_s": 2000.0 * i, "success_rate": r} for i, r in enumerate(rates)]
+    (d / "ppo.json").write_text(json.dumps({
+        "steps": study.PPO_STEPS if steps is None else steps, "checks": study.CHECKS, "seed": seed, "frame": "world",
+        "observe_heading": False, "reward": "distance" if reward == "distance" else f"R{reward} = -(1/I1)^2",
+        "curve": curve}))
+    g = study.grids()["planar"]
+    (d / "evaluation.json").write_text(json.dumps({
+        "grid": {"distances_m": list(g.distances_m), "bearings_deg": list(g.bearings_deg),
+                 "headings_deg": list(g.headings_deg)}, "seed": seed, "backend": "planar"}))
+    from mmb_lite.evaluation import COLUMNS
+
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, COLUMNS, extrasaction="ignore")
+    w.writeheader()
+    for r in grid:
+        w.writerow({**{k: 0.0 for k in COLUMNS}, **r, "behavior": "ppo", "backend": "planar", "seed": seed,
+                    "time_to_target_s": ""})
+    (d / "evaluation.csv").write_text(buf.getvalue())
+
+
+def write_checks(study, runs, t, rates: list[float], cycle_s: float = 900.0):
+    import json
+
+    rows = [{"cycle": i + 1, "k": 2, "max_p": 0.5, "sim_time_s": cycle_s * (i + 1), "success_rate": r}
+            for i, r in enumerate(rates)]
+    p = study.checks_path(runs, t)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    p.write_text(json.dumps({"run": str(t.path), "checks": study.CHECKS, "cycles": len(rows), "rows": rows}))
+
+
+def test_ppo_and_the_motor_map_are_timed_on_the_checks_and_a_learner_that_never_keeps_them_is_censored(study, tmp_path):
+    """First: the first check at 9 of 10; kept: the first from which every later one is; never:
+    censored at the end of training. A PPO run of other settings is not counted but named."""
+    runs = tmp_path / "runs"
+    write_ppo(study, runs, "2", 0, [0.2, 1.0, 0.8, 0.9, 1.0, 1.0, 1.0], grid_rows(study, 6, 2))   # falls back at 2048
+    write_ppo(study, runs, "2", 1, [0.3, 0.9, 1.0, 1.0, 1.0, 1.0, 1.0], grid_rows(study, 5, 0))
+    write_ppo(study, runs, "distance", 0, [0.1, 0.5, 0.9, 0.7, 0.9, 1.0, 0.6], grid_rows(study, 4, 1))  # never kept
+    write_ppo(study, runs, "distance", 1, [0.1, 1.0], grid_rows(study, 6, 0), steps=2048)            # other settings
+    t = study.Trained("paper", 21, tmp_path / "paper_exp1-planar-21", True, 2, 4, True, 4, 2)
+    write_checks(study, runs, t, [0.0, 1.0, 0.5, 1.0])
+    ev = study.Evaluated("paper 21", "paper", "planar", tuple(grid_rows(study, 6, 3)), 2, 21)
+    ls = study.learners(runs, [0, 1], [t], [ev])
+    got = {(x.name, x.seed): (x.first, x.kept, x.end, x.untrained) for x in ls}
+    assert got == {(study.PPO_NAMES["2"], 0): (2000.0, 6000.0, 12000.0, 0.2),
+                   (study.PPO_NAMES["2"], 1): (2000.0, 2000.0, 12000.0, 0.3),
+                   (study.PPO_NAMES["distance"], 0): (4000.0, None, 12000.0, 0.1),
+                   (study.MM_NAME, 21): (1800.0, 3600.0, 3600.0, None)}
+    assert study._times([x for x in ls if x.name == study.PPO_NAMES["distance"]], "kept") == ([12000.0], [False])
+    text = "\n".join(study.ppo_section(runs, [0, 1], [t], [ev]))
+    assert f"Not measured yet (not counted): {study.PPO_NAMES['distance']} seed 1." in text
+    assert "| 1 (0) |" in text and "1 of 1 censored at 12000" in text          # the distance's run never kept them
+    assert "cycle 2 (k = 2), 1800 s" in text and "cycle 4 (k = 2), 3600 s" in text
+    assert "13/96 = 0.14" in text                       # PPO R_2 from the grid: 6 + 2 and 5 + 0 of 48 starts
+    assert "fell below them again after the first time in 1 of 2 (seed 0)" in text
+    assert "did not keep them to the end of training: seed 0" in text
+    assert "Holm over these 6" in text and "log-rank" in text
+
+
+def test_what_is_measured_is_not_measured_again_and_what_is_missing_is_run(study, tmp_path, monkeypatch):
+    runs = tmp_path / "runs"
+    write_ppo(study, runs, "2", 0, [1.0], grid_rows(study, 6, 0))
+    t = study.Trained("paper", 21, tmp_path / "paper_exp1-planar-21", True, 2, 4, True, 4, 2)
+    ran = []
+
+    class Done:
+        returncode, stderr, stdout = 0, "", '[{"cycle": 1, "k": 2, "max_p": 0.5, "sim_time_s": 900.0, "success_rate": 1.0}]'
+
+    monkeypatch.setattr(study.subprocess, "run", lambda cmd, **kw: ran.append(cmd) or Done())
+    study.measure_ppo(runs, [0], [t], 1)
+    assert [c[1].rsplit("/", 1)[-1] for c in ran] == ["ppo_pursuit.py", "motor_map_checks.py"]
+    assert ran[0][ran[0].index("--reward") + 1] == "distance" and ran[0][ran[0].index("--seed") + 1] == "0"
+    assert str(study.ppo_dir(runs, "distance", 0)) == ran[0][ran[0].index("--out") + 1]
+    assert study.checks_path(runs, t).exists()            # the checks' JSON kept: its run has 4 cycles, so ...
+    ran.clear()
+    study.measure_ppo(runs, [0], [t], 1)                  # ... it is judged again (1 row), PPO's distance run too
+    assert len(ran) == 2
+    write_checks(study, runs, t, [0.0, 1.0, 0.5, 1.0])
+    write_ppo(study, runs, "distance", 0, [1.0], grid_rows(study, 6, 0))
+    ran.clear()
+    study.measure_ppo(runs, [0], [t], 1)
+    assert ran == []
