@@ -159,8 +159,8 @@ def test_a_sweep_on_a_running_tls_cluster_gives_the_local_pools_results(local, t
         pem[name] = tmp_path / f"{name}.pem"
         pem[name].write_text(text)
     address = local.cluster.scheduler_address
-    sweep = ["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "3", "--grid", "protocol.epochs=2,3",
-             "--set", "protocol.max_cycles=2", "--jobs", "1", "--quiet"]
+    sweep = ["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "3", "--grid", "protocol.epochs=1,2",
+             "--set", "protocol.max_cycles=2", "--set", "protocol.t_max_s=3", "--jobs", "1", "--quiet"]
     assert cli.main([*sweep, "--out", str(tmp_path / "pool")]) == 0
     assert cli.main([*sweep, "--out", str(tmp_path / "dask"), "--scheduler", address, "--tls-ca-file", str(pem["ca"]),
                      "--tls-cert", str(pem["cert"]), "--tls-key", str(pem["key"])]) == 0
@@ -168,7 +168,7 @@ def test_a_sweep_on_a_running_tls_cluster_gives_the_local_pools_results(local, t
         dask = _csv(tmp_path / "dask" / table)
         assert len(dask) >= 2 and dask == _csv(tmp_path / "pool" / table)
     engine = json.loads((tmp_path / "dask" / "study.json").read_text())["engine"]
-    assert engine.startswith(f"Dask scheduler {address} (1 worker")
+    assert engine == f"Dask scheduler {address} (1 worker)"
 
 
 def _sweep(tmp_path, *extra):

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from helpers import ROOT
+from helpers import ROOT, no_raster
 from mmb_lite.record import Cycle
 from mmb_lite.scenario import Fault, Sensor
 from mmb_lite.study.phase_report import Arm, default_pairs, phase_comparison, study_arms, summary_markdown
@@ -190,7 +190,8 @@ phase = 1
 ''')
     out = tmp_path / "study"
     assert cli(["sweep", str(study), "--out", str(out), "--jobs", "1", "--quiet"]) == 0
-    assert cli(["report", str(out)]) == 0
+    with no_raster():                   # the report's text is the subject; the figure is drawn above
+        assert cli(["report", str(out)]) == 0
     md = (out / "report.md").read_text()
     assert "## Learning phases around the sensor changes" in md and (out / "report-phases.png").stat().st_size > 0
     claims = md.split("## Claims")[1].split("##")[0]

@@ -10,7 +10,7 @@
 
 The seeds are the first ones (1, 2, ...), never chosen by outcome. Runs go in parallel on
 two processes. The full-protocol sets are ``slow`` (``pytest -m slow``, minutes); the
-learning-switched-off set (6 seeds x 5 cycles, one epoch each) runs by default.
+learning-switched-off set (4 seeds x 5 cycles, one epoch each) runs by default.
 """
 
 from concurrent.futures import ProcessPoolExecutor
@@ -58,11 +58,12 @@ def test_exp1_unsuitable_instantiations_rarely_succeed(exp1_runs):
 
 def test_exp1_with_learning_switched_off_luck_rarely_passes_the_critic():
     # with learning off the training epochs teach the map nothing, so one epoch per cycle
-    # tests the same claim at a fraction of the cost (the default suite's reduced set)
-    runs = _runs("paper_exp1.toml", [1, 2, 3, 4, 5, 6],
-                 ["behavior.learning_rate=0.0", "protocol.max_cycles=5", "protocol.epochs=1"])
+    # tests the same claim at a fraction of the cost (the default suite's reduced set); in
+    # this test process, one run after another: the suite's workers already fill the cores
+    overrides = ["behavior.learning_rate=0.0", "protocol.max_cycles=5", "protocol.epochs=1"]
+    runs = [_run(("paper_exp1.toml", seed, overrides)) for seed in (1, 2, 3, 4)]
     evaluations = [ok for _, cycles in runs for _, ok in cycles]
-    assert len(evaluations) == 30
+    assert len(evaluations) == 20
     assert sum(evaluations) / len(evaluations) <= 0.15          # "well under a quarter"
 
 

@@ -33,7 +33,7 @@ from mmb_lite.study.stats import bootstrap_median, bootstrap_median_difference, 
 
 from helpers import ROOT, no_raster
 
-TINY = ["protocol.epochs=2", "protocol.max_cycles=2"]
+TINY = ["protocol.epochs=2", "protocol.max_cycles=2", "protocol.t_max_s=3", "protocol.leg_cycles_per_epoch=2"]
 
 
 def _sets(*extra):
@@ -57,7 +57,7 @@ def pool_study(tmp_path_factory):
     """Seeds 1-3 x protocol.epochs in {2, 3} on the local pool, one process (runs share it)."""
     out = tmp_path_factory.mktemp("sweep") / "study"
     args = ["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "1-3", "--grid", "protocol.epochs=2,3",
-            "--set", "protocol.max_cycles=2", "--out", str(out), "--jobs", "1", "--quiet"]
+            "--set", "protocol.max_cycles=2", "--set", "protocol.t_max_s=3", "--out", str(out), "--jobs", "1", "--quiet"]
     assert cli.main(args) == 0
     return out
 
@@ -68,7 +68,8 @@ def test_a_cell_is_exactly_the_run_it_names(pool_study, tmp_path):
     for epochs in (2, 3):
         run = tmp_path / f"run{epochs}"
         assert cli.main(["run", str(ROOT / "scenarios/paper_exp1.toml"), "--seed", "3", "--out", str(run),
-                         "--quiet", "--set", "protocol.max_cycles=2", "--set", f"protocol.epochs={epochs}"]) == 0
+                         "--quiet", "--set", "protocol.max_cycles=2", "--set", "protocol.t_max_s=3",
+                         "--set", f"protocol.epochs={epochs}"]) == 0
         cell = pool_study / "runs" / f"paper_exp1-planar-3-protocol.epochs={epochs}"
         assert strip_wall_times(read_events(cell)) == strip_wall_times(read_events(run))
         # the same resolved scenario; only the first line, the run id, differs
@@ -76,7 +77,7 @@ def test_a_cell_is_exactly_the_run_it_names(pool_study, tmp_path):
         assert cell_toml[0] != run_toml[0] and cell_toml[1] == run_toml[1]
     study = json.loads((pool_study / "study.json").read_text())
     cmds = [c["command"] for c in study["cells"]]
-    assert any(c.endswith("--seed 3 --set protocol.max_cycles=2 --set protocol.epochs=3") for c in cmds)
+    assert any(c.endswith("--seed 3 --set protocol.max_cycles=2 --set protocol.t_max_s=3 --set protocol.epochs=3") for c in cmds)
 
 
 @POOL
@@ -112,7 +113,7 @@ def test_resume_skips_finished_runs_and_reruns_the_others(tmp_path):
     s2 = out / "runs" / "paper_exp1-planar-2" / "summary.json"
     s2.write_text(s2.read_text().replace('"status": "finished"', '"status": "running"'))
     sc3 = out / "runs" / "paper_exp1-planar-3" / "scenario.toml"
-    sc3.write_text(sc3.read_text().replace("t_max_s = 25.0", "t_max_s = 24.0"))
+    sc3.write_text(sc3.read_text().replace("t_max_s = 3.0", "t_max_s = 2.5"))
     # a run recorded before a key existed (the key at its default) is the same run
     sc1 = out / "runs" / "paper_exp1-planar-1" / "scenario.toml"
     assert "reset_each_cycle = true\n" in sc1.read_text()

@@ -170,7 +170,7 @@ class DaskCluster:
     def describe(self) -> str:
         n = len(self.client.scheduler_info().get("workers", {})) if self.client else 0
         where = "a local Dask cluster" if self.address == "local" else f"Dask scheduler {self.address}"
-        return f"{where} ({n} workers)"
+        return f"{where} ({n} worker{'' if n == 1 else 's'})"
 
     def run(self, tasks: Iterable[dict], work: Callable[[dict], dict] | None = None) -> Iterator[dict]:
         """The outcome of ``work(task)`` (default :func:`run_cell`) for every task, as they finish."""
