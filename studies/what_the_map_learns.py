@@ -236,6 +236,7 @@ def evaluate_all(runs: Path, done: list[Trained], jobs: int, backends=("planar",
 PPO_SEEDS = (0, 1, 2)
 PPO_REWARDS = ("2", "distance")       # R_2 of eq. (1), an instantiation the automaton converges to; minus the distance
 PPO_STEPS = 6144                      # 4 environments x 128-step rollouts x 12
+PPO_ENVS, PPO_N_STEPS, PPO_CHECK_EVERY = 4, 128, 2      # examples/ppo_pursuit.py's defaults, stated
 CHECKS = 10                           # the learning curve's episodes (seeds 1,000,000 + i), for PPO and the maps alike
 CHECK_RATE = 0.9                      # "reaches the checks": 9 of the 10
 PPO_NAMES = {"2": "PPO, R_2 = -(1/I1)²", "distance": "PPO, minus the distance"}
@@ -258,6 +259,8 @@ def _ppo_done(d: Path, reward: str, seed: int) -> dict | None:
     except (OSError, ValueError):
         return None
     same = (s.get("steps") == PPO_STEPS and s.get("checks") == CHECKS and s.get("seed") == seed
+            and s.get("envs") == PPO_ENVS and s.get("n_steps") == PPO_N_STEPS
+            and [c["steps"] for c in s.get("curve", [])][:2] == [0, PPO_CHECK_EVERY * PPO_ENVS * PPO_N_STEPS]
             and str(s.get("reward", "")).startswith("distance" if reward == "distance" else f"R{reward} ")
             and s.get("frame") == "world" and not s.get("observe_heading"))
     return {**s, "rows": rows} if same and rows is not None else None
@@ -266,7 +269,8 @@ def _ppo_done(d: Path, reward: str, seed: int) -> dict | None:
 def ppo_command(d: Path, reward: str, seed: int) -> list[str]:
     g = grids()["planar"]
     return [sys.executable, str(ROOT / "examples" / "ppo_pursuit.py"), "--scenario", str(ROOT / FAMILIES["paper"][0]),
-            "--reward", reward, "--seed", str(seed), "--steps", str(PPO_STEPS), "--checks", str(CHECKS),
+            "--reward", reward, "--seed", str(seed), "--steps", str(PPO_STEPS), "--envs", str(PPO_ENVS),
+            "--n-steps", str(PPO_N_STEPS), "--check-every", str(PPO_CHECK_EVERY), "--checks", str(CHECKS),
             "--rate", f"{CHECK_RATE:g}", "--distances", ",".join(f"{v:g}" for v in g.distances_m),
             "--bearings", str(len(g.bearings_deg)), "--headings", str(len(g.headings_deg)), "--out", str(d)]
 
@@ -760,7 +764,8 @@ def ppo_section(runs: Path, ppo_seeds: list[int], done: list[Trained], evs: list
           f"the task of the paper's map in the Gymnasium environment `mmb_lite/PursuingTarget-v0` on "
           f"`{FAMILIES['paper'][0]}` (planar robot): from the scenario's starts, one decision a step (a world heading), "
           f"rewarded for each decision's time by R_2 = -(1/I1)² of eq. (1) or by minus the distance, {PPO_STEPS} steps "
-          f"(4 environments × 128-step rollouts), PPO seeds {_span(ppo_seeds)}. Every 2 rollouts its greedy policy is "
+          f"({PPO_ENVS} environments × {PPO_N_STEPS}-step rollouts), PPO seeds {_span(ppo_seeds)}. Every "
+          f"{PPO_CHECK_EVERY} rollouts ({PPO_CHECK_EVERY * PPO_ENVS * PPO_N_STEPS} steps) its greedy policy is "
           f"judged by the critic on {CHECKS} fixed episodes from the same start distribution (seeds 1,000,000 + i, never "
           "trained on); its clock is the simulated time the robot walked in training. The Motor Map with the automaton "
           "choosing its reward is each converged run of the paper's map above: the map each learning cycle trained is "
@@ -818,7 +823,7 @@ def ppo_section(runs: Path, ppo_seeds: list[int], done: list[Trained], evs: list
     # how often each is judged: the resolution of its times
     gaps = {name: [b - a for x in g for a, b in zip(x.judged, x.judged[1:])] for name, g in groups if g}
     ppo_gap = [v for name in gaps if name != MM_NAME for v in gaps[name]]
-    L += ["", "PPO is judged every 2 rollouts, "
+    L += ["", f"PPO is judged every {PPO_CHECK_EVERY * PPO_ENVS * PPO_N_STEPS} steps, "
           + (f"about {fmt_num(float(np.median(ppo_gap)))} s of walking (median)" if ppo_gap else "–")
           + "; a Motor Map after every cycle, "
           + (f"about {fmt_num(float(np.median(gaps[MM_NAME])))} s" if gaps.get(MM_NAME) else "–")
@@ -851,11 +856,20 @@ def ppo_section(runs: Path, ppo_seeds: list[int], done: list[Trained], evs: list
               "large) — a handful of seeds decides nothing unless the interval says so.", ""]
         L += table(["claim", "measured", "verdict"], vrows)
         L += [""]
-    L += ppo_reading(groups)
+    pg = grids()["planar"]
+    fh = [e for e in evs if e.label == "fixed_heading 0°" and e.backend == "planar"]
+    brows = [[name] + [fmt_rate(*_pool_rows([x.rows for x in g], lambda r, b=b: r["bearing_deg"] == b))
+                       for b in pg.bearings_deg] for name, g in groups if g]
+    brows += [[e.label] + [fmt_rate(*count(e.rows, lambda r, b=b: r["bearing_deg"] == b)) for b in pg.bearings_deg]
+              for e in fh]
+    L += ["From the grid, by bearing (the starts of every run pooled):", ""]
+    L += table(["learner"] + [f"b = {b:g}°" for b in pg.bearings_deg], brows)
+    L += [""]
+    L += ppo_reading(groups, fh[0] if fh else None)
     return L
 
 
-def ppo_reading(groups: list[tuple[str, list[Learner]]]) -> list[str]:
+def ppo_reading(groups: list[tuple[str, list[Learner]]], fixed: Evaluated | None = None) -> list[str]:
     """What the PPO row says, each sentence from the numbers it states."""
     from mmb_lite.study.wording import fmt_num
 
@@ -874,6 +888,10 @@ def ppo_reading(groups: list[tuple[str, list[Learner]]]) -> list[str]:
              + f". From the grid: the training bearing {'{}/{}'.format(*_pool_rows([x.rows for x in g], at_training_bearing))}, "
              f"the other bearings {'{}/{}'.format(*_pool_rows([x.rows for x in g], other))}.")
         out.append(s)
+    if fixed is not None:
+        out.append(f"* For comparison, `{fixed.label}`, the compass course toward the target as seen from the training "
+                   f"start, reached it from the training bearing in {'{}/{}'.format(*count(fixed.rows, at_training_bearing))} "
+                   f"of the starts and from the other bearings in {'{}/{}'.format(*count(fixed.rows, other))}.")
     out.append("")
     return out
 

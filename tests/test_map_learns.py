@@ -112,9 +112,11 @@ def write_ppo(study, runs, reward: str, seed: int, rates: list[float], grid: lis
 
     d = study.ppo_dir(runs, reward, seed)
     d.mkdir(parents=True)
-    curve = [{"steps": 1024 * i, "sim_time_s": 2000.0 * i, "success_rate": r} for i, r in enumerate(rates)]
+    every = study.PPO_CHECK_EVERY * study.PPO_ENVS * study.PPO_N_STEPS
+    curve = [{"steps": every * i, "sim_time_s": 2000.0 * i, "success_rate": r} for i, r in enumerate(rates)]
     (d / "ppo.json").write_text(json.dumps({
         "steps": study.PPO_STEPS if steps is None else steps, "checks": study.CHECKS, "seed": seed, "frame": "world",
+        "envs": study.PPO_ENVS, "n_steps": study.PPO_N_STEPS,
         "observe_heading": False, "reward": "distance" if reward == "distance" else f"R{reward} = -(1/I1)^2",
         "curve": curve}))
     g = study.grids()["planar"]
@@ -172,7 +174,8 @@ def test_ppo_and_the_motor_map_are_timed_on_the_checks_and_a_learner_that_never_
 
 def test_what_is_measured_is_not_measured_again_and_what_is_missing_is_run(study, tmp_path, monkeypatch):
     runs = tmp_path / "runs"
-    write_ppo(study, runs, "2", 0, [1.0], grid_rows(study, 6, 0))
+    write_ppo(study, runs, "2", 0, [1.0, 1.0], grid_rows(study, 6, 0))
+    write_ppo(study, runs, "2", 1, [1.0, 1.0], grid_rows(study, 6, 0), steps=2048)     # other settings: run again
     t = study.Trained("paper", 21, tmp_path / "paper_exp1-planar-21", True, 2, 4, True, 4, 2)
     ran = []
 
@@ -180,16 +183,17 @@ def test_what_is_measured_is_not_measured_again_and_what_is_missing_is_run(study
         returncode, stderr, stdout = 0, "", '[{"cycle": 1, "k": 2, "max_p": 0.5, "sim_time_s": 900.0, "success_rate": 1.0}]'
 
     monkeypatch.setattr(study.subprocess, "run", lambda cmd, **kw: ran.append(cmd) or Done())
-    study.measure_ppo(runs, [0], [t], 1)
-    assert [c[1].rsplit("/", 1)[-1] for c in ran] == ["ppo_pursuit.py", "motor_map_checks.py"]
-    assert ran[0][ran[0].index("--reward") + 1] == "distance" and ran[0][ran[0].index("--seed") + 1] == "0"
-    assert str(study.ppo_dir(runs, "distance", 0)) == ran[0][ran[0].index("--out") + 1]
+    study.measure_ppo(runs, [0, 1], [t], 1)
+    assert [c[1].rsplit("/", 1)[-1] for c in ran] == ["ppo_pursuit.py"] * 3 + ["motor_map_checks.py"]
+    assert [(c[c.index("--reward") + 1], c[c.index("--seed") + 1]) for c in ran[:3]] == \
+        [("2", "1"), ("distance", "0"), ("distance", "1")]
+    assert str(study.ppo_dir(runs, "distance", 0)) == ran[1][ran[1].index("--out") + 1]
     assert study.checks_path(runs, t).exists()            # the checks' JSON kept: its run has 4 cycles, so ...
     ran.clear()
     study.measure_ppo(runs, [0], [t], 1)                  # ... it is judged again (1 row), PPO's distance run too
     assert len(ran) == 2
     write_checks(study, runs, t, [0.0, 1.0, 0.5, 1.0])
-    write_ppo(study, runs, "distance", 0, [1.0], grid_rows(study, 6, 0))
+    write_ppo(study, runs, "distance", 0, [1.0, 1.0], grid_rows(study, 6, 0))
     ran.clear()
     study.measure_ppo(runs, [0], [t], 1)
     assert ran == []
