@@ -76,7 +76,7 @@ def _record(cpg, cycles, per_step=4):
 
 @pytest.mark.parametrize("cls", [CNNCPG, PhaseCPG])
 @pytest.mark.parametrize("gait", list(GAITS))
-@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+@pytest.mark.parametrize("seed", [0, 1, *(pytest.param(s, marks=pytest.mark.slow) for s in (2, 3))])
 def test_network_locks_to_the_gait_template_within_ten_cycles(cls, gait, seed):
     cpg = cls(gait=gait, cycle_s=0.5)
     cpg.reset(np.random.default_rng(seed))
@@ -308,7 +308,7 @@ def _halving_rule(exact, x, h, region, depth):
     return _halving_rule(exact, y, 0.5 * h, middle, depth + 1)
 
 
-@pytest.mark.parametrize("max_halvings", [0, 1, 2, 3])
+@pytest.mark.parametrize("max_halvings", [0, 1, 2, pytest.param(3, marks=pytest.mark.slow)])
 def test_exact_step_and_trajectory_are_the_halving_rule_bit_for_bit(max_halvings):
     from mmb_lite.control.cell_template import output_pieces, read_template
     from mmb_lite.control.integrate import PiecewiseAffine

@@ -12,14 +12,16 @@ from mmb_lite.runlog import read_summary
 dartpy = pytest.importorskip("dartpy")
 
 
-def test_sixty_second_walk_is_finite_and_upright():
+@pytest.mark.parametrize("duration", [20.0, pytest.param(60.0, marks=pytest.mark.slow)])
+def test_a_long_walk_is_finite_and_upright(duration):
+    """Straight and turning in turns of 10 s: finite, upright, never on the ground, walking."""
     from mmb_lite.testing.conformance import make
 
     cs = make("dart")
     cs.place((0.0, 0.0, 0.0))
     worst, t, walked = 0.0, 0.0, 0.0
     last = cs.backend.pose()
-    while t < 60.0:
+    while t < duration:
         cs.walk(0.0 if (int(t) // 10) % 2 == 0 else 0.2, 0.5)
         t += 0.5
         st = cs.backend.state()
@@ -29,7 +31,7 @@ def test_sixty_second_walk_is_finite_and_upright():
         worst = max(worst, abs(st["roll"]), abs(st["pitch"]))
         assert st["height"] > 0.04, "the torso sank to the ground"
     assert math.degrees(worst) < 25.0
-    assert walked > 10.0                                # it really walked (about 0.25 m/s)
+    assert walked > duration / 6.0                      # it really walked (about 0.25 m/s)
 
 
 def test_reduced_paper_exp1_on_dart_completes(exp1_path, tmp_path):
