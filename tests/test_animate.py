@@ -17,7 +17,7 @@ pytestmark = pytest.mark.xdist_group("animate")     # one test process: the run 
 @pytest.fixture(scope="module")
 def rundir(tmp_path_factory):
     out = tmp_path_factory.mktemp("run")
-    sc = load("scenarios/paper_exp1.toml", overrides=["protocol.epochs=5", "protocol.max_cycles=3"])
+    sc = load("scenarios/paper_exp1.toml", overrides=["protocol.epochs=5", "protocol.max_cycles=3", "protocol.t_max_s=8"])
     Experiment(sc, seed=1).run(out=str(out))
     return out
 
@@ -37,7 +37,7 @@ def test_animate_writes_one_frame_per_cycle_and_a_final_one(rundir, tmp_path, ca
 
 def test_an_interrupted_run_is_animated_up_to_its_last_complete_cycle(tmp_path, monkeypatch):
     out = tmp_path / "cut"
-    sc = load("scenarios/paper_exp1.toml", overrides=["protocol.epochs=2", "protocol.max_cycles=5"])
+    sc = load("scenarios/paper_exp1.toml", overrides=["protocol.epochs=2", "protocol.max_cycles=5", "protocol.t_max_s=5"])
     exp = Experiment(sc, seed=1)
     run_cycle = exp.run_cycle
 
@@ -63,7 +63,7 @@ def test_mp4_decodes_with_one_frame_per_cycle_plus_the_title(rundir, tmp_path):
     out = animate.write(rundir, tmp_path / "a.mp4", fps=4)
     frames, seconds = imageio_ffmpeg.count_frames_and_secs(str(out))
     n = len(read_run(rundir).cycles)
-    assert frames == frames_of(animate.write(rundir, tmp_path / "a.gif")) == n + 1
+    assert frames == n + 1               # as the GIF's (test_animate_writes_one_frame_per_cycle_and_a_final_one)
     assert seconds == pytest.approx((n + 1) / 4, abs=0.3)
 
 
