@@ -252,7 +252,8 @@ def test_a_local_dask_cluster_gives_the_pools_results(pool_study, tmp_path):
     pytest.importorskip("distributed")
     out = tmp_path / "dask"
     args = ["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "3", "--grid", "protocol.epochs=2,3",
-            "--set", "protocol.max_cycles=2", "--out", str(out), "--scheduler", "local", "--jobs", "2", "--quiet"]
+            "--set", "protocol.max_cycles=2", "--set", "protocol.t_max_s=3", "--out", str(out), "--scheduler", "local",
+            "--jobs", "2", "--quiet"]
     assert cli.main(args) == 0
     for table in ("results.csv", "cycles.csv"):
         dask = _without_wall(_csv(out / table))
