@@ -12,7 +12,15 @@ from mmb_lite.study.stats import (Z80, Z95, bootstrap_mean, bootstrap_mean_diffe
                                   permutation_mean_difference)
 from mmb_lite.study.verdicts import FAILS, HOLDS, UNDECIDED, compare_means
 
+CROSS_CHECK = pytest.mark.xdist_group("scipy")   # with tests/test_stats.py's: one test process imports scipy
 
+
+def _abs_mean_difference(x, y, axis):
+    """|mean(x) - mean(y)| along ``axis``: scipy's permutation_test with vectorized=True."""
+    return np.abs(np.mean(x, axis=axis) - np.mean(y, axis=axis))
+
+
+@CROSS_CHECK
 def test_the_permutation_test_is_exact_for_small_groups():
     a, b = [3, 4, 5, 6, 7], [1, 2, 3, 4]
     pooled = a + b
@@ -22,17 +30,18 @@ def test_the_permutation_test_is_exact_for_small_groups():
     assert permutation_mean_difference(a, b) == pytest.approx(sum(by_hand) / len(by_hand))
     scipy = pytest.importorskip("scipy.stats")
     # two-sided as |difference| at least the observed one: scipy's "greater" on the absolute difference
-    ref = scipy.permutation_test((a, b), lambda x, y: abs(np.mean(x) - np.mean(y)), permutation_type="independent",
+    ref = scipy.permutation_test((a, b), _abs_mean_difference, vectorized=True, permutation_type="independent",
                                  n_resamples=np.inf, alternative="greater")
     assert permutation_mean_difference(a, b) == pytest.approx(ref.pvalue)
 
 
+@CROSS_CHECK
 def test_the_sampled_permutation_test_agrees_with_scipy_on_larger_groups():
     rng = np.random.default_rng(1)
     a, b = rng.poisson(6, 40).tolist(), rng.poisson(8, 40).tolist()
     p = permutation_mean_difference(a, b, n_perm=20_000)
     scipy = pytest.importorskip("scipy.stats")
-    ref = scipy.permutation_test((a, b), lambda x, y: abs(np.mean(x) - np.mean(y)), permutation_type="independent",
+    ref = scipy.permutation_test((a, b), _abs_mean_difference, vectorized=True, permutation_type="independent",
                                  n_resamples=20_000, alternative="greater", random_state=0)
     assert abs(p - ref.pvalue) < 0.01 and p < 0.05
     assert permutation_mean_difference(a, b) == permutation_mean_difference(a, b)        # seeded: reproducible
