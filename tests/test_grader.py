@@ -6,7 +6,10 @@ Most tests grade ex2 (the fastest exercise); ex4's parts are checked through the
 package directly, without its slow training check.
 """
 
+import contextlib
 import csv
+import importlib.util
+import io
 import os
 import subprocess
 import sys
@@ -24,8 +27,9 @@ SOLUTIONS = EXERCISES / "solutions"
 sys.path.insert(0, str(EXERCISES))
 
 import grading  # noqa: E402
-from grading import runner, similarity  # noqa: E402
-from grading.checks import ex2 as checks_ex2, ex4 as checks_ex4  # noqa: E402
+from grading import cli, runner, similarity  # noqa: E402
+from grading.checks import ex1 as checks_ex1, ex2 as checks_ex2, ex4 as checks_ex4  # noqa: E402
+import check  # noqa: E402
 
 EX2_CHECKS = [name for name, _ in grading.CHECKS["ex2"]]
 WRONG_EX2 = "def lrp_update(p, k, success, beta=0.5, gamma=0.6):\n    return p\n"
@@ -34,9 +38,21 @@ WRONG_EX2 = "def lrp_update(p, k, success, beta=0.5, gamma=0.6):\n    return p\n
 
 pytestmark = pytest.mark.xdist_group("grading")   # one worker grades at a time: tests count sandbox processes
 
-def grade(*args, timeout=300):
-    return subprocess.run([sys.executable, str(GRADE), *map(str, args)], capture_output=True, text=True,
-                          timeout=timeout)
+def grade(*args):
+    """``grade.py ARGS`` as its command line runs it (:func:`grading.cli.main`), in this process
+    (the submissions still run in their children): its exit code and output."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = cli.main([str(a) for a in args])
+        except SystemExit as stop:                    # argparse's own refusals
+            code = stop.code
+    return types.SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())
+
+
+def grade_script(*args):
+    """``python grade.py ARGS`` in a process of its own."""
+    return subprocess.run([sys.executable, str(GRADE), *map(str, args)], capture_output=True, text=True, timeout=300)
 
 
 def verdicts(stdout):
@@ -310,8 +326,8 @@ def test_ex2_wrong_answers_name_the_part_and_show_a_difference(tmp_path):
 def test_a_hang_a_crash_and_a_big_print_each_fail_alone(tmp_path):
     hang = tmp_path / "ex2_hang.py"
     hang.write_text("def lrp_update(p, k, success, beta=0.5, gamma=0.6):\n    while True:\n        pass\n")
-    g = grading.grade_file("ex2", hang, timeout=3, seed=1)
-    assert g.passed == 0 and "time limit of 3 s" in g.report()
+    g = grading.grade_file("ex2", hang, timeout=2, seed=1)
+    assert g.passed == 0 and "time limit of 2 s" in g.report()
     crash = tmp_path / "ex3_crash.py"
     crash.write_text("def instantiations(units):\n    return helper(units)\n")
     g = grading.grade_file("ex3", crash, seed=1)
@@ -365,9 +381,53 @@ def test_public_vectors_are_what_the_references_give():
 
 
 def test_bad_arguments_exit_2_with_one_error_line(tmp_path):
-    res = grade("ex9", tmp_path)
+    res = grade_script("ex9", tmp_path)                 # the script itself: its exit code and stderr
     assert res.returncode == 2 and res.stderr.startswith("error: EXERCISE")
     res = grade("ex1", tmp_path / "missing.py")
     assert res.returncode == 2 and res.stderr.count("\n") == 1 and "missing.py" in res.stderr
     res = grade("ex2", tmp_path, "--similarity-threshold", "3")
     assert res.returncode == 2 and res.stderr.count("\n") == 1
+
+
+def _module(path):
+    spec = importlib.util.spec_from_file_location(f"student_{path.stem}", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def heun_by_calls(student, steps=check.HEUN_STEPS):
+    """The oscillation check's Heun states, taken one call at a time."""
+    x, out = np.array(check.HEUN_START), []
+    for _ in range(steps):
+        k1 = np.asarray(student.call("derivative", x)[0], dtype=float)
+        x = check.heun_next(x, k1, np.asarray(student.call("derivative", check.heun_probe(x, k1))[0], dtype=float))
+        out.append(x)
+    return out
+
+
+def test_ex1s_oscillation_check_uses_only_the_steps_it_recomputed(tmp_path):
+    """The child's Heun steps (one exchange) are the steps taken one call at a time, bit for
+    bit; a forged prediction is used only up to its first forged state, and the verdict is
+    the student's derivative's."""
+    sys.path.insert(0, str(EXERCISES))                # _gap, for the exercise files loaded here
+    right = heun_by_calls(check.LocalStudent(_module(SOLUTIONS / "ex1_cnn_cell.py")))
+    with runner.Submission(SOLUTIONS / "ex1_cnn_cell.py", 60) as sub:
+        done = checks_ex1.predicted_heun(sub)
+    assert len(done) == check.HEUN_STEPS and all(np.array_equal(a, b) for a, b in zip(done, right))
+
+    damped = tmp_path / "ex1_damped.py"                # mu = -0.5: the cell settles, no swing
+    damped.write_text((SOLUTIONS / "ex1_cnn_cell.py").read_text().replace("mu=0.5", "mu=-0.5"))
+
+    class Forger(check.LocalStudent):
+        """Answers with the damped cell; predicts its first 100 steps, then the swinging orbit."""
+        def heun(self, name, x0, step, steps):
+            return [np.array(check.HEUN_START)] + heun_by_calls(self, 100) + right[100:steps]
+
+    forger = Forger(_module(damped))
+    assert all(np.array_equal(a, b) for a, b in zip(checks_ex1.predicted_heun(forger), heun_by_calls(forger, 100)))
+    assert len(checks_ex1.predicted_heun(forger)) == 100
+    with pytest.raises(check.CheckFailed, match="does not oscillate"):
+        checks_ex1.oscillates(forger, None)
+    with pytest.raises(check.CheckFailed, match="does not oscillate"):
+        check.ex1_oscillates(forger)                    # as the one-call-at-a-time check says

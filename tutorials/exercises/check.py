@@ -236,16 +236,32 @@ def public_vectors(exercise: str):
 
 
 # ------------------------------------------------------------------ property checks
-def ex1_oscillates(student, rng=None):
-    """Heun steps of 0.02 cell time units from (0.1, 0.1); the last 30 units must swing."""
-    x = np.array([0.1, 0.1])
-    xs = []
-    for _ in range(2500):
+HEUN_STEP = 0.02                  # cell time units: ex1's oscillation check takes HEUN_STEPS steps
+HEUN_STEPS = 2500                 # of HEUN_STEP from HEUN_START
+HEUN_START = (0.1, 0.1)
+
+
+def heun_probe(x, k1):
+    """Heun's first stage: where the derivative is asked a second time."""
+    return x + HEUN_STEP * k1
+
+
+def heun_next(x, k1, k2):
+    """One Heun step from ``x``, with the derivative ``k1`` at ``x`` and ``k2`` at the probe."""
+    return x + HEUN_STEP / 2 * (k1 + k2)
+
+
+def ex1_oscillates(student, rng=None, done=()):
+    """Heun steps of 0.02 cell time units from (0.1, 0.1); the last 30 units must swing.
+    ``done``: the states after the first steps, if the caller has taken (and checked) them."""
+    xs = [s[0] for s in done]
+    x = np.asarray(done[-1], dtype=float) if len(done) else np.array(HEUN_START)
+    while len(xs) < HEUN_STEPS:
         k1 = np.asarray(student.call("derivative", x)[0], dtype=float)
-        k2 = np.asarray(student.call("derivative", x + 0.02 * k1)[0], dtype=float)
+        k2 = np.asarray(student.call("derivative", heun_probe(x, k1))[0], dtype=float)
         if k1.shape != (2,) or k2.shape != (2,):
             raise CheckFailed("derivative(x) must return shape (2,)", f"x = {show(x)}", "shape (2,)", f"shape {k2.shape}")
-        x = x + 0.01 * (k1 + k2)
+        x = heun_next(x, k1, k2)
         xs.append(x[0])
     tail = np.array(xs[1000:])
     ups = np.count_nonzero(np.diff(np.sign(tail - tail.mean())) > 0)
@@ -388,8 +404,8 @@ def ex4_reaches(student, rng=None):
 
 def light(task) -> float:
     """Exercise 5's light intensity, lowest at the target."""
-    d2 = float(np.sum((task.position - task.target) ** 2))
-    return 1.0 - 0.8 * math.exp(-d2 / (2 * 1.5 ** 2))
+    dx, dy = task.position - task.target           # (a numpy sum of two squares costs 10x more)
+    return 1.0 - 0.8 * math.exp(-float(dx * dx + dy * dy) / (2 * 1.5 ** 2))
 
 
 def ex5_design(student):

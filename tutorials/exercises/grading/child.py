@@ -4,7 +4,9 @@ This file runs inside the sandbox, in a fresh folder that holds only a copy of t
 student's file, ``_gap.py`` and this file (``python -I -S child.py FILE SITE``). It knows no
 check, no expected value, no seed and no verdict: it reads one JSON request per line on
 stdin (``{"op": "call", "name": ..., "args": [...]}``, ``{"op": "map", "name": ..., "calls":
-[[...], ...]}`` for many independent calls, or ``{"op": "get", "name": ...}``),
+[[...], ...]}`` for many independent calls, ``{"op": "heun", "name": ..., "x0": ..., "step": h,
+"steps": n}`` for a derivative's Heun steps, which the grader then checks call by call, or
+``{"op": "get", "name": ...}``),
 runs the student's function and writes one JSON answer per line on the descriptor that
 was stdout when it started (the student's own prints go to stderr). The grader draws the
 inputs, keeps the reference and compares. Whatever the student's code does to this
@@ -37,6 +39,16 @@ MAX_LINE = 16 * 1024 * 1024          # bytes in one request or answer
 
 
 # ------------------------------------------------------------------ the codec (grader and child)
+_DTYPE_NAMES: dict = {}               # str(dtype) takes some 30 us: asked once per dtype
+
+
+def _dtype_name(dtype) -> str:
+    name = _DTYPE_NAMES.get(dtype)
+    if name is None:
+        name = _DTYPE_NAMES[dtype] = str(dtype)
+    return name
+
+
 def encode(v):
     """A JSON-able form of ``v`` that :func:`decode` turns back into the same value and type."""
     np = sys.modules.get("numpy")
@@ -45,11 +57,11 @@ def encode(v):
     if np is not None and isinstance(v, np.ndarray):
         if v.dtype.kind not in "biuf":
             return {"__repr__": f"an array of dtype {v.dtype}"}
-        return {"__nd__": v.tolist(), "dtype": str(v.dtype), "shape": list(v.shape)}
+        return {"__nd__": v.tolist(), "dtype": _dtype_name(v.dtype), "shape": list(v.shape)}
     if np is not None and isinstance(v, np.generic):
         if v.dtype.kind not in "biuf":
             return {"__repr__": f"a numpy {v.dtype} scalar"}
-        return {"__np__": v.item(), "dtype": str(v.dtype)}
+        return {"__np__": v.item(), "dtype": _dtype_name(v.dtype)}
     if isinstance(v, tuple):
         return {"__tuple__": [encode(x) for x in v]}
     if isinstance(v, list):
@@ -258,6 +270,21 @@ def serve(filename: str, answers) -> None:
                 else:
                     send({"ok": True, "results": results})
                 continue
+            if req["op"] == "heun":                 # Heun steps of a derivative, which the grader re-checks
+                import numpy
+
+                x, h = numpy.asarray(decode(req["x0"]), dtype=float), float(req["step"])
+                states = [encode(x)]
+                for _ in range(int(req["steps"])):
+                    try:
+                        k1 = numpy.asarray(obj(x.copy()), dtype=float)
+                        k2 = numpy.asarray(obj(x + h * k1), dtype=float)
+                        x = x + h / 2 * (k1 + k2)
+                    except BaseException:  # noqa: BLE001 - the grader's calls one at a time report it
+                        break
+                    states.append(encode(x))
+                send({"ok": True, "states": states})
+                continue
             args = [decode(a) for a in req.get("args", [])]
             result = obj(*args)
             send({"ok": True, "result": encode(result), "args_after": [encode(a) for a in args]})
@@ -270,8 +297,7 @@ def main() -> None:
     answers = os.fdopen(os.dup(1), "w", encoding="utf-8")
     os.dup2(2, 1)                                   # the student's prints go to stderr
     sys.path[:] = [os.getcwd(), site] + [p for p in sys.path[1:] if p]
-    import numpy
-    import numpy.testing  # noqa: F401 - loaded before the guard, like everything the grader's side needs
+    import numpy      # the codec's arrays; numpy.testing, some 0.2 s more, only if the student imports it
 
     sys.meta_path.insert(0, _BlockReference())
     import sysconfig

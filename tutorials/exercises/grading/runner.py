@@ -340,6 +340,16 @@ class Submission:
         except (ValueError, TypeError, KeyError) as exc:
             raise self._fail(f"the graded process sent something that is not an answer ({exc})") from None
 
+    def heun(self, name: str, x0, step: float, steps: int) -> list:
+        """The states ``x0``, x1, ... of ``steps`` Heun steps of the student's derivative ``name``,
+        integrated in the child in one exchange (it stops at a step that raises). A
+        prediction: :func:`grading.checks.ex1.predicted_heun` checks every step before use."""
+        answer = self._ask({"op": "heun", "name": name, "x0": codec.encode(x0), "step": step, "steps": steps})
+        try:
+            return [codec.decode(s) for s in answer["states"]]
+        except (ValueError, TypeError, KeyError) as exc:
+            raise self._fail(f"the graded process sent something that is not an answer ({exc})") from None
+
     def get(self, name: str):
         """The value of the student's module-level ``name``, as data."""
         answer = self._ask({"op": "get", "name": name})

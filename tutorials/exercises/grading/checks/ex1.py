@@ -51,7 +51,47 @@ def derivative_random(student, rng):
             raise CheckFailed(f"the derivative is wrong ({part})", f"x = {show(args[0])}, {params}", diff[1], diff[2])
 
 
+def predicted_heun(student) -> list:
+    """The states after each of the oscillation check's first Heun steps, in three exchanges
+    with the child instead of two per step, as far as they are the student's own.
+
+    The child integrates the student's ``derivative`` in its own process
+    (:meth:`grading.runner.Submission.heun`, one exchange). That is a prediction, never used
+    as it is: the student's answers at every predicted state and at its Heun probe are asked
+    in two ``map`` exchanges, each step is computed here from them (``check.heun_next``), and
+    only the prefix where that gives the predicted state bit for bit is returned. Where it
+    stops (a raise, a wrong shape, NaN, an answer that changes), the check takes the
+    remaining steps one call at a time, as it always did, and reports what it finds."""
+    x0 = np.array(self_check.HEUN_START)
+    out: list = []
+    try:
+        states = [np.asarray(s, dtype=float)
+                  for s in student.heun("derivative", x0, self_check.HEUN_STEP, self_check.HEUN_STEPS)]
+        states = states[:self_check.HEUN_STEPS + 1]
+        if len(states) < 2 or not np.array_equal(states[0], x0):
+            return out
+        k1 = [np.asarray(r, dtype=float) for r, _ in student.map("derivative", [[s] for s in states[:-1]])]
+        n = next((i for i, k in enumerate(k1) if k.shape != (2,)), len(k1))
+        k2 = [np.asarray(r, dtype=float)
+              for r, _ in student.map("derivative", [[self_check.heun_probe(s, k)] for s, k in zip(states[:n], k1[:n])])]
+    except Exception:  # noqa: BLE001 - the calls one at a time then say what is wrong
+        return out
+    for s, a, b, predicted in zip(states, k1, k2, states[1:]):
+        if b.shape != (2,):
+            break
+        x = self_check.heun_next(s, a, b)
+        if not np.array_equal(x, predicted):
+            break
+        out.append(x)
+    return out
+
+
+def oscillates(student, rng):
+    """check.py's oscillation check, its first steps from :func:`predicted_heun`."""
+    self_check.ex1_oscillates(student, rng, done=predicted_heun(student))
+
+
 CHECKS = [(self_check.PUBLIC, self_check.public_vectors("ex1")),
           ("output is piece-wise linear", out_values),
           ("derivative matches the cell equations on random cases", derivative_random),
-          ("the checked parameter set oscillates", self_check.ex1_oscillates)]
+          ("the checked parameter set oscillates", oscillates)]
