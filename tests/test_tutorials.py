@@ -317,18 +317,27 @@ def _grade(exercise: str, path: Path, *extra: str) -> subprocess.CompletedProces
 SLOW_TO_GRADE = ("ex4_motor_map",)          # its training check calls the student's rule 6400 times, one by one
 
 
+WRONG_REWARD_DESIGN = ("ex5_wrong_design.py",                      # maximises L: away from the shade
+                       'UNITS = ["L", "1/L"]\nCHOICE = (0, 1)\n')
+
+
 @pytest.fixture(scope="module")
 def graded(tmp_path_factory) -> dict:
-    """The solutions (but those slow to grade) and the untouched exercises, each set graded
-    as a class folder, one file a student, by one grade.py each: {"solutions" | "untouched":
-    (the finished process, the grades.csv row of each exercise, the feedback folder)}."""
+    """The solutions (but those slow to grade), and the untouched exercises with a wrong
+    reward design, each set graded as a class folder, one file a student, by one grade.py
+    each: {"solutions" | "untouched": (the finished process, the grades.csv row of each
+    file, the feedback folder)}."""
     sets = {"solutions": [EXERCISES / "solutions" / p.name for p in EXERCISE_FILES if p.stem not in SLOW_TO_GRADE],
-            "untouched": EXERCISE_FILES}
+            "untouched": EXERCISE_FILES + [WRONG_REWARD_DESIGN]}
     out = {}
     for name, files in sets.items():
         cls, feedback = tmp_path_factory.mktemp(name), tmp_path_factory.mktemp(f"{name}-feedback")
         for f in files:
-            (cls / f.name).write_bytes(f.read_bytes())
+            if isinstance(f, tuple):
+                (cls / f[0]).write_text(f[1])
+            else:
+                (cls / f.name).write_bytes(f.read_bytes())
+        files = [Path(f[0]) if isinstance(f, tuple) else f for f in files]
         res = _grade("auto", cls, "--feedback", str(feedback))
         with open(feedback / "grades.csv", newline="") as fh:
             rows = {r["student"]: r for r in csv.DictReader(fh)}
@@ -366,11 +375,12 @@ def test_grader_fails_the_untouched_exercise(path, graded):
 
 
 @pytest.mark.xdist_group("grading")     # one worker grades at a time: the tests count sandbox processes
-def test_grader_rejects_a_wrong_reward_design(tmp_path):
-    wrong = tmp_path / "wrong.py"
-    wrong.write_text('UNITS = ["L", "1/L"]\nCHOICE = (0, 1)\n')     # maximises L: away from the shade
-    res = _grade("ex5", wrong)
-    assert res.returncode == 1 and "did not learn to reach the target" in res.stdout
+def test_grader_rejects_a_wrong_reward_design(graded):
+    res, rows, feedback = graded["untouched"]
+    student = Path(WRONG_REWARD_DESIGN[0]).stem
+    row = rows[student]
+    assert res.returncode == 1 and row["exercise"] == "ex5" and row["failed"] == "1", row    # a valid set ...
+    assert "did not learn to reach the target" in (feedback / f"{student}-ex5.txt").read_text()   # ... that fails
 
 
 def test_at_least_four_exercises_with_solutions():
@@ -380,13 +390,25 @@ def test_at_least_four_exercises_with_solutions():
         assert ">>> EXERCISE" in p.read_text()
 
 
-@pytest.mark.parametrize("lesson, run", [("06_paper_experiment1", ""),
-                                         # these two run a part of the lesson before their run: slow
-                                         pytest.param("07_experiment2_and_faults", "fault", marks=pytest.mark.slow),
-                                         pytest.param("08_dart_backend", "run", marks=pytest.mark.slow)])
+def test_lesson06_whose_out_holds_another_file_stops_with_one_line(tmp_path, capsys):
+    """Lesson 06's run folder holds a file it did not write: one error line, exit 2, the file
+    kept (it stops at once: its run is its first step; in this process, as lesson 02's refusal)."""
+    foreign = tmp_path / "out" / "notes.txt"
+    foreign.parent.mkdir(parents=True)
+    foreign.write_text("mine")
+    with pytest.raises(SystemExit) as stop:
+        load_lesson("06_paper_experiment1").main(["--fast", "--out", str(tmp_path / "out")])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and "notes.txt" in err[0], err
+    assert foreign.read_text() == "mine"
+
+
+@pytest.mark.slow       # these two run a part of the lesson before their run
+@pytest.mark.parametrize("lesson, run", [("07_experiment2_and_faults", "fault"), ("08_dart_backend", "run")])
 def test_a_lesson_whose_out_holds_another_file_stops_with_one_line(lesson, run, tmp_path):
     """The run folder a lesson writes holds a file it did not write: one error line, exit 2, the file kept
-    (lesson 06 stops at once: its run is its first step)."""
+    (the lesson as a script: its second process is not left behind)."""
     if lesson.startswith("08"):
         pytest.importorskip("dartpy")
     foreign = tmp_path / "out" / run / "notes.txt"
