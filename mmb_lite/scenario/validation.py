@@ -8,7 +8,7 @@ expected; a plugin's own keys are validated against its ``PARAMS``.
 from __future__ import annotations
 
 from types import MappingProxyType
-from typing import Mapping
+from typing import Iterator, Mapping
 
 from ..errors import ScenarioError
 from ..grammar import check_name
@@ -31,6 +31,16 @@ def _table(raw: Mapping, key: str, source: str, required: bool = False) -> dict:
     if not isinstance(value, dict):
         raise ScenarioError(source, key, f"expected a table, got {type(value).__name__}")
     return value
+
+
+def _array_tables(items: list, source: str, name: str) -> Iterator[tuple[str, dict]]:
+    """(key, table) of each item of the array of tables ``name`` (key ``name[i]``); an item
+    that is not a table is an error naming its key."""
+    for i, table in enumerate(items):
+        key = f"{name}[{i}]"
+        if not isinstance(table, dict):
+            raise ScenarioError(source, key, "expected a table")
+        yield key, table
 
 
 def _plugin_table(table: dict, common: tuple[Param, ...], group: str, source: str, key: str,
@@ -68,10 +78,7 @@ def build(raw: dict, source: str, reg: Registry) -> Scenario:
     if not isinstance(chem_raw, list) or not chem_raw:
         raise ScenarioError(source, "world.chemicals", "expected at least one [[world.chemicals]] table")
     chemicals: list[Chemical] = []
-    for i, chem_table in enumerate(chem_raw):
-        key = f"world.chemicals[{i}]"
-        if not isinstance(chem_table, dict):
-            raise ScenarioError(source, key, "expected a table")
+    for key, chem_table in _array_tables(chem_raw, source, "world.chemicals"):
         head, own = _plugin_table(chem_table, CHEMICAL_COMMON, "fields", source, key, reg)
         if head["name"] in {c.name for c in chemicals}:
             raise ScenarioError(source, f"{key}.name", f"duplicate chemical name {head['name']!r}")
@@ -90,10 +97,7 @@ def build(raw: dict, source: str, reg: Registry) -> Scenario:
     if not isinstance(sensors_raw, list):
         raise ScenarioError(source, "sensors", "expected [[sensors]] tables")
     sensors: list[Sensor] = []
-    for i, sensor_table in enumerate(sensors_raw):
-        key = f"sensors[{i}]"
-        if not isinstance(sensor_table, dict):
-            raise ScenarioError(source, key, "expected a table")
+    for key, sensor_table in _array_tables(sensors_raw, source, "sensors"):
         head = validate_table({k: v for k, v in sensor_table.items() if k != "faults"}, SENSOR_PARAMS, source, key)
         need_chemical(head["chemical"], f"{key}.chemical")
         head["name"] = head["name"] or head["chemical"]
