@@ -139,11 +139,11 @@ def main(argv=None) -> dict:
     ap.add_argument("--out", default="mmb-lite-lessons/06_paper_experiment1")
     ap.add_argument("--seed", type=int, default=SEED)
     ap.add_argument("--paper", action="store_true", help="the paper's 100 epochs per cycle")
-    ap.add_argument("--fast", action="store_true", help="10 epochs, at most 2 cycles (a smoke run)")
+    ap.add_argument("--fast", action="store_true", help="5 epochs, 1 cycle (a smoke run)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     if args.fast:
-        overrides = ["protocol.epochs=10", "protocol.max_cycles=2"]
+        overrides = ["protocol.epochs=5", "protocol.max_cycles=1"]
     else:
         overrides = [] if args.paper else ["protocol.epochs=40"]
     sc = load(SCENARIO, overrides=overrides)

@@ -60,7 +60,7 @@ from mmb_lite.course import in_background, save_figure, scenario_path, show_file
 
 FAULT_SCENARIO = scenario_path("fault_recovery.toml", globals().get("__file__"))   # beside the lesson or the notebook
 PART_B = ["protocol.epochs=20", "protocol.max_cycles=10"]     # shorter than the scenario's 40 epochs and 15 cycles
-PART_B_FAST = ["protocol.epochs=10", "protocol.max_cycles=8"]
+PART_B_FAST = ["protocol.epochs=6", "protocol.max_cycles=8"]
 EXP2_SCENARIO = scenario_path("paper_exp2.toml", globals().get("__file__"))
 
 
@@ -68,7 +68,7 @@ EXP2_SCENARIO = scenario_path("paper_exp2.toml", globals().get("__file__"))
 # Part A: the same learning cycle, forced to one instantiation at a time.
 
 # %%
-PART_A, PART_A_FAST = (3, 12), (1, 10)     # (trained maps per k, epochs each)
+PART_A, PART_A_FAST = (3, 12), (1, 5)      # (trained maps per k, epochs each)
 PART_A_DECAY = 0.05           # the Motor Map's amplitude decay in part A (faster than the paper's)
 
 
@@ -151,7 +151,8 @@ def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description="Lesson 7: noise and faults")
     ap.add_argument("--out", default="mmb-lite-lessons/07_experiment2_and_faults")
     ap.add_argument("--seed", type=int, default=None, help="seed of part B (default: the scenario's)")
-    ap.add_argument("--fast", action="store_true", help="1 trial per k, 10 epochs, an 8-cycle part B (a smoke run)")
+    ap.add_argument("--fast", action="store_true", help="1 trial per k of 5 epochs, "
+                                                        "an 8-cycle part B of 6 epochs (a smoke run)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
