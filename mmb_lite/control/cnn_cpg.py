@@ -307,10 +307,7 @@ class CNNCPG:
     def advance(self, duration: float) -> None:
         """Integrate for ``duration`` seconds in equal steps of about ``dt``."""
         n, h = fixed_steps(duration, self.dt)
-        x, step = self.x, self.step
-        for _ in range(n):
-            x = step(x, h)
-        self.x = x
+        self.x = self.trajectory(self.x, h, n)[-1]        # n >= 1
         self.time += duration
 
     # -- read-out ---------------------------------------------------------------------

@@ -191,19 +191,7 @@ class PiecewiseAffine:
 
     def step(self, x: np.ndarray, h: float) -> np.ndarray:
         """The state one exact step of ``h`` after ``x``."""
-        levels = self._levels.get(h)
-        if levels is None:
-            levels = self._levels_of(h)
-        search = self.pieces.kinks.searchsorted
-        region = search(x).tobytes()
-        h0, by_region = levels[0]
-        hit = by_region.get(region)
-        phi, gamma = self.propagator(region, h0) if hit is None else hit
-        y = _dot(phi, x)
-        y += gamma                          # phi @ x + gamma, into the product's array
-        if self.max_halvings > 0 and search(y).tobytes() != region:
-            return self._halves(x, region, levels, 1, False)[0]
-        return y
+        return self.trajectory(x, h, 1)[0]
 
     def trajectory(self, x: np.ndarray, h: float, n: int) -> list[np.ndarray]:
         """The ``n`` states after ``x``, each :meth:`step` ``h`` after the one before (each
@@ -221,7 +209,7 @@ class PiecewiseAffine:
             hit = by_region.get(region)
             phi, gamma = self.propagator(region, h0) if hit is None else hit
             y = _dot(phi, x)
-            y += gamma
+            y += gamma                      # phi @ x + gamma, into the product's array
             end = search(y).tobytes()
             if halving and end != region:
                 y, end = self._halves(x, region, levels, 1, True)
