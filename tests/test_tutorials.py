@@ -5,11 +5,14 @@ Each lesson runs once in the default suite (:func:`lesson_run`, shared by its te
 share one xdist worker): its ``--fast`` run, or for lesson 04 its default run (the one its
 claims are about). Runs of a lesson with other options are marked ``slow``."""
 
+import contextlib
 import csv
 import importlib.util
+import io
 import os
 import subprocess
 import sys
+import types
 from pathlib import Path
 
 import numpy as np
@@ -309,9 +312,18 @@ def test_lesson07_fast_smoke_marks_the_fault(tmp_path_factory):
 EXERCISE_FILES = sorted(EXERCISES.glob("ex[0-9]_*.py"))
 
 
-def _grade(exercise: str, path: Path, *extra: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, str(EXERCISES / "grade.py"), exercise, str(path), *extra],
-                          capture_output=True, text=True, timeout=300)
+def _grade(exercise: str, path: Path, *extra: str) -> types.SimpleNamespace:
+    """``grade.py EXERCISE PATH EXTRA`` as its command line runs it (``grading.cli.main``), in
+    this process (each submission still runs in a sandboxed child of its own; the script's
+    own exit code: tests/test_grader.py and the teacher pack's test in tests/test_course.py)."""
+    if str(EXERCISES) not in sys.path:
+        sys.path.insert(0, str(EXERCISES))
+    from grading import cli
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = cli.main([exercise, str(path), *extra])
+    return types.SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())
 
 
 SLOW_TO_GRADE = ("ex4_motor_map",)          # its training check calls the student's rule 6400 times, one by one
