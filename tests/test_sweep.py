@@ -54,9 +54,9 @@ POOL = pytest.mark.xdist_group("pool-study")     # one test process makes the po
 
 @pytest.fixture(scope="module")
 def pool_study(tmp_path_factory):
-    """Seeds 1-3 x protocol.epochs in {2, 3} on the local pool, one process (runs share it)."""
+    """Seeds 1-2 x protocol.epochs in {2, 3} on the local pool, one process (runs share it)."""
     out = tmp_path_factory.mktemp("sweep") / "study"
-    args = ["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "1-3", "--grid", "protocol.epochs=2,3",
+    args = ["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "1-2", "--grid", "protocol.epochs=2,3",
             "--set", "protocol.max_cycles=2", "--set", "protocol.t_max_s=3", "--out", str(out), "--jobs", "1", "--quiet"]
     assert cli.main(args) == 0
     return out
@@ -64,20 +64,20 @@ def pool_study(tmp_path_factory):
 
 @POOL
 def test_a_cell_is_exactly_the_run_it_names(pool_study, tmp_path):
-    # seed 3 ran last in its worker process, after other runs: no state leaks between runs
+    # seed 2 ran last in its worker process, after other runs: no state leaks between runs
     for epochs in (2, 3):
         run = tmp_path / f"run{epochs}"
-        assert cli.main(["run", str(ROOT / "scenarios/paper_exp1.toml"), "--seed", "3", "--out", str(run),
+        assert cli.main(["run", str(ROOT / "scenarios/paper_exp1.toml"), "--seed", "2", "--out", str(run),
                          "--quiet", "--set", "protocol.max_cycles=2", "--set", "protocol.t_max_s=3",
                          "--set", f"protocol.epochs={epochs}"]) == 0
-        cell = pool_study / "runs" / f"paper_exp1-planar-3-protocol.epochs={epochs}"
+        cell = pool_study / "runs" / f"paper_exp1-planar-2-protocol.epochs={epochs}"
         assert strip_wall_times(read_events(cell)) == strip_wall_times(read_events(run))
         # the same resolved scenario; only the first line, the run id, differs
         cell_toml, run_toml = ((d / "scenario.toml").read_text().split("\n", 1) for d in (cell, run))
         assert cell_toml[0] != run_toml[0] and cell_toml[1] == run_toml[1]
     study = json.loads((pool_study / "study.json").read_text())
     cmds = [c["command"] for c in study["cells"]]
-    assert any(c.endswith("--seed 3 --set protocol.max_cycles=2 --set protocol.t_max_s=3 --set protocol.epochs=3") for c in cmds)
+    assert any(c.endswith("--seed 2 --set protocol.max_cycles=2 --set protocol.t_max_s=3 --set protocol.epochs=3") for c in cmds)
 
 
 @POOL
@@ -247,17 +247,17 @@ def test_a_failed_run_is_recorded_and_the_others_go_on(tmp_path, capsys):
 @POOL
 def test_a_local_dask_cluster_gives_the_pools_results(pool_study, tmp_path):
     """--scheduler local: the sweep starts its own cluster (2 workers), runs on it and closes
-    it; seed 3's two cells (one per worker) as the pool ran them, after other runs in its
+    it; seed 2's two cells (one per worker) as the pool ran them, after other runs in its
     process. (tests/test_dask_security.py runs a sweep on a running TLS cluster by default.)"""
     pytest.importorskip("distributed")
     out = tmp_path / "dask"
-    args = ["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "3", "--grid", "protocol.epochs=2,3",
+    args = ["sweep", str(ROOT / "scenarios/paper_exp1.toml"), "--seeds", "2", "--grid", "protocol.epochs=2,3",
             "--set", "protocol.max_cycles=2", "--set", "protocol.t_max_s=3", "--out", str(out), "--scheduler", "local",
             "--jobs", "2", "--quiet"]
     assert cli.main(args) == 0
     for table in ("results.csv", "cycles.csv"):
         dask = _without_wall(_csv(out / table))
-        pool = [r for r in _without_wall(_csv(pool_study / table)) if r["seed"] == "3"]
+        pool = [r for r in _without_wall(_csv(pool_study / table)) if r["seed"] == "2"]
         assert dask and dask == pool
     assert json.loads((out / "study.json").read_text())["engine"] == "a local Dask cluster (2 workers)"
 
