@@ -13,9 +13,14 @@ the body) and a relative-yaw output does better, with the reward-structure learn
 2. **evaluate** — every converged run's map as trained in its last cycle (the cycle that
    converged) and every baseline (oracle, fixed_heading toward the training bearing,
    random_heading, klinotaxis, tropotaxis) from one grid of starts around the target
-   (``mmb-lite evaluate``: 3 distances x 8 bearings x 4 initial headings, seed 0), and a
+   (``mmb-lite evaluate``: 3 distances x 8 bearings x 2 initial headings, seed 0), and a
    reduced grid on the 3-D robot (``--backend dart``) for a few of them;
-3. **write** — the document: tables, figures and verdicts, every number computed here.
+3. **PPO against the Motor Map** (``--ppo``; the ``[rl]`` extra) — PPO (``examples/ppo_pursuit.py``)
+   on experiment 1's environment with R_2 and with minus the distance, ``--ppo-seeds`` (default
+   0-2), each in ``ppo/ppo-<reward>-<seed>/``, and each converged run of experiment 1 judged
+   cycle by cycle on the same checks (``examples/motor_map_checks.py``, ``checks/<run>.json``):
+   simulated time to 9 of 10 checks, and the grid of step 2; what is measured is kept;
+4. **write** — the document: tables, figures and verdicts, every number computed here.
 
 Usage (from the repository's root; everything already measured is reused, so a stopped
 run continues where it stopped)::
@@ -25,6 +30,7 @@ run continues where it stopped)::
     python studies/what_the_map_learns.py --backends planar          # measure nothing on the 3-D robot
     python studies/what_the_map_learns.py --no-train                 # evaluate the finished runs only
     python studies/what_the_map_learns.py --write-only               # the document from what is measured
+    python studies/what_the_map_learns.py --ppo --no-train           # PPO and the maps' checks too
 
 Run directories go under ``--runs`` (default ``runs/what-the-map-learns``); the document and
 its figures to ``--doc`` (default ``docs/studies/what_the_map_learns.md``), which is replaced
@@ -295,9 +301,12 @@ def measure_ppo(runs: Path, seeds: list[int], done: list[Trained], jobs: int) ->
 
     def one(job):
         cmd, out = job
+        if out is None and _ppo_done(Path(cmd[-1]), cmd[cmd.index("--reward") + 1], int(cmd[cmd.index("--seed") + 1])):
+            return                         # measured meanwhile (by another run of this script)
         r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
-        print(("ok   " if r.returncode == 0 else f"FAIL ({r.returncode}) ") + " ".join(Path(c).name for c in cmd[1:3]),
-              flush=True)
+        print(("ok   " if r.returncode == 0 else f"FAIL ({r.returncode}) ") + " ".join(Path(c).name for c in cmd[1:3])
+              + (f" {cmd[2]}" if out is not None else f" --reward {cmd[cmd.index('--reward') + 1]} --seed "
+                 f"{cmd[cmd.index('--seed') + 1]}"), flush=True)
         if r.returncode:
             print(r.stderr.strip().splitlines()[-1] if r.stderr.strip() else "", flush=True)
         elif out is not None:
