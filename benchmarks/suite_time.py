@@ -55,7 +55,7 @@ def run_suite(clone: Path, workers: str) -> dict:
     """One run of the default suite in ``clone``: wall and CPU seconds, pytest's counts."""
     env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}   # CI writes byte code
     env["PYTHONPATH"] = str(clone)
-    command = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider"]
+    command = [sys.executable, "-m", "pytest", "-q", "-rfE", "-p", "no:cacheprovider"]
     if workers != "auto":
         command += ["-n", workers]
     cpu, t = children_cpu_s(), time.perf_counter()
@@ -65,7 +65,8 @@ def run_suite(clone: Path, workers: str) -> dict:
     counts = {word: int(n) for n, word in re.findall(r"(\d+) (passed|failed|skipped|errors?|deselected)", last)}
     return {"wall_s": round(wall, 1), "cpu_s": round(cpu, 1), "exit_code": proc.returncode,
             "passed": counts.get("passed", 0), "failed": counts.get("failed", 0),
-            "skipped": counts.get("skipped", 0), "pytest_says": last}
+            "skipped": counts.get("skipped", 0), "pytest_says": last,
+            "failures": [ln for ln in proc.stdout.splitlines() if ln.startswith(("FAILED", "ERROR"))]}
 
 
 def main() -> int:

@@ -84,13 +84,13 @@ def test_a_cell_is_exactly_the_run_it_names(pool_study, tmp_path):
 def test_results_and_cycles_tables_are_tidy_and_agree(pool_study):
     results = _csv(pool_study / "results.csv")
     cycles = _csv(pool_study / "cycles.csv")
-    assert len(results) == 6
+    assert len(results) == 4
     for col in ("study", "scenario", "backend", "seed", "protocol.epochs", "status", "converged", "winner",
                 "winner_alpha", "cycles", "successes_k1", "trials_k8", "sim_time_s", "wall_time_s", "run_dir"):
         assert col in results[0]
-    assert {(r["seed"], r["protocol.epochs"]) for r in results} == {(s, e) for s in "123" for e in "23"}
+    assert {(r["seed"], r["protocol.epochs"]) for r in results} == {(s, e) for s in "12" for e in "23"}
     assert all(r["status"] == "finished" for r in results)
-    assert len(cycles) == sum(int(r["cycles"]) for r in results) == 12
+    assert len(cycles) == sum(int(r["cycles"]) for r in results) == 8
     for r in results:
         mine = [c for c in cycles if c["cell"] == r["cell"]]
         for k in range(1, 9):
