@@ -76,14 +76,13 @@ def test_interrupted_run_resumes_to_the_same_result(reference, tmp_path, monkeyp
     _same_run(ref, out)
 
 
-def test_sigkill_at_a_random_instant_then_resume(exp1_path, tmp_path):
+def test_sigkill_at_a_random_instant_then_resume(reference, tmp_path):
     """kill -9 while the run writes; every file parses, the reader sees complete cycles only,
-    and --resume reaches the uninterrupted result."""
-    args = ["run", str(exp1_path), "--seed", "3", "--quiet"]
-    for ov in TINY:
-        args += ["--set", ov]
-    ref, out = tmp_path / "ref", tmp_path / "killed"
-    assert cli.main(args + ["--out", str(ref)]) == 0
+    and --resume reaches the uninterrupted result (the reference run, its scenario as the
+    run directory saved it)."""
+    _, ref = reference
+    args = ["run", str(ref / "scenario.toml"), "--seed", "4", "--quiet"]
+    out = tmp_path / "killed"
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
     proc = subprocess.Popen([sys.executable, "-m", "mmb_lite", *args, "--out", str(out)], env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
