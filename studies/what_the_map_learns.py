@@ -17,7 +17,7 @@ the body) and a relative-yaw output does better, with the reward-structure learn
    reduced grid on the 3-D robot (``--backend dart``) for a few of them;
 3. **PPO against the Motor Map** (``--ppo``; the ``[rl]`` extra) — PPO (``examples/ppo_pursuit.py``)
    on experiment 1's environment with R_2 and with minus the distance, ``--ppo-seeds`` (default
-   0-2), each in ``ppo/ppo-<reward>-<seed>/``, and each converged run of experiment 1 judged
+   0-9), each in ``ppo/ppo-<reward>-<seed>/``, and each converged run of experiment 1 judged
    cycle by cycle on the same checks (``examples/motor_map_checks.py``, ``checks/<run>.json``):
    simulated time to 9 of 10 checks, and the grid of step 2; what is measured is kept;
 4. **write** — the document: tables, figures and verdicts, every number computed here.
@@ -26,7 +26,7 @@ Usage (from the repository's root; everything already measured is reused, so a s
 run continues where it stopped)::
 
     python studies/what_the_map_learns.py --jobs 2                   # train, evaluate, write
-    python studies/what_the_map_learns.py --seeds 21-28 --jobs 2     # more seeds
+    python studies/what_the_map_learns.py --seeds 21-40 --jobs 2     # more seeds
     python studies/what_the_map_learns.py --backends planar          # measure nothing on the 3-D robot
     python studies/what_the_map_learns.py --no-train                 # evaluate the finished runs only
     python studies/what_the_map_learns.py --write-only               # the document from what is measured
@@ -239,7 +239,7 @@ def evaluate_all(runs: Path, done: list[Trained], jobs: int, backends=("planar",
 
 # --------------------------------------------------------------------------- 2b. PPO against the Motor Map
 
-PPO_SEEDS = (0, 1, 2)
+PPO_SEEDS = tuple(range(10))
 PPO_REWARDS = ("2", "distance")       # R_2 of eq. (1), an instantiation the automaton converges to; minus the distance
 PPO_STEPS = 6144                      # 4 environments x 128-step rollouts x 12
 PPO_ENVS, PPO_N_STEPS, PPO_CHECK_EVERY = 4, 128, 2      # examples/ppo_pursuit.py's defaults, stated
@@ -558,7 +558,7 @@ def figure_headings(paper, bearing, path: Path) -> None:
     a.set_ylim(-180, 180)
     a.set_yticks(range(-180, 181, 90))
     a.set_title("(a) the paper's maps: every neuron (w_I1, heading)", fontsize=9)
-    a.legend(fontsize=6, loc="lower right")
+    a.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)   # beside: no neuron under it
     # (b) the bearing maps: neurons over the (I1L, I1R) plane, coloured by their turn
     from matplotlib import colormaps
     from matplotlib.colors import Normalize
@@ -785,7 +785,7 @@ def ppo_section(runs: Path, ppo_seeds: list[int], done: list[Trained], evs: list
           "that never gets there is censored at the end of its training. Then each final policy, and each run's map of "
           "its converged cycle, from the grid of starts above (PPO's episodes seeded by its seed plus the start's "
           "index).", ""]
-    L += ["```bash", f"python studies/what_the_map_learns.py --ppo --ppo-seeds {','.join(map(str, ppo_seeds))} --no-train   "
+    L += ["```bash", f"python studies/what_the_map_learns.py --ppo --ppo-seeds {_seed_arg(ppo_seeds)} --no-train   "
           "# PPO and the maps' checks (pip install -e \".[rl]\")", "```", ""]
     ls = learners(runs, ppo_seeds, done, evs)
     groups = [(name, [x for x in ls if x.name == name]) for name in [PPO_NAMES[r] for r in PPO_REWARDS] + [MM_NAME]]
@@ -909,6 +909,12 @@ def _pool_rows(rowss, keep) -> tuple[int, int]:
     return sum(count(r, keep)[0] for r in rowss), sum(count(r, keep)[1] for r in rowss)
 
 
+def _seed_arg(seeds: list[int]) -> str:
+    """``seeds`` as ``--seeds`` takes them: ``0-9`` or ``0,3``."""
+    return f"{seeds[0]}-{seeds[-1]}" if len(seeds) > 1 and seeds == list(range(seeds[0], seeds[-1] + 1)) else \
+        ",".join(map(str, seeds))
+
+
 def _span(seeds: list[int]) -> str:
     return f"{seeds[0]}–{seeds[-1]}" if len(seeds) > 1 and seeds == list(range(seeds[0], seeds[-1] + 1)) else \
         ", ".join(map(str, seeds))
@@ -989,7 +995,8 @@ def write(runs: Path, doc: Path, seeds: list[int], done: list[Trained], evs: lis
           "(two I1 detectors across the body) and whose output is a turn does better, with the paper's reward-structure "
           "learning on top. Written by `studies/what_the_map_learns.py`; every number here is computed by it from the "
           "run directories under `runs/what-the-map-learns/`.", ""]
-    L += ["```bash", "python studies/what_the_map_learns.py --jobs 2     # trains, evaluates and writes this page",
+    L += ["```bash", f"python studies/what_the_map_learns.py --seeds {_seed_arg(seeds)} --jobs 2     "
+          "# trains, evaluates and writes this page (its PPO section: --ppo)",
           "```", ""]
     # what was trained
     L += ["## What was trained", ""]
@@ -1154,7 +1161,7 @@ def write(runs: Path, doc: Path, seeds: list[int], done: list[Trained], evs: lis
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", default="21-26", help="training seeds (default 21-26)")
+    ap.add_argument("--seeds", default="21-32", help="training seeds (default 21-32)")
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--runs", default=str(ROOT / "runs" / "what-the-map-learns"))
     ap.add_argument("--doc", default=str(ROOT / "docs" / "studies" / "what_the_map_learns.md"))
@@ -1163,7 +1170,7 @@ def main() -> int:
     ap.add_argument("--ppo", action="store_true", help="also train PPO (examples/ppo_pursuit.py, needs the [rl] extra) "
                     "for each reward and --ppo-seeds not measured yet, and judge each paper run's maps on its checks "
                     "(examples/motor_map_checks.py)")
-    ap.add_argument("--ppo-seeds", default="0-2", help="PPO's seeds (default 0-2)")
+    ap.add_argument("--ppo-seeds", default="0-9", help="PPO's seeds (default 0-9)")
     ap.add_argument("--no-train", action="store_true", help="train nothing: evaluate the runs already finished")
     ap.add_argument("--write-only", action="store_true", help="train and evaluate nothing: the document from what is measured")
     args = ap.parse_args()
