@@ -31,18 +31,30 @@ def test_derivative_matches_the_cell_equations():
     assert np.allclose(cnn_cell.derivative(x, mu, eps, s, i1, i2), want)
 
 
+STARTS = [(0.05, 0.0), (2.5, -2.0), (-3.0, 3.0), (0.0, -0.9)]
+
+
 @functools.lru_cache
-def _cycle_signature(x0):
-    xs = cnn_cell.simulate(x0, 150.0, h=0.02, **CHECKED)[-3000:]
-    up = np.flatnonzero((xs[:-1, 0] < 0) & (xs[1:, 0] >= 0))
-    period = np.mean(np.diff(up)) * 0.02
-    return period, xs[:, 0].min(), xs[:, 0].max(), xs[:, 1].min(), xs[:, 1].max(), np.mean(xs[up[-2]:up[-1], 0] > 0)
+def _cycle_signatures():
+    """Period, ranges of x1 and x2, and x1's time above 0 over the last 60 time units, for
+    the reference start (0.1, 0.1) and each of STARTS (integrated together: simulate
+    takes many starts at once, as tests/test_cell_definition.py checks)."""
+    starts = [(0.1, 0.1), *STARTS]
+    together = cnn_cell.simulate(starts, 150.0, h=0.02, **CHECKED)[-3000:]
+    sigs = {}
+    for m, x0 in enumerate(starts):
+        xs = together[:, m]
+        up = np.flatnonzero((xs[:-1, 0] < 0) & (xs[1:, 0] >= 0))
+        period = np.mean(np.diff(up)) * 0.02
+        sigs[x0] = (period, xs[:, 0].min(), xs[:, 0].max(), xs[:, 1].min(), xs[:, 1].max(),
+                    np.mean(xs[up[-2]:up[-1], 0] > 0))
+    return sigs
 
 
-@pytest.mark.parametrize("x0", [(0.05, 0.0), (2.5, -2.0), (-3.0, 3.0), (0.0, -0.9)])
+@pytest.mark.parametrize("x0", STARTS)
 def test_lone_cell_reaches_the_same_limit_cycle_from_any_start(x0):
-    ref = _cycle_signature((0.1, 0.1))
-    sig = _cycle_signature(x0)
+    ref = _cycle_signatures()[(0.1, 0.1)]
+    sig = _cycle_signatures()[x0]
     assert np.allclose(sig, ref, rtol=0.01, atol=0.01)
     assert 0.25 < sig[-1] < 0.31           # x1 > 0 about 28% of the period
 
