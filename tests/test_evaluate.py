@@ -3,11 +3,12 @@
 import json
 import math
 import os
+import shutil
 
 import numpy as np
 import pytest
 
-from helpers import SCENARIOS
+from helpers import SCENARIOS, no_raster
 from mmb_lite import cli, evaluate, load, read_run
 from mmb_lite.control.motor_map import MotorMap
 from mmb_lite.errors import ScenarioError
@@ -43,8 +44,9 @@ def test_the_grid_puts_every_start_around_the_target():
 
 
 def test_an_evaluation_writes_a_row_per_start(tmp_path):
-    ev = evaluate(EXP1, behavior="oracle", grid=Grid((2.0, 3.0), (0.0, 90.0, 180.0), (0.0, 180.0)), seed=3,
-                  overrides=["protocol.t_max_s=12"], out=tmp_path / "ev")
+    with no_raster():                       # the figure is test_evaluate_a_trained_map's and the next tests'
+        ev = evaluate(EXP1, behavior="oracle", grid=Grid((1.5, 2.0), (0.0, 90.0, 180.0), (0.0, 180.0)), seed=3,
+                      overrides=["protocol.t_max_s=12"], out=tmp_path / "ev")
     assert ev.n == 12 and ev.successes == 12
     rows = rows_from_csv((tmp_path / "ev" / "evaluation.csv").read_text())
     assert [list(r) for r in rows] == [list(COLUMNS)] * 12
@@ -57,7 +59,7 @@ def test_an_evaluation_writes_a_row_per_start(tmp_path):
     assert summary["starts"] == 12 and summary["successes"] == 12 and summary["behavior"] == "oracle"
     times = sorted(r["time_to_target_s"] for r in rows)
     assert summary["median_time_to_target_s"] == times[5]     # Kaplan-Meier with nothing censored: the 6th of 12
-    assert summary["by_distance"] == {"2": {"n": 6, "successes": 6}, "3": {"n": 6, "successes": 6}}
+    assert summary["by_distance"] == {"1.5": {"n": 6, "successes": 6}, "2": {"n": 6, "successes": 6}}
     assert "12/12" in ev.table() and "0 of 12 censored" in ev.table()
 
 
@@ -80,16 +82,23 @@ def test_same_seed_same_rows_and_every_engine_agrees(tmp_path):
     assert a.csv() != c.csv()
 
 
-def _short_run(tmp_path, cycles=2, seed=1):
-    sc = load(EXP1, overrides=["protocol.epochs=4", f"protocol.max_cycles={cycles}"])
-    exp = Experiment(sc, seed=seed)
-    exp.run(out=str(tmp_path / "run"))
-    return exp
+SHORT_RUN = pytest.mark.xdist_group("evaluate-short-run")     # one test process makes the short run once
 
 
-def test_a_run_keeps_what_rebuilds_its_maps_exactly(tmp_path):
-    exp = _short_run(tmp_path)
-    run = read_run(tmp_path / "run")
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    """A run of 2 cycles of 4 epochs (seed 1) and its Experiment: (the experiment, its folder).
+    Read only; a test that edits it works on a copy."""
+    out = tmp_path_factory.mktemp("short") / "run"
+    exp = Experiment(load(EXP1, overrides=["protocol.epochs=4", "protocol.max_cycles=2"]), seed=1)
+    exp.run(out=str(out))
+    return exp, out
+
+
+@SHORT_RUN
+def test_a_run_keeps_what_rebuilds_its_maps_exactly(short_run):
+    exp, path = short_run
+    run = read_run(path)
     for c, mine in zip(run.cycles, exp.results):
         for k in ("input_weights", "output_weights", "amplitudes"):
             assert np.array_equal(getattr(c, k), getattr(mine, k))
@@ -105,14 +114,14 @@ def test_a_run_keeps_what_rebuilds_its_maps_exactly(tmp_path):
         assert rebuilt.act(x, explore=False) == exp.behavior.act(x, explore=False)
     untrained = np.flatnonzero(last.amplitudes == 1.0)
     assert len(untrained) > 1        # such ties exist: the untrained neurons share the first input and amplitude 1
-    subject = from_run(tmp_path / "run", cycle=1)
+    subject = from_run(path, cycle=1)
     assert subject.k == run.cycles[0].k and np.array_equal(subject.weights["amplitudes"], run.cycles[0].amplitudes)
 
 
-def test_evaluate_a_trained_map(tmp_path, capsys):
-    _short_run(tmp_path)
+@SHORT_RUN
+def test_evaluate_a_trained_map(short_run, tmp_path, capsys):
     out = tmp_path / "ev"
-    code = cli.main(["evaluate", str(tmp_path / "run"), "--cycle", "2", "--distances", "2.5", "--bearings", "180,",
+    code = cli.main(["evaluate", str(short_run[1]), "--cycle", "2", "--distances", "2.5", "--bearings", "180,",
                      "--headings", "0,180", "--set", "protocol.t_max_s=6", "--out", str(out), "--quiet"])
     assert code == 0
     printed = capsys.readouterr().out
@@ -122,8 +131,9 @@ def test_evaluate_a_trained_map(tmp_path, capsys):
     assert sorted(os.listdir(out)) == [".mmb-lite-written", "evaluation.csv", "evaluation.json", "evaluation.png"]
 
 
-def test_a_run_without_amplitudes_is_refused(tmp_path):
-    _short_run(tmp_path, cycles=1)
+@SHORT_RUN
+def test_a_run_without_amplitudes_is_refused(short_run, tmp_path):
+    shutil.copytree(short_run[1], tmp_path / "run")
     npz = tmp_path / "run" / "arrays.npz"
     arrays = dict(np.load(npz))
     del arrays["amplitudes"]
@@ -133,8 +143,9 @@ def test_a_run_without_amplitudes_is_refused(tmp_path):
 
 
 def test_the_figure_shows_each_start(tmp_path):
-    ev = evaluate(EXP1, behavior="fixed_heading", grid=Grid((2.0, 3.0), (0.0, 90.0, 180.0, 270.0), (0.0, 180.0)),
+    ev = evaluate(EXP1, behavior="fixed_heading", grid=Grid((2.0,), (0.0, 90.0, 180.0, 270.0), (0.0, 180.0)),
                   seed=0, overrides=SHORT)
+    assert 0 < ev.successes < ev.n            # both kinds of mark are drawn
     fig = ev.figure()
     axes = [a for a in fig.axes if a.get_visible() and a.get_label() != "<colorbar>"][:2]
     for ax, o in zip(axes, (0.0, 180.0)):
@@ -173,12 +184,12 @@ def test_bad_arguments_are_one_line_exit_2(tmp_path, capsys, args, why):
     assert not out.exists()
 
 
-def test_bad_run_arguments(tmp_path, capsys):
-    _short_run(tmp_path, cycles=1)
-    for args, why in ((["--cycle", "5"], "--cycle: expected a cycle of the run, 1..1, got 5"),
+@SHORT_RUN
+def test_bad_run_arguments(short_run, tmp_path, capsys):
+    for args, why in ((["--cycle", "5"], "--cycle: expected a cycle of the run, 1..2, got 5"),
                       (["--behavior", "oracle"], "--behavior: a run directory's behaviour is its trained Motor Map"),
                       (["--set", "behavior.neurons=5"], "behavior: the scenario's behaviour is no longer the run's")):
-        code = cli.main(["evaluate", str(tmp_path / "run"), "--out", str(tmp_path / "ev"), "--quiet", *args])
+        code = cli.main(["evaluate", str(short_run[1]), "--out", str(tmp_path / "ev"), "--quiet", *args])
         err = capsys.readouterr().err.strip().splitlines()
         assert code == 2 and len(err) == 1 and why in err[0], err
 
@@ -200,7 +211,8 @@ def test_nothing_it_did_not_write_is_replaced(tmp_path, capsys):
     # what it wrote, it may write again
     args = ["evaluate", str(EXP1), "--behavior", "oracle", "--distances", "2", "--bearings", "1", "--headings", "1",
             "--out", str(out), "--quiet", "--set", "protocol.t_max_s=6"]
-    assert cli.main(args) == 0 and cli.main(args) == 0
+    with no_raster():                       # the figure is drawn for real in test_evaluate_a_trained_map
+        assert cli.main(args) == 0 and cli.main(args) == 0
 
 
 def test_evaluate_from_python_is_mmb_lite_evaluate():
