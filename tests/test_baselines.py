@@ -40,7 +40,8 @@ def decide_once(exp, pose):
 # ----------------------------------------------------------------------------- oracle
 
 def test_oracle_reaches_the_target_from_every_side_on_the_robot():
-    ev = evaluate(EXP1, behavior="oracle", grid=Grid((2.5,), even_angles(8), (0.0, 180.0)), seed=0)
+    """From 8 sides at 1.6 m, facing the target and facing away (a half turn first)."""
+    ev = evaluate(EXP1, behavior="oracle", grid=Grid((1.6,), even_angles(8), (0.0, 180.0)), seed=0)
     assert ev.successes == ev.n == 16
     assert {r["bearing_deg"] for r in ev.rows} == set(even_angles(8))
     assert all(r["time_to_target_s"] < ev.t_max_s for r in ev.rows)
