@@ -77,15 +77,23 @@ def _forced_run(out, interrupt_at=None):
         exp.run(out=str(out))
 
 
+@pytest.fixture(scope="module")
+def forced_reference(tmp_path_factory):
+    """The uninterrupted forced run the resumed ones must reproduce (read only)."""
+    out = tmp_path_factory.mktemp("forced") / "ref"
+    _forced_run(out)
+    return out
+
+
+@pytest.mark.xdist_group("k-numbering-forced")     # one test process makes the reference once
 @pytest.mark.parametrize("interrupt_at", [1, 3])
-def test_a_resumed_forced_run_keeps_its_k(tmp_path, interrupt_at):
+def test_a_resumed_forced_run_keeps_its_k(forced_reference, tmp_path, interrupt_at):
     from mmb_lite import read_run, resume
     from mmb_lite.runlog import strip_wall_times
 
-    _forced_run(tmp_path / "ref")
-    ref = read_run(tmp_path / "ref")
+    ref = read_run(forced_reference)
     assert [c.k for c in ref.cycles] == [3, 3, 3, 3]
-    assert load(tmp_path / "ref" / "scenario.toml").protocol.force_k == 3      # the run's file says so
+    assert load(forced_reference / "scenario.toml").protocol.force_k == 3      # the run's file says so
     out = tmp_path / "run"
     _forced_run(out, interrupt_at)
     assert read_run(out).status == "interrupted" and len(read_run(out).cycles) == interrupt_at - 1
