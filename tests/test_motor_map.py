@@ -38,8 +38,10 @@ def test_learns_the_rewarded_action_for_each_visited_input():
             assert _angle_error(y, goals[which]) < math.radians(25), (seed, which, math.degrees(y))
 
 
-@pytest.mark.parametrize("bearing_deg", [0, 90, 180, 270])
+@pytest.mark.parametrize("bearing_deg", [90, 180, *(pytest.param(b, marks=pytest.mark.slow) for b in (0, 270))])
 def test_kinematic_pursuit_reaches_the_target_from_every_bearing(bearing_deg):
+    """By default a turn to the left and the target behind the start (the heading wraps at
+    +-180 deg); straight ahead and to the right under -m slow (the same code, 12 seeds each)."""
     b = math.radians(bearing_deg)
     target = (2.5 * math.cos(b), 2.5 * math.sin(b))
     reached, errors = 0, []
@@ -52,7 +54,7 @@ def test_kinematic_pursuit_reaches_the_target_from_every_bearing(bearing_deg):
         reached += task.distances().min() <= 1.0
         y, _ = mm.act(np.array([math.exp(-2.5 ** 2 / 4.5)]), explore=False)
         errors.append(_angle_error(y, b))
-    assert reached >= 7                           # of 10 seeds
+    assert reached >= 7                           # of 12 seeds
     assert np.median(errors) < math.radians(40)   # the first heading points at the target
 
 
