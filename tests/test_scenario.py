@@ -1,6 +1,8 @@
 """Scenario files: round trip, every class of validation error, overrides, plugins."""
 
 import dataclasses
+import functools
+import json
 import subprocess
 import sys
 import textwrap
@@ -11,6 +13,7 @@ import numpy as np
 import pytest
 import tomli_w
 
+from helpers import SCENARIOS
 from mmb_lite import cli
 from mmb_lite.errors import ScenarioError, UnknownPluginError
 from mmb_lite.plugins import Registry
@@ -196,9 +199,29 @@ def test_a_plugin_registered_for_a_block_is_there_only_in_the_block(exp1_path, t
     assert plugins.registry() is before
 
 
+@functools.cache
+def _fresh_process_modules() -> dict:
+    """In one fresh Python: which of dartpy and pymunk are loaded after ``import mmb_lite,
+    mmb_lite.scenario``, and which after ``mmb-lite validate`` of paper_exp1 (and its exit code)."""
+    code = textwrap.dedent(f"""
+        import json, sys
+        heavy = lambda: sorted(m for m in ("dartpy", "pymunk") if m in sys.modules)
+        import mmb_lite, mmb_lite.scenario
+        imported = heavy()
+        from mmb_lite import cli
+        code = cli.main(["validate", {str(SCENARIOS / "paper_exp1.toml")!r}])
+        print(json.dumps({{"import": imported, "validate": heavy(), "validate_exit": code}}))
+    """)
+    done = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
+    return json.loads(done.stdout.splitlines()[-1])
+
+
+FRESH_PROCESS = pytest.mark.xdist_group("scenario-fresh-process")     # one test process starts the fresh Python
+
+
+@FRESH_PROCESS
 def test_import_does_not_load_dartpy_or_physics():
-    code = "import mmb_lite, sys; import mmb_lite.scenario; assert 'dartpy' not in sys.modules; assert 'pymunk' not in sys.modules"
-    subprocess.run([sys.executable, "-c", code], check=True)
+    assert _fresh_process_modules()["import"] == []
 
 
 def test_plugins_command_lists_every_group(capsys):
@@ -212,10 +235,10 @@ def test_plugins_command_lists_every_group(capsys):
     assert "beta = 0.5" in out and "(mmb-lite)" in out
 
 
-def test_planar_validation_does_not_import_dartpy(exp1_path):
-    code = (f"import sys; from mmb_lite import cli; assert cli.main(['validate', {str(exp1_path)!r}]) == 0; "
-            "assert 'dartpy' not in sys.modules")
-    subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
+@FRESH_PROCESS
+def test_planar_validation_does_not_import_dartpy():
+    fresh = _fresh_process_modules()
+    assert fresh["validate_exit"] == 0 and "dartpy" not in fresh["validate"]
 
 
 def test_every_built_in_plugin_takes_its_defaults_from_its_params():
