@@ -178,7 +178,7 @@ def test_a_second_sweep_on_a_study_folder_is_refused(tmp_path, capsys):
 def test_an_npz_bomb_is_refused_before_it_is_inflated():
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
-        z.writestr("paths.npy", b"\0" * (64 * 2**20))        # 64 MiB of zeros, about 64 KiB on disk
+        z.writestr("paths.npy", b"\0" * (8 * 2**20))         # 8 MiB of zeros (8 times the limit), about 8 KiB on disk
     data = buf.getvalue()
     assert len(data) < 2**20
     with pytest.raises(FileError, match="would inflate"):
