@@ -1,6 +1,7 @@
 """The Gymnasium environment mmb_lite/PursuingTarget-v0: the checker, seeding, vector
 environments, that a step is the run's decision, and bad arguments."""
 
+import functools
 import math
 import warnings
 
@@ -151,22 +152,32 @@ def test_walking_away_is_truncated_at_t_max_and_judged_a_failure():
     assert r == -info["distance_m"]                            # once per decision
 
 
+VECTOR_KW = {"scenario": str(EXP2), "observe_heading": True}
+VECTOR_ACTIONS = np.array([[0.0], [1.5]], np.float32)
+
+
+@functools.cache
+def _single_env_steps(i: int, steps: int = 6):
+    """A single env seeded 21 + i under copy i's constant action: its first observation and
+    (observation, reward, terminated, truncated) of each step. Both vector tests compare with it."""
+    env = make(**VECTOR_KW)
+    o, _ = env.reset(seed=21 + i)
+    return o, [env.step(VECTOR_ACTIONS[i])[:4] for _ in range(steps)]
+
+
+@pytest.mark.xdist_group("gym-vector")     # one test process steps the single environments once
 @pytest.mark.parametrize("vector", [SyncVectorEnv, AsyncVectorEnv])
 def test_vector_environments_step_each_copy_as_its_own_seed(vector):
-    kw = {"scenario": str(EXP2), "observe_heading": True}
-    venv = vector([lambda: make(**kw) for _ in range(2)])
+    venv = vector([lambda: make(**VECTOR_KW) for _ in range(2)])
     try:
         obs, _ = venv.reset(seed=21)
-        actions = np.array([[0.0], [1.5]], np.float32)
-        got = [venv.step(actions) for _ in range(6)]
+        got = [venv.step(VECTOR_ACTIONS) for _ in range(6)]
     finally:
         venv.close()
     for i in range(2):                                         # copy i is a single env seeded 21 + i
-        env = make(**kw)
-        o, _ = env.reset(seed=21 + i)
-        assert np.array_equal(obs[i], o)
-        for step_obs, step_r, te, tr, _ in got:
-            o, r, e, t, _ = env.step(actions[i])
+        o0, single = _single_env_steps(i)
+        assert np.array_equal(obs[i], o0)
+        for (step_obs, step_r, te, tr, _), (o, r, e, t) in zip(got, single, strict=True):
             assert np.array_equal(step_obs[i], o) and step_r[i] == r
             assert not (e or t)                                # 6 decisions do not reach the target from 2.5 m
 
