@@ -343,6 +343,7 @@ class Learner:
     untrained: float | None     # PPO's success rate before any update
     rows: tuple[dict, ...]      # the grid (the final policy, or the map of the converged cycle)
     judged: tuple[float, ...]   # the simulated times at which it was judged
+    cycle_rows: tuple[dict, ...] | None = None      # a Motor Map's checks, cycle by cycle (k, success rate)
 
 
 def _staying(curve: list[dict]) -> dict | None:
@@ -380,7 +381,7 @@ def learners(runs: Path, seeds: list[int], done: list[Trained], evs: list[Evalua
         at = lambda c: f"cycle {c['cycle']} (k = {c['k']})" if c else "–"          # noqa: E731
         out.append(Learner(MM_NAME, t.seed, hit and hit["sim_time_s"], at(hit), kept and kept["sim_time_s"], at(kept),
                            rows[-1]["sim_time_s"], f"cycle {rows[-1]['cycle']}, k = {rows[-1]['k']}", None,
-                           grid[t.seed].rows, (0.0,) + tuple(c["sim_time_s"] for c in rows)))
+                           grid[t.seed].rows, (0.0,) + tuple(c["sim_time_s"] for c in rows), tuple(rows)))
     return out
 
 
@@ -538,9 +539,12 @@ def figure_headings(paper, bearing, path: Path) -> None:
     (a, b), (c, dd) = fig.subplots(2, 2)
     # (a) the paper's maps: output heading along I1 (I2 is constant)
     d = np.linspace(0.0, 4.5, 200)
-    for m in paper:
+    from matplotlib import colormaps
+
+    for i, m in enumerate(paper):                   # tab20: no two of up to 20 maps share a colour
         tr = m["trained"]
-        a.scatter(m["W"][tr, 0], m["V"][tr], s=28, label=f"seed {m['seed']} (k = {m['k']})", zorder=3)
+        a.scatter(m["W"][tr, 0], m["V"][tr], s=28, color=colormaps["tab20"](i % 20),
+                  label=f"seed {m['seed']} (k = {m['k']})", zorder=3)
     a.scatter(np.concatenate([m["W"][~m["trained"], 0] for m in paper]) if paper else [],
               np.concatenate([m["V"][~m["trained"]] for m in paper]) if paper else [],
               s=10, color="0.7", marker="x", label="untrained neurons", zorder=2)
@@ -897,6 +901,23 @@ def ppo_reading(groups: list[tuple[str, list[Learner]]], fixed: Evaluated | None
              + f". From the grid: the training bearing {'{}/{}'.format(*_pool_rows([x.rows for x in g], at_training_bearing))}, "
              f"the other bearings {'{}/{}'.format(*_pool_rows([x.rows for x in g], other))}.")
         out.append(s)
+    ppo = [x for name, g in groups if name != MM_NAME for x in g]
+    lucky = [x for x in ppo if x.untrained is not None and x.untrained >= CHECK_RATE - 1e-12]
+    if lucky:
+        out.append(f"* Before any update, {len(lucky)} of the {len(ppo)} PPO runs already passed the checks ("
+                   + ", ".join(f"{x.name} seed {x.seed}: {round(x.untrained * CHECKS)} of {CHECKS}" for x in lucky)
+                   + "): the untrained network (PPO's seed alone makes it, whatever the reward) already steered to "
+                   "the target from those starts, so their time is 0 s.")
+    mm = dict(groups).get(MM_NAME) or []
+    fails = [r for x in mm for r in (x.cycle_rows or ()) if x.first is not None and r["sim_time_s"] > x.first
+             and r["success_rate"] < CHECK_RATE - 1e-12]
+    if fails:
+        outside = sum(r["k"] not in SUITABLE for r in fails)
+        out.append(f"* The Motor Map's policy in a cycle is the map trained with the instantiation the automaton drew "
+                   f"for it, so *kept* waits for the automaton: of the {len(fails)} cycles after a run's first pass whose "
+                   f"map fell below the checks, {outside} had drawn an instantiation outside "
+                   f"{{{', '.join(map(str, SUITABLE))}}}. PPO was given its reward (R_2, one of the suitable ones, or the "
+                   "distance); the Motor Map's runs had to find theirs.")
     if fixed is not None:
         out.append(f"* For comparison, `{fixed.label}`, the compass course toward the target as seen from the training "
                    f"start, reached it from the training bearing in {'{}/{}'.format(*count(fixed.rows, at_training_bearing))} "

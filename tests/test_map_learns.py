@@ -170,6 +170,7 @@ def test_ppo_and_the_motor_map_are_timed_on_the_checks_and_a_learner_that_never_
     assert "fell below them again after the first time in 1 of 2 (seed 0)" in text
     assert "did not keep them to the end of training: seed 0" in text
     assert "Holm over these 6" in text and "log-rank" in text
+    assert "of the 1 cycles after a run's first pass whose map fell below the checks, 0 had drawn" in text
 
 
 def test_what_is_measured_is_not_measured_again_and_what_is_missing_is_run(study, tmp_path, monkeypatch):
