@@ -150,7 +150,7 @@ def test_ppo_and_the_motor_map_are_timed_on_the_checks_and_a_learner_that_never_
     runs = tmp_path / "runs"
     write_ppo(study, runs, "2", 0, [0.2, 1.0, 0.8, 0.9, 1.0, 1.0, 1.0], grid_rows(study, 6, 2))   # falls back at 2048
     write_ppo(study, runs, "2", 1, [0.3, 0.9, 1.0, 1.0, 1.0, 1.0, 1.0], grid_rows(study, 5, 0))
-    write_ppo(study, runs, "distance", 0, [0.1, 0.5, 0.9, 0.7, 0.9, 1.0, 0.6], grid_rows(study, 4, 1))  # never kept
+    write_ppo(study, runs, "distance", 0, [0.9, 0.5, 0.9, 0.7, 0.9, 1.0, 0.6], grid_rows(study, 4, 1))  # never kept
     write_ppo(study, runs, "distance", 1, [0.1, 1.0], grid_rows(study, 6, 0), steps=2048)            # other settings
     t = study.Trained("paper", 21, tmp_path / "paper_exp1-planar-21", True, 2, 4, True, 4, 2)
     write_checks(study, runs, t, [0.0, 1.0, 0.5, 1.0])
@@ -159,7 +159,7 @@ def test_ppo_and_the_motor_map_are_timed_on_the_checks_and_a_learner_that_never_
     got = {(x.name, x.seed): (x.first, x.kept, x.end, x.untrained) for x in ls}
     assert got == {(study.PPO_NAMES["2"], 0): (2000.0, 6000.0, 12000.0, 0.2),
                    (study.PPO_NAMES["2"], 1): (2000.0, 2000.0, 12000.0, 0.3),
-                   (study.PPO_NAMES["distance"], 0): (4000.0, None, 12000.0, 0.1),
+                   (study.PPO_NAMES["distance"], 0): (0.0, None, 12000.0, 0.9),          # passed untrained
                    (study.MM_NAME, 21): (1800.0, 3600.0, 3600.0, None)}
     assert study._times([x for x in ls if x.name == study.PPO_NAMES["distance"]], "kept") == ([12000.0], [False])
     text = "\n".join(study.ppo_section(runs, [0, 1], [t], [ev]))
@@ -169,6 +169,8 @@ def test_ppo_and_the_motor_map_are_timed_on_the_checks_and_a_learner_that_never_
     assert "13/96 = 0.14" in text                       # PPO R_2 from the grid: 6 + 2 and 5 + 0 of 48 starts
     assert "fell below them again after the first time in 1 of 2 (seed 0)" in text
     assert "did not keep them to the end of training: seed 0" in text
+    assert f"Before any update, 1 of the 3 PPO runs already passed the checks ({study.PPO_NAMES['distance']} seed 0: " \
+        "9 of 10)" in text
     assert "Holm over these 6" in text and "log-rank" in text
     assert "of the 1 cycles after a run's first pass whose map fell below the checks, 0 had drawn" in text
 
