@@ -88,7 +88,7 @@ class PursuingTargetEnv(gymnasium.Env):
     turn) costs the time it takes. Both are never positive, so reaching the target sooner
     earns more. With ``time_weighted=False`` the value itself, once per decision: a policy
     that does not reach the target then collects fewer penalties before t_max by turning
-    longer (seen: PPO in the body frame, turning about 180 deg at every decision).
+    longer: fewer, slower decisions, each one penalty fewer.
 
     ## Starting State
 
