@@ -129,14 +129,17 @@ def test_phase_is_zero_at_swing_onset_and_advances_uniformly():
 
 
 def test_rk4_step_accuracy_against_a_fine_reference():
-    def run(steps, integrator):
+    def run(steps, integrator, at_once=False):
         cpg = CNNCPG(gait="ripple", cycle_s=1.0, steps_per_cycle=steps, integrator=integrator)
         cpg.reset(np.random.default_rng(0))
-        for _ in range(10 * steps):
-            cpg.advance(1.0 / steps)
+        if at_once:                     # the reference: its 10 * steps steps as one trajectory
+            cpg.advance(10.0)
+        else:
+            for _ in range(10 * steps):
+                cpg.advance(1.0 / steps)
         return cpg.phase()
 
-    ref = run(512, "rk4")
+    ref = run(512, "rk4", at_once=True)
     for integrator, steps, tol in (("exact", 16, 0.02), ("exact", 24, 0.01), ("exact", 32, 0.01),
                                    ("rk4", 16, 0.02), ("rk4", 24, 0.01)):
         err = np.abs((run(steps, integrator) - ref + 0.5) % 1 - 0.5)
