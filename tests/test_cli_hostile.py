@@ -218,3 +218,16 @@ def test_a_non_finite_reading_during_the_run_names_the_chemical_and_time():
                                  "__call__": lambda self, x, y: math.nan if abs(x) > 0.05 else field(x, y)})()
     with pytest.raises(SimulationError, match=r"non-finite reading of world\.chemicals\[0\] \(I1\) at .* at sim time"):
         exp.run()
+
+
+def test_one_call_leaves_nothing_for_the_next(tmp_path):
+    """main() parses with one parser per process: what a call was given (its --set, its
+    --grid) is not what the next call, given none, gets."""
+    scenario = tmp_path / "exp1.toml"
+    scenario.write_text(EXP1)
+    bad = _call(["validate", str(scenario), "--set", "protocol.epochs=0"])
+    assert bad[0] == 2 and "protocol.epochs" in bad[2]
+    assert _call(["validate", str(scenario)])[0] == 0
+    dry = ["sweep", str(scenario), "--seeds", "1", "--out", str(tmp_path / "s"), "--dry-run"]
+    assert _call(dry + ["--grid", "protocol.epochs=0,1"])[0] == 2
+    assert _call(dry)[0] == 0

@@ -14,6 +14,7 @@ what they share (the parser, the checks of paths, seconds and the scenario).
 
 from __future__ import annotations
 
+import functools
 import sys
 import traceback
 from pathlib import Path
@@ -43,9 +44,19 @@ def parser() -> Parser:
 COMMANDS = {name: cmd for family in FAMILIES for name, cmd in family.COMMANDS.items()}
 
 
+@functools.cache
+def _shared_parser() -> Parser:
+    """:func:`parser`, built once per process (some 12 ms a build: tests and scripts call
+    :func:`main` hundreds of times)."""
+    return parser()
+
+
 def main(argv: list[str] | None = None) -> int:
-    p = parser()
+    p = _shared_parser()
     args = p.parse_args(argv)
+    for key, value in vars(args).items():       # a list left at its default is the parser's own
+        if isinstance(value, list):             # object: a command must not change it for the next call
+            setattr(args, key, list(value))
     if args.command is None:
         p.print_help()
         scen = sorted(Path("scenarios").glob("*.toml"))
