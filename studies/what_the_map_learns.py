@@ -774,7 +774,7 @@ def ppo_section(runs: Path, ppo_seeds: list[int], done: list[Trained], evs: list
     need = math.ceil(CHECK_RATE * CHECKS - 1e-9)
     L = ["## PPO against the Motor Map", ""]
     L += [f"Proximal Policy Optimization (Stable-Baselines3's defaults, `examples/ppo_pursuit.py`, docs/gym.md) learns "
-          f"the task of the paper's map in the Gymnasium environment `"mmb_lite/PursuingTarget-v0"` on "
+          f"the task of the paper's map in the Gymnasium environment `'mmb_lite/PursuingTarget-v0'` on "
           f"`{FAMILIES['paper'][0]}` (planar robot): from the scenario's starts, one decision a step (a world heading), "
           f"rewarded for each decision's time by R_2 = -(1/I1)² of eq. (1) or by minus the distance, {PPO_STEPS} steps "
           f"({PPO_ENVS} environments × {PPO_N_STEPS}-step rollouts), PPO seeds {_span(ppo_seeds)}. Every "
