@@ -36,7 +36,10 @@ class ScenarioError(MMBError, ValueError):
 
 def _oneline(text: object) -> str:
     """Escape control characters (a key may contain a newline) so a message stays one line."""
-    return "".join(ch if ch.isprintable() else ch.encode("unicode_escape").decode("ascii") for ch in str(text))
+    line = str(text)
+    if line.isprintable():              # the usual case, checked in one call
+        return line
+    return "".join(ch if ch.isprintable() else ch.encode("unicode_escape").decode("ascii") for ch in line)
 
 
 class UnknownPluginError(ScenarioError):
