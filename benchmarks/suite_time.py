@@ -25,7 +25,6 @@ import os
 import platform
 import re
 import resource
-import shutil
 import statistics
 import subprocess
 import sys
@@ -84,7 +83,6 @@ def main() -> int:
             subprocess.run(["git", "clone", "--quiet", "--no-checkout", str(ROOT), str(clone)], check=True)
             subprocess.run(["git", "checkout", "--quiet", commit], cwd=clone, check=True)
             runs.append(run_suite(clone, args.workers))
-            shutil.rmtree(clone, ignore_errors=True)
         bares.append(bare_planar_step_us())
     wall = statistics.median(r["wall_s"] for r in runs)
     bare_us = statistics.median(bares)
