@@ -8,7 +8,7 @@ import pytest
 from mmb_lite.control import cnn_cell
 from mmb_lite.control.cnn_cpg import CNNCPG
 from mmb_lite.control.cpg import FixedStepCPG
-from mmb_lite.control.integrate import fixed_steps, rk4_step
+from mmb_lite.control.integrate import expm, fixed_steps, rk4_step
 from mmb_lite.control.gaits import GAITS, lag_error, measure_lags
 from mmb_lite.control.phase_cpg import PhaseCPG
 from mmb_lite.control.replay import OrbitReplay
@@ -292,6 +292,28 @@ def test_exact_step_is_the_closed_form_solution_in_the_linear_region():
     want = np.exp(mu * h) * np.array([[c, -sn], [sn, c]]) @ (x0 + offset) - offset
     assert np.allclose(cell.step(x0, h), want, rtol=0, atol=1e-13)
     assert np.abs(want).max() < 1.0                         # still in the linear region
+
+
+def test_networks_of_one_system_share_their_propagators_and_no_other_does():
+    """A propagator is computed once per system, step and region in a process: a second
+    network of the same W, b, tau gets the very arrays the first computed (so its steps are
+    the same bits); a network with another tau computes its own."""
+    from mmb_lite.control.cell_template import output_pieces
+    from mmb_lite.control.integrate import PiecewiseAffine
+
+    net = CNNCPG(gait="tripod", cycle_s=0.5)
+    pieces = output_pieces(cnn_cell)
+    first, same = (PiecewiseAffine(net.W.copy(), net.b.copy(), net.tau, pieces) for _ in range(2))
+    other = PiecewiseAffine(net.W, net.b, 1.01 * net.tau, pieces)
+    region = first.region(net.x)
+    phi, gamma = first.propagator(region, net.dt)
+    assert same.propagator(region, net.dt)[0] is phi and not phi.flags.writeable
+    assert other.propagator(region, net.dt)[0] is not phi
+    assert not np.array_equal(other.propagator(region, net.dt)[0], phi)
+    J, c = first.field(region)
+    n = len(c)
+    fresh = expm(np.block([[J * net.dt, c[:, None] * net.dt], [np.zeros((1, n + 1))]]))
+    assert np.array_equal(fresh[:n, :n], phi) and np.array_equal(fresh[:n, n], gamma)
 
 
 @pytest.mark.parametrize("gait", list(GAITS))

@@ -24,6 +24,7 @@ Both are pure maps ``x -> x_next`` for a given ``h``; neither changes its input.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Callable, Literal, overload
 
@@ -139,13 +140,42 @@ def affine_pieces(f: Callable[[np.ndarray], np.ndarray], kinks, rtol: float = 1e
     return AffinePieces(k, np.array(slopes), np.array(offsets))
 
 
+Propagators = dict[float, dict[bytes, tuple[np.ndarray, np.ndarray]]]
+"""Per step ``h``, per region: ``(Phi, gamma)`` (:meth:`PiecewiseAffine.propagator`)."""
+
+_SHARED: OrderedDict[bytes, Propagators] = OrderedDict()
+_SHARED_SYSTEMS = 16
+
+
+def _shared_propagators(W: np.ndarray, b: np.ndarray, tau: float, pieces: AffinePieces) -> Propagators:
+    """The propagator cache of the system ``(W, b, tau, pieces)``, one per process.
+
+    A propagator depends on nothing but the system, the step and the region, so every
+    network of the same system (each run of a scenario builds its own CPG) shares the
+    matrix exponentials the first one computed: the same arrays, so the same steps bit for
+    bit. The last ``_SHARED_SYSTEMS`` systems used are kept.
+    """
+    key = b"|".join(np.ascontiguousarray(a, dtype=float).tobytes()
+                    for a in (W, b, np.array([tau]), pieces.kinks, pieces.slopes, pieces.offsets))
+    key += str(np.shape(W)).encode()
+    found = _SHARED.get(key)
+    if found is None:
+        found = _SHARED[key] = {}
+        while len(_SHARED) > _SHARED_SYSTEMS:
+            _SHARED.popitem(last=False)
+    else:
+        _SHARED.move_to_end(key)
+    return found
+
+
 class PiecewiseAffine:
     """Exact steps of ``x' = tau (W y(x) + b - x)`` with ``y`` given by its ``pieces``
     (:class:`AffinePieces`, applied to each state); shapes: W (n, n), b (n,).
 
     ``step(x, h)`` is the map and ``trajectory(x, h, n)`` the states of ``n`` such steps;
-    propagators are cached per (h, region), so a run that always steps by the same ``h``
-    computes each region's matrix exponential once. A step is then one region look-up of
+    propagators are cached per (h, region) and shared by every network of the same system
+    in the process (:func:`_shared_propagators`), so runs that step by the same ``h``
+    compute each region's matrix exponential once. A step is then one region look-up of
     ``x`` (in a trajectory: where the step before ended), one matrix-vector product and
     one region look-up of the result; a step that crosses into another region adds two
     half steps. That is :meth:`region`, :meth:`propagator` and the halving rule of the
@@ -158,7 +188,7 @@ class PiecewiseAffine:
         self.W, self.b, self.tau = W, b, tau
         self.pieces = pieces
         self.max_halvings = max_halvings
-        self._propagators: dict[float, dict[bytes, tuple[np.ndarray, np.ndarray]]] = {}
+        self._propagators = _shared_propagators(W, b, tau, pieces)
         self._levels: dict[float, tuple[tuple[float, dict], ...]] = {}   # h -> (h / 2^d, its propagators) per depth d
 
     def region(self, x: np.ndarray) -> bytes:
@@ -186,7 +216,9 @@ class PiecewiseAffine:
             augmented[:n, :n] = J
             augmented[:n, n] = c
             E = expm(augmented * h)
-            hit = by_region[region] = (np.ascontiguousarray(E[:n, :n]), E[:n, n].copy())
+            phi, gamma = np.ascontiguousarray(E[:n, :n]), E[:n, n].copy()
+            phi.flags.writeable = gamma.flags.writeable = False      # shared by every network like this one
+            hit = by_region[region] = (phi, gamma)
         return hit
 
     def step(self, x: np.ndarray, h: float) -> np.ndarray:
