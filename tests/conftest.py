@@ -2,6 +2,7 @@
 imports this file)."""
 
 import os
+import sys
 from pathlib import Path
 
 import matplotlib
@@ -15,9 +16,9 @@ matplotlib.use("Agg")
 @pytest.fixture(autouse=True)
 def _close_figures():
     yield
-    import matplotlib.pyplot as plt
-
-    plt.close("all")
+    plt = sys.modules.get("matplotlib.pyplot")      # a test that opened none does not import pyplot
+    if plt is not None:
+        plt.close("all")
 
 
 @pytest.fixture

@@ -1,5 +1,6 @@
 """The 3-D backend beyond the conformance suite: long walk, a reduced experiment."""
 
+import importlib.util
 import math
 import subprocess
 import sys
@@ -9,7 +10,8 @@ import pytest
 from mmb_lite import cli
 from mmb_lite.runlog import read_summary
 
-dartpy = pytest.importorskip("dartpy")
+if importlib.util.find_spec("dartpy") is None:    # the backend imports it when a test builds a robot
+    pytest.skip("dartpy is not installed", allow_module_level=True)
 
 
 @pytest.mark.parametrize("duration", [20.0, pytest.param(60.0, marks=pytest.mark.slow)])

@@ -11,6 +11,7 @@ credentials run the same canary) shows the canary would have been seen.
 
 import csv
 import gc
+import importlib.util
 import json
 import os
 import socket
@@ -18,7 +19,8 @@ import ssl
 
 import pytest
 
-distributed = pytest.importorskip("distributed")
+if importlib.util.find_spec("distributed") is None:       # imported by the tests that run, not at collection
+    pytest.skip("distributed is not installed", allow_module_level=True)
 
 from mmb_lite import cli                                    # noqa: E402
 from mmb_lite.study.engines import DaskCluster              # noqa: E402
@@ -39,6 +41,8 @@ def _canary_of(path):
 
 
 def _submit(address, path, **client_kwargs):
+    import distributed
+
     with distributed.Client(address, timeout="2s", **client_kwargs) as client:
         return client.submit(_canary_of(path), pure=False).result(timeout=10)
 
@@ -62,6 +66,8 @@ def local():
 @pytest.fixture(scope="module")
 def own():
     """Credentials of another party: a self-signed certificate and key of its own."""
+    import distributed
+
     return distributed.Security.temporary()
 
 
@@ -105,6 +111,8 @@ def test_a_client_without_the_clusters_credentials_cannot_run_code(local, own, t
         _submit(addr, canary)
     _forget_failed_clients()
     # a certificate of its own, trusting the cluster's: the scheduler must refuse it
+    import distributed
+
     intruder = distributed.Security(tls_ca_file=local.security.tls_ca_file, tls_client_cert=own.tls_client_cert,
                                     tls_client_key=own.tls_client_key, require_encryption=True)
     with pytest.raises(OSError):          # the scheduler's alert, or the connection it closed
