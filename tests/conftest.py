@@ -33,12 +33,3 @@ def exp1_text(exp1_path) -> str:
 
 def pytest_configure(config):
     os.environ.setdefault("MPLBACKEND", "Agg")
-
-
-def pytest_xdist_auto_num_workers(config):
-    """``-n auto``: a worker per core and one more. Some tests wait without using their core
-    (a grader's sandboxed child at its time limit, a cluster's start-up, a subprocess's
-    import): the extra worker runs a test meanwhile (benchmarks/suite_time.py measures it)."""
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    return cores + 1
-
