@@ -113,11 +113,12 @@ def frames(run: Run, dpi: int = 80):
     ax2.set_title("p before the selection (violet: selected; edge green = success)", fontsize=9)
     subtitle = ax2.title
     dynamic = [*bars, *old, path_line, start_dot, star, label, title, subtitle]
-    # Solve the layout once with representative texts, then draw everything static once
-    # and per frame only the artists that change (blitting): ~20 ms a frame.
+    # Solve the layout once with representative texts (what a draw does first, without the
+    # drawing), then draw everything static once and per frame only the artists that
+    # change (blitting): ~20 ms a frame.
     who = f"{run.scenario_name} ({run.backend}, seed {run.seed})"
     title.set_text(f"{who} - cycle 00")
-    canvas.draw()
+    fig.get_layout_engine().execute(fig)
     fig.set_layout_engine("none")
     for a in dynamic:
         a.set_animated(True)
