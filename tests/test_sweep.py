@@ -64,8 +64,9 @@ def pool_study(tmp_path_factory):
 
 @POOL
 def test_a_cell_is_exactly_the_run_it_names(pool_study, tmp_path):
-    # seed 2 ran last in its worker process, after other runs: no state leaks between runs
-    for epochs in (2, 3):
+    # seed 2 with 3 epochs ran last in its worker process, after the three other runs: no
+    # state leaks between runs (one direct run to compare: each costs as much as a cell)
+    for epochs in (3,):
         run = tmp_path / f"run{epochs}"
         assert cli.main(["run", str(ROOT / "scenarios/paper_exp1.toml"), "--seed", "2", "--out", str(run),
                          "--quiet", "--set", "protocol.max_cycles=2", "--set", "protocol.t_max_s=3",
