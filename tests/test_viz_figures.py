@@ -86,3 +86,20 @@ def test_render_draws_once_and_writes_what_savefig_writes(monkeypatch):
     svg = render(fig, "svg", 90)
     assert svg.lstrip().startswith(b"<?xml")
     plt.close("all")
+
+
+def test_the_probability_panel_shades_p_before_each_cycle_and_ticks_whole_cycles():
+    """Fig. 2 as one panel: column c is p before cycle c (uniform before the first, then the
+    vector the cycle before left), and the cycle axis has whole-number ticks only — also
+    for a run of one cycle, where matplotlib's default ticks would be 0.6, 0.8, ..."""
+    rng = np.random.default_rng(3)
+    for cycles in (1, 8, 40):
+        p = rng.dirichlet(np.ones(4), size=cycles)
+        events = [{"cycle": c + 1, "k": int(rng.integers(1, 5)), "success": bool(c % 2), "probabilities": p[c].tolist()}
+                  for c in range(cycles)]
+        fig, before = figures.probability_panel(events, 4, None, "t")
+        assert np.array_equal(before[:, 0], np.full(4, 0.25)) and np.array_equal(before[:, 1:], p[:-1].T)
+        ax = fig.axes[0]
+        lo, hi = ax.get_xlim()
+        shown = [t for t in ax.get_xticks() if lo <= t <= hi]
+        assert shown and all(float(t).is_integer() for t in shown), (cycles, shown)

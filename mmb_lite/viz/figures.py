@@ -81,6 +81,8 @@ def probability_panel(events: list[dict], m: int, winner: int | None, title: str
     Returns ``(figure, before)``: a matplotlib Figure (save it with
     :func:`~mmb_lite.viz.canvas.save_figure`, or :func:`mmb_lite.course.save_figure` in a
     lesson) and the (m, cycles) array of the shaded probabilities."""
+    from matplotlib.ticker import MaxNLocator
+
     cycles = len(events)
     before = np.array([np.full(m, 1.0 / m)] + [e["probabilities"] for e in events[:-1]]).T.reshape(m, cycles)
     fig = new_figure(figsize=(max(6.0, 0.16 * cycles + 2.5), 3.4), layout="constrained")
@@ -97,6 +99,7 @@ def probability_panel(events: list[dict], m: int, winner: int | None, title: str
     if mark is not None and mark[0] <= cycles:
         ax.axvline(mark[0] - 0.5, color="#d73027", lw=1.5, label=mark[1])
     ax.set(xlabel="learning cycle", ylabel="instantiation k", yticks=range(1, m + 1))
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True, min_n_ticks=1))   # whole cycles, also in a 1-cycle run
     ax.set_title(title, fontsize=9)
     fig.legend(fontsize=7, loc="outside lower center", ncols=3)
     return fig, before
