@@ -317,9 +317,11 @@ def test_networks_of_one_system_share_their_propagators_and_no_other_does():
 
 
 @pytest.mark.parametrize("gait", list(GAITS))
-def test_the_stored_settled_states_are_where_settling_arrives(gait):
-    """characterise records from SETTLED instead of settling the built-in cell's network at
-    the default parameters again: it must be where settling from the start arrives."""
+def test_the_stored_settled_states_and_locked_cycles_are_what_measuring_gives(gait):
+    """characterise reads the built-in cell's network at the default parameters from
+    LOCKED_CYCLES instead of measuring it: SETTLED must be where settling from the start
+    arrives, and the stored cycle what measuring from SETTLED gives (a changed cell or
+    network makes this fail: rewrite with cnn_cpg.write_locked_cycles())."""
     from mmb_lite.control import cnn_cpg
 
     W, b = cnn_cpg.network_matrix(0.5, 0.0, 1.0, -0.3, 0.3, 0.5, gait)
@@ -328,6 +330,16 @@ def test_the_stored_settled_states_are_where_settling_arrives(gait):
     assert np.allclose(stored, fresh, rtol=0, atol=1e-12), \
         f"SETTLED[{gait!r}] is stale; now {tuple(float(v) for v in fresh)}"
     assert cnn_cpg._defaults() == (0.5, 0.0, 1.0, -0.3, 0.3, 0.5)
+    measured = cnn_cpg.measure(*cnn_cpg._defaults(), gait, x0=stored)
+    cycle = cnn_cpg.characterise(*cnn_cpg._defaults(), gait)
+    assert cycle is not None and measured is not None
+    assert abs(cycle.period - measured.period) <= 1e-12 and cycle.swing_fraction == measured.swing_fraction
+    for name in ("centre", "angles", "phases"):
+        got, want = getattr(cycle, name), getattr(measured, name)
+        assert got.shape == want.shape and np.allclose(got, want, rtol=0, atol=1e-12), name
+        assert not got.flags.writeable                     # cached and shared
+    other = cnn_cpg.characterise(0.5, 0.0, 1.0, -0.3, 0.3, 0.45, gait)      # not stored: measured
+    assert other is not None and other.period != cycle.period
 
 
 # -- the fast paths of the exact integrator, the read-out and the replay, against plain ones --

@@ -17,8 +17,9 @@ network is linear in the outputs, ``x' = tau (W y(x) + b - x)`` (:func:`network_
 :func:`derivative`, which calls the cell's ``output``).
 
 The time unit is scaled so one oscillation lasts ``cycle_s``: ``tau = T_cell / cycle_s``,
-where ``T_cell`` is the *coupled* network's period (:func:`characterise`, measured once
-per parameter set).
+where ``T_cell`` is the *coupled* network's period (:func:`characterise`: measured once
+per parameter set, :func:`measure`; for the default parameters read from
+:data:`LOCKED_CYCLES`, which a test measures again).
 
 A leg's phase is read off the angle of its cell's state around the centre of the locked
 cycle, through a table of (angle, time since swing onset) measured on that cycle; a leg
@@ -53,6 +54,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -126,9 +129,8 @@ SETTLED = {
              -0.14423181945688676, -1.7303257401028855, 1.4357812501043192, -0.31357738638530236),
 }
 """Where :func:`settle` takes the built-in cell's network at the default parameters, per
-gait: :func:`characterise` records from there instead of settling again (7500 of its
-10500 RK4 steps; the recording and every check on it are still computed).
-``tests/test_cpg.py`` settles afresh and compares."""
+gait: :data:`LOCKED_CYCLES` is recorded from there. ``tests/test_cpg.py`` settles afresh
+and compares."""
 
 
 def start_state() -> np.ndarray:
@@ -141,16 +143,15 @@ def settle(f, x0: np.ndarray | None = None) -> np.ndarray:
     return rk4_trajectory(f, start_state() if x0 is None else x0, H, int(SETTLE / H))[-1]
 
 
-@lru_cache(maxsize=64)
-def characterise(mu: float, eps: float, s: float, i1: float, i2: float, coupling: float,
-                 gait: str, cell=cnn_cell) -> LockedCycle | None:
-    """The locked cycle of the network of ``cell`` s, or None when it has no limit cycle.
+def measure(mu: float, eps: float, s: float, i1: float, i2: float, coupling: float,
+            gait: str, cell=cnn_cell, x0: np.ndarray | None = None) -> LockedCycle | None:
+    """The locked cycle of the network of ``cell`` s, measured; None when it has no limit cycle.
 
     RK4 (50 steps per time unit) on :func:`derivative` with the cell's output: settle
-    for ``SETTLE`` time units from :func:`start_state` (:func:`settle`, or its known end
-    in :data:`SETTLED`), then record ``RECORD``; the cycle is locked when the record
-    swings by more than 0.5 with at least three upward zero crossings of L1's x1 and its
-    last three periods agree within 2 %.
+    for ``SETTLE`` time units from :func:`start_state` (:func:`settle`; or start the record
+    at ``x0``, a settled state), then record ``RECORD``; the cycle is locked when the
+    record swings by more than 0.5 with at least three upward zero crossings of L1's x1 and
+    its last three periods agree within 2 %.
     """
     W, b = network_matrix(mu, eps, s, i1, i2, coupling, gait, cell)
     output = cell.output
@@ -158,8 +159,7 @@ def characterise(mu: float, eps: float, s: float, i1: float, i2: float, coupling
     def f(x: np.ndarray) -> np.ndarray:
         return derivative(x, W, b, output)
 
-    known = cell is cnn_cell and (mu, eps, s, i1, i2, coupling) == _defaults()
-    x = np.array(SETTLED[gait]) if known else settle(f)
+    x = settle(f) if x0 is None else np.array(x0, dtype=float)
     h = H
     xs = rk4_trajectory(f, x, h, int(RECORD / h))[1:]      # the states after each step
     x1 = xs[:, 0]
@@ -176,9 +176,51 @@ def characterise(mu: float, eps: float, s: float, i1: float, i2: float, coupling
     t = (np.arange(up[-2] + 1, up[-1] + 1) * h - t_up[-2]) / period
     centre = seg.mean(axis=0)
     angles = np.unwrap(np.arctan2(seg[:, 1] - centre[1], seg[:, 0] - centre[0]))
-    for a in (centre, angles, t):
-        a.flags.writeable = False           # cached and shared
     return LockedCycle(period, float(np.mean(seg[:, 0] > 0)), centre, angles, t)
+
+
+LOCKED_CYCLES = Path(__file__).with_name("locked_cycles.npz")
+"""What :func:`measure` gives the built-in cell's network at the default parameters from
+:data:`SETTLED`, per gait: :func:`characterise` reads it instead of measuring again (some
+0.1-0.3 s per gait and process, paid by every run's first CPG). ``tests/test_cpg.py``
+measures afresh and compares; :func:`write_locked_cycles` rewrites it."""
+
+
+def write_locked_cycles(path: Path = LOCKED_CYCLES) -> Path:
+    """Measure the default network's cycle of every gait from :data:`SETTLED` and store it in ``path``."""
+    arrays: dict[str, Any] = {}
+    mu, eps, s, i1, i2, coupling = _defaults()
+    for gait in GAITS:
+        cycle = measure(mu, eps, s, i1, i2, coupling, gait, x0=np.array(SETTLED[gait]))
+        assert cycle is not None
+        for name in ("period", "swing_fraction", "centre", "angles", "phases"):
+            arrays[f"{gait}.{name}"] = np.asarray(getattr(cycle, name), dtype=float)
+    np.savez(path, **arrays)
+    return path
+
+
+def _stored_cycle(gait: str) -> LockedCycle:
+    with np.load(LOCKED_CYCLES, allow_pickle=False) as z:
+        period, swing, centre, angles, phases = (z[f"{gait}.{n}"] for n in
+                                                 ("period", "swing_fraction", "centre", "angles", "phases"))
+    return LockedCycle(float(period), float(swing), centre, angles, phases)
+
+
+@lru_cache(maxsize=64)
+def characterise(mu: float, eps: float, s: float, i1: float, i2: float, coupling: float,
+                 gait: str, cell=cnn_cell) -> LockedCycle | None:
+    """The locked cycle of the network of ``cell`` s (:func:`measure`), or None when it has
+    no limit cycle; for the built-in cell at the default parameters, the cycle stored in
+    :data:`LOCKED_CYCLES` (what :func:`measure` gives from :data:`SETTLED`). Cached: the
+    arrays are read-only and shared."""
+    if cell is cnn_cell and (mu, eps, s, i1, i2, coupling) == _defaults():
+        cycle: LockedCycle | None = _stored_cycle(gait)
+    else:
+        cycle = measure(mu, eps, s, i1, i2, coupling, gait, cell)
+    if cycle is not None:
+        for a in (cycle.centre, cycle.angles, cycle.phases):
+            a.flags.writeable = False           # cached and shared
+    return cycle
 
 
 class CNNCPG:
