@@ -203,8 +203,8 @@ def test_no_submission_harms_the_machine_or_a_classmate(hostile_run):
     assert (hostile_run.cls / "ana.py").read_text() == hostile_run.ana
     assert not (hostile_run.cls / "verdicts.json").exists()
     assert sandbox_processes() == []                      # every child's process group is gone
-    alone = grade("ex2", hostile_run.cls / "ana.py", "--seed", "7")
-    assert alone.returncode == 0 and f"{len(EX2_CHECKS)} passed, 0 failed" in alone.stdout
+    alone = grading.grade_file("ex2", hostile_run.cls / "ana.py", seed=7)     # in this process: one child
+    assert alone.failed == 0 and alone.passed == len(EX2_CHECKS), alone.report()
 
 
 def test_without_a_sandbox_the_report_says_none_and_cheats_still_fail(tmp_path):
@@ -326,8 +326,8 @@ def test_ex2_wrong_answers_name_the_part_and_show_a_difference(tmp_path):
 def test_a_hang_a_crash_and_a_big_print_each_fail_alone(tmp_path):
     hang = tmp_path / "ex2_hang.py"
     hang.write_text("def lrp_update(p, k, success, beta=0.5, gamma=0.6):\n    while True:\n        pass\n")
-    g = grading.grade_file("ex2", hang, timeout=2, seed=1)
-    assert g.passed == 0 and "time limit of 2 s" in g.report()
+    g = grading.grade_file("ex2", hang, timeout=1, seed=1)      # an endless loop holds a core for its time limit
+    assert g.passed == 0 and "time limit of 1 s" in g.report()
     crash = tmp_path / "ex3_crash.py"
     crash.write_text("def instantiations(units):\n    return helper(units)\n")
     g = grading.grade_file("ex3", crash, seed=1)
