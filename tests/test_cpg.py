@@ -430,3 +430,19 @@ def test_integrating_ahead_serves_what_plain_integration_gives(make):
                 assert fast.phase().tobytes() == plain.phase().tobytes(), k
                 assert fast.swing().tobytes() == plain.swing().tobytes(), k
     assert not fast.replaying
+
+
+def test_the_shared_propagators_are_bounded_and_steps_stay_the_same_beyond():
+    """Past ``kept_regions`` a propagator is computed and not kept: the steps are the same
+    bits as with every propagator kept (a system of its own: another tau)."""
+    from mmb_lite.control.cell_template import output_pieces
+    from mmb_lite.control.integrate import PiecewiseAffine
+
+    net = CNNCPG(gait="wave", cycle_s=0.5)
+    x0 = np.random.default_rng(4).uniform(-2.5, 2.5, 12)
+    bounded = PiecewiseAffine(net.W, net.b, net.tau * 1.003, output_pieces(cnn_cell), kept_regions=3)
+    got = bounded.trajectory(x0, net.dt, 400)
+    assert bounded.kept(net.dt) == 3 and len({bounded.region(x) for x in got}) > 3     # it went through more
+    free = PiecewiseAffine(net.W, net.b, net.tau * 1.003, output_pieces(cnn_cell))      # the same system
+    assert all(a.tobytes() == b.tobytes() for a, b in zip(free.trajectory(x0, net.dt, 400), got))
+    assert free.kept(net.dt) > 3

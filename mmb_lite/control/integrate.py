@@ -153,7 +153,8 @@ def _shared_propagators(W: np.ndarray, b: np.ndarray, tau: float, pieces: Affine
     A propagator depends on nothing but the system, the step and the region, so every
     network of the same system (each run of a scenario builds its own CPG) shares the
     matrix exponentials the first one computed: the same arrays, so the same steps bit for
-    bit. The last ``_SHARED_SYSTEMS`` systems used are kept.
+    bit. The last ``_SHARED_SYSTEMS`` systems used are kept (and per system and step at
+    most the ``kept_regions`` of :class:`PiecewiseAffine`).
     """
     key = b"|".join(np.ascontiguousarray(a, dtype=float).tobytes()
                     for a in (W, b, np.array([tau]), pieces.kinks, pieces.slopes, pieces.offsets))
@@ -184,10 +185,11 @@ class PiecewiseAffine:
     """
 
     def __init__(self, W: np.ndarray, b: np.ndarray, tau: float, pieces: AffinePieces,
-                 max_halvings: int = 1):
+                 max_halvings: int = 1, kept_regions: int = 20_000):
         self.W, self.b, self.tau = W, b, tau
         self.pieces = pieces
         self.max_halvings = max_halvings
+        self.kept_regions = kept_regions       # per step, some 1.6 kB each: a study's worker runs hundreds of runs
         self._propagators = _shared_propagators(W, b, tau, pieces)
         self._levels: dict[float, tuple[tuple[float, dict], ...]] = {}   # h -> (h / 2^d, its propagators) per depth d
 
@@ -218,8 +220,14 @@ class PiecewiseAffine:
             E = expm(augmented * h)
             phi, gamma = np.ascontiguousarray(E[:n, :n]), E[:n, n].copy()
             phi.flags.writeable = gamma.flags.writeable = False      # shared by every network like this one
-            hit = by_region[region] = (phi, gamma)
+            hit = (phi, gamma)
+            if len(by_region) < self.kept_regions:        # beyond: computed, not kept (the same bits)
+                by_region[region] = hit
         return hit
+
+    def kept(self, h: float) -> int:
+        """How many regions' propagators for step ``h`` this system keeps (in this process)."""
+        return len(self._propagators.get(h, {}))
 
     def step(self, x: np.ndarray, h: float) -> np.ndarray:
         """The state one exact step of ``h`` after ``x``."""
