@@ -2,7 +2,8 @@
 
 The suite is the README's test command, ``python -m pytest -q`` (pyproject's addopts: the
 tests not marked slow, on every core with pytest-xdist), run in a fresh ``git clone`` of
-HEAD: no byte-code or pytest cache, as on a CI machine. The clone's own ``mmb_lite`` and
+HEAD: no byte-code or pytest cache and an empty folder for pytest's temporary files, as on
+a CI machine. The clone's own ``mmb_lite`` and
 tests are the ones imported (``PYTHONPATH``); the installed dependencies are this
 environment's. Around each repeat the bare planar engine's cost per physics step is timed
 (``benchmarks/engine_overhead.py``'s replay of recorded joint commands straight into
@@ -50,10 +51,15 @@ def children_cpu_s() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def run_suite(clone: Path, workers: str) -> dict:
-    """One run of the default suite in ``clone``: wall and CPU seconds, pytest's counts."""
+def run_suite(clone: Path, workers: str, temproot: Path) -> dict:
+    """One run of the default suite in ``clone``: wall and CPU seconds, pytest's counts.
+
+    pytest's temporary folders go under the empty ``temproot``, as on a fresh CI machine:
+    under the system's, pytest would first delete the oldest of the suites run before
+    (some thousands of files each), which a fresh machine does not do."""
     env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}   # CI writes byte code
     env["PYTHONPATH"] = str(clone)
+    env["PYTEST_DEBUG_TEMPROOT"] = str(temproot)
     command = [sys.executable, "-m", "pytest", "-q", "-rfE", "-p", "no:cacheprovider"]
     if workers != "auto":
         command += ["-n", workers]
@@ -82,7 +88,9 @@ def main() -> int:
             clone = Path(tmp) / "clone"
             subprocess.run(["git", "clone", "--quiet", "--no-checkout", str(ROOT), str(clone)], check=True)
             subprocess.run(["git", "checkout", "--quiet", commit], cwd=clone, check=True)
-            runs.append(run_suite(clone, args.workers))
+            temproot = Path(tmp) / "tmp"
+            temproot.mkdir()
+            runs.append(run_suite(clone, args.workers, temproot))
         bares.append(bare_planar_step_us())
     wall = statistics.median(r["wall_s"] for r in runs)
     bare_us = statistics.median(bares)
