@@ -105,6 +105,32 @@ def test_the_study_summary_uses_kaplan_meier_and_counts_censored_runs():
     assert "| lrp_continue continue | lrp_restart restart | 1 | failures in the window |" in md
 
 
+def test_comparisons_are_repeated_within_each_stratum_of_the_old_winner():
+    """A carried-over p re-converges at once where the old winner is still suitable and must
+    unlearn it where it is not: the comparison is given for each stratum, with its own runs."""
+    kept = Phase(11, 40, ["I1 dead"], 11, 4, previous_winner=4, suitable=True, outcomes=(True,) * 30)     # 1 cycle
+    slow = Phase(11, 40, ["I1 dead"], 30, 5, previous_winner=2, suitable=True, outcomes=(False,) * 20 + (True,) * 10)
+    relearn = Phase(11, 40, ["I1 dead"], 20, 5, previous_winner=4, suitable=True, outcomes=(False,) * 10 + (True,) * 20)
+    quick = Phase(11, 40, ["I1 dead"], 15, 5, previous_winner=2, suitable=True, outcomes=(False,) * 5 + (True,) * 25)
+    sets = [[2, 4, 5], [4, 5, 7]]
+    cont = Arm("lrp_continue", "continue", [_run(s, 40, FIRST, kept, window=30) for s in (1, 2, 3)]
+               + [_run(s, 40, FIRST, slow, window=30) for s in (4, 5)], suitable=sets)
+    rest = Arm("lrp_restart", "restart", [_run(s, 40, FIRST, relearn, window=30) for s in (1, 2, 3)]
+               + [_run(s, 40, FIRST, quick, window=30) for s in (4, 5)], suitable=sets)
+    still, lost = cont.by_old_winner(1)
+    assert [r.seed for r in still.runs] == [1, 2, 3] and [r.seed for r in lost.runs] == [4, 5]
+    assert still.times(1) == ([1, 1, 1], [True] * 3) and lost.times(1) == ([20, 20], [True] * 2)
+    assert Arm("p", "x", cont.runs).by_old_winner(1) is None            # no suitable sets: no strata
+    md = summary_markdown([cont, rest], pairs=[(cont, rest)])
+    rows = {line.split(" | ")[3]: line for line in md.splitlines() if line.startswith("| lrp_continue continue |")}
+    kept_row = rows["cycles to re-convergence, runs whose old winner is still suitable"]
+    lost_row = rows["cycles to re-convergence, runs whose old winner is no longer suitable"]
+    assert "median 1 " in kept_row and "median 10 " in kept_row          # 1 cycle against 10
+    assert "median 20 " in lost_row and "median 5 " in lost_row          # here continue is the slower
+    fails = rows["failures in the window, runs whose old winner is no longer suitable"]
+    assert "20.00 (n = 2) vs 5.00 (n = 2)" in fails
+
+
 def test_runs_not_observed_for_the_whole_window_do_not_count_in_the_failures():
     short = Phase(11, 20, ["I1 dead"], 12, 4, outcomes=(False,) + (True,) * 9)       # the cap came first
     full = Phase(11, 40, ["I1 dead"], 12, 4, outcomes=(False,) * 2 + (True,) * 28)

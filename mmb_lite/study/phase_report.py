@@ -25,7 +25,11 @@ Two arms are compared (:func:`phase_comparison`, also what a study file's claims
 log-rank test with Peto's hazard ratio (> 1: the first arm re-converges sooner), the
 fractions by Fisher's exact test with Newcombe's interval, the failures in the window by
 the permutation test of the difference of means with its bootstrap interval; each with
-the smallest effect the comparison could detect (:mod:`.verdicts`).
+the smallest effect the comparison could detect (:mod:`.verdicts`). With suitable sets the
+cycles and the failures are compared again within each stratum of the old winner
+(:meth:`Arm.by_old_winner`): where it is still suitable a carried-over p has nothing to
+re-learn, where it is not the memory must be unlearnt first — an overall difference may
+come from one stratum alone.
 """
 
 from __future__ import annotations
@@ -86,6 +90,18 @@ class Arm:
             return (0, 0)
         olds = [p.previous_winner for p in self.phase(j) if p.previous_winner is not None]
         return (sum(k in sj for k in olds), len(olds))
+
+    def by_old_winner(self, j: int) -> tuple[Arm, Arm] | None:
+        """The runs that reached phase ``j`` split by their old winner: (those whose old
+        winner is in the phase's suitable set — nothing had to be re-learnt —, those whose
+        old winner is not), each an :class:`Arm` of the same part and value; runs with no old
+        winner are in neither. None without a suitable set for phase ``j``."""
+        sj = self.suitable[j] if self.suitable and j < len(self.suitable) else None
+        if sj is None:
+            return None
+        olds = [(r, r.phases[j].previous_winner) for r in self.reached(j)]
+        return (Arm(self.part, self.value, [r for r, k in olds if k is not None and k in sj], self.suitable),
+                Arm(self.part, self.value, [r for r, k in olds if k is not None and k not in sj], self.suitable))
 
 
 def scenario_value(scenario: dict[str, Any], key: str) -> str:
@@ -235,6 +251,17 @@ def summary_markdown(arms: Sequence[Arm], by: str = "protocol.after_change",
                 cmp = phase_comparison({"kind": kind, "phase": j}, a, b)
                 if cmp is not None:
                     rows.append((f"{a.part} {a.value}".strip(), f"{b.part} {b.value}".strip(), j, kind, cmp))
+            split_a, split_b = a.by_old_winner(j), b.by_old_winner(j)
+            if split_a is None or split_b is None:
+                continue
+            for stratum, sa, sb in zip(("old winner is still suitable", "old winner is no longer suitable"), split_a, split_b):
+                for kind in ("cycles", "failures"):
+                    if kind == "failures" and not (a.window and b.window):
+                        continue
+                    cmp = phase_comparison({"kind": kind, "phase": j}, sa, sb)
+                    if cmp is not None:
+                        rows.append((f"{a.part} {a.value}".strip(), f"{b.part} {b.value}".strip(), j,
+                                     f"{kind}, {stratum}", cmp))
     if rows:
         lines += ["**Comparisons** (each test on its own, unadjusted; a study's claims are Holm-adjusted in its report).",
                   "", "| arm | against | after change | measure | measured | p | the smallest effect detectable |",
@@ -242,7 +269,9 @@ def summary_markdown(arms: Sequence[Arm], by: str = "protocol.after_change",
         what = {"failures": "failures in the window", "cycles": "cycles to re-convergence",
                 "into_suitable": "re-converged into the suitable set"}
         for x, y, j, kind, cmp in rows:
-            lines.append(f"| {x} | {y} | {j} | {what[kind]} | {cmp.measured} | {fmt_p(cmp.p)} | {cmp.detectable} |")
+            measure, _, stratum = kind.partition(", ")
+            label = what[measure] + (f", runs whose {stratum}" if stratum else "")
+            lines.append(f"| {x} | {y} | {j} | {label} | {cmp.measured} | {fmt_p(cmp.p)} | {cmp.detectable} |")
         lines.append("")
     return "\n".join(lines) + ("\n" if lines else "")
 
