@@ -275,6 +275,32 @@ def test_a_report_states_three_valued_verdicts_and_censored_runs(tmp_path):
     assert (d / "report-cycles.png").stat().st_size > 0
 
 
+def test_a_report_on_an_unfinished_study_says_which_runs_are_not_made_yet(tmp_path):
+    """study.json plans 10 + 10 planar runs and 3 + 2 on dart; only the planar ones and one
+    dart run of the variant are there: the report names the 4 missing, and a claim on a
+    part and backend with no run yet says so instead of showing nothing."""
+    from mmb_lite.study.report import write_report
+
+    claims = [{"text": "the default converges", "part": "default", "kind": "converged", "at_least": 0.5},
+              {"text": "the variant converges", "part": "variant", "kind": "converged", "at_least": 0.5}]
+    d = tmp_path / "study"
+    _write_study(d, {"default": [(True, 5)] * 10, "variant": [(True, 6)] * 10}, claims)
+    with open(d / "results.csv", "a", newline="") as fh:
+        csv.writer(fh).writerow(["s", "variant", "variant-dart-1", "paper_exp1", "dart", 1, "finished", True, 2, "", 6,
+                                 1, 3, 2, 4, 60.0, 1.0, "runs/variant-dart-1", ""])
+    meta = json.loads((d / "study.json").read_text())
+    meta["cells"] = [{"id": f"{p}-{s}" if b == "planar" else f"{p}-{b}-{s}", "part": p, "backend": b, "seed": s}
+                     for p in ("default", "variant") for b, n in (("planar", 10), ("dart", 3 if p == "default" else 2))
+                     for s in range(1, n + 1)]
+    (d / "study.json").write_text(json.dumps(meta))
+    text = write_report(d)[0].read_text()
+    assert "21 runs (0 failed), of the study's 25: 4 not made yet (default on dart 3, variant on dart 1);" in text
+    rows = {ln.split(" | ")[0][2:]: ln for ln in text.splitlines() if ln.startswith("| the ")}
+    assert rows["the default converges"].endswith("**holds** | no runs yet |")
+    assert rows["the variant converges"].endswith("| 1/1 = 1.00 [0.21, 1.00] **not decided at n = 1** "
+                                                  "(decided from n = 4 runs if the rate stays 1.00) |")
+
+
 def test_the_slower_variant_is_detected_by_log_rank_with_enough_runs(tmp_path):
     from mmb_lite.study.verdicts import judge
     from mmb_lite.study.groups import groups

@@ -129,8 +129,10 @@ def _claims_section(st: _Study, arms: Sequence[Arm] | None = None) -> tuple[list
     lines = ["## Claims\n", "| claim | acceptance | " + " | ".join(f"`{b}`" for b in backends) + " |",
              "|---|---|" + "---|" * len(backends)]
     printed = []
+    planned = {(c.get("part"), c.get("backend")) for c in _cells(st.meta)}
     for c, per in zip(claims, verdicts):
-        cells = [per[b].markdown() if b in per else "–" for b in backends]
+        cells = [per[b].markdown() if b in per else "no runs yet" if (c["part"], b) in planned else "–"
+                 for b in backends]
         printed += [f"{c['text']} [{b}]: {per[b].plain()}" for b in backends if b in per]
         lines.append(f"| {c['text']} | {_acceptance(c)} | " + " | ".join(cells) + " |")
     lines += ["", "Fractions are `count/n = rate [Wilson 95 % interval]`. " + method_note(claims) + "\n"]
@@ -332,6 +334,29 @@ def _machine_list(machines: list) -> str:
     return " and ".join(names) if names else "an unrecorded machine"
 
 
+def _cells(meta: dict) -> list[dict]:
+    """The cells ``study.json`` lists (those that are objects naming their id, part and
+    backend; none if it lists none)."""
+    cells = meta.get("cells")
+    return [c for c in cells if isinstance(c, dict) and all(isinstance(c.get(k), str) for k in ("id", "part", "backend"))
+            ] if isinstance(cells, list) else []
+
+
+def _not_made(meta: dict, results: list[dict]) -> str:
+    """``, of the study's 210: 64 not made yet (exp1 on dart 40, exp2 on dart 24)``, or
+    nothing when every cell of ``study.json`` has a row in ``results``."""
+    cells = _cells(meta)
+    have = {r.get("cell") for r in results}
+    missing = [c for c in cells if c.get("id") not in have]
+    if not missing:
+        return ""
+    per: dict[tuple, int] = {}
+    for c in missing:
+        per[(c.get("part"), c.get("backend"))] = per.get((c.get("part"), c.get("backend")), 0) + 1
+    which = ", ".join(f"{part} on {backend} {k}" for (part, backend), k in per.items())
+    return f", of the study's {len(cells)}: {len(missing)} not made yet ({which})"
+
+
 def _provenance(meta: dict, results: list[dict], d: Path, out: Path) -> str:
     n = len(results)
     failed = sum(r["status"] != "finished" for r in results)
@@ -346,7 +371,7 @@ def _provenance(meta: dict, results: list[dict], d: Path, out: Path) -> str:
     where = "" if meta.get("machines") else f"{mach.get('cpus')} cores, {mach.get('cpu')}; "
     txt = ["Made by " + ", ".join(f"`{c}`" for c in cmds)
            + f" then `mmb-lite report {d}" + ("" if default else f" --out {out}") + "`.",
-           f"{n} runs ({failed} failed); the runs' wall times sum to {sum(walls):.0f} s"
+           f"{n} runs ({failed} failed){_not_made(meta, results)}; the runs' wall times sum to {sum(walls):.0f} s"
            + (f", on {meta.get('engine')}" if meta.get("engine") and ran_here else "")
            + (f" ({where}load average {mach.get('load_average')} at the start)" if mach and ran_here else "") + ".",
            *([f"The runs were made on {_machine_list(meta['machines'])}."] if meta.get("machines") else []),
