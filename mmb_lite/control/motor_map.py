@@ -9,8 +9,8 @@ A Motor Map is a Kohonen network whose neurons also carry an output. Neuron i ha
 * a running average ``b_i`` of the reward increase it obtained.
 
 One decision and its learning step (the paper does not print the equations; this is
-the classical Motor Map rule in the reading with which its claims hold over 20 seeds,
-docs/reproduction.md)::
+the classical Motor Map rule in the reading with which its claims hold on 60 held-out
+seeds, docs/reproduction.md)::
 
     c   = argmin_i ||x - w_i||                      winner (ties: see below)
     y   = wrap(v_c + pi sigma_c xi),  xi ~ U(-1, 1)  action: output plus exploration
