@@ -47,6 +47,19 @@ def in_notebook() -> bool:
     return getattr(shell, "kernel", None) is not None
 
 
+def lesson_main(main) -> None:
+    """Run a lesson's ``main(argv)``: with the command line as a script, with no arguments
+    as a notebook cell (a kernel's own ``argv`` is not the lesson's). Bad input — a
+    ``--out`` folder holding a file the lesson did not write, a malformed scenario — is one
+    ``error:`` line on stderr and exit code 2 (``SystemExit(2)``), not a traceback; the
+    file is left as it was."""
+    try:
+        main(None if "ipykernel" not in sys.modules else [])
+    except ScenarioError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
 def scenario_path(name: str, lesson_file: str | None = None) -> Path:
     """The scenario file ``name``: ``scenarios/`` beside the lesson's folder (``lesson_file``,
     the script's ``__file__``; None in a notebook), else ``scenarios/`` in or above the

@@ -68,7 +68,7 @@ def test_every_lesson_is_listed_teaches_and_is_a_percent_notebook():
         assert mod.__doc__ and "Question" in mod.__doc__, name
         text = (TUTORIALS / f"{name}.py").read_text()
         assert text.count("\n# %%") >= 3, name                 # Jupytext percent cells
-        assert '"ipykernel" not in sys.modules' in text, name  # runs inside a notebook too
+        assert text.rstrip().endswith('if __name__ == "__main__":\n    lesson_main(main)'), name   # script or notebook; bad input one line
         fast = text.split('add_argument("--fast"', 1)[1].splitlines()[0]
         assert "help=" in fast, name                         # --fast says what it shortens
 
@@ -169,7 +169,7 @@ def test_lesson04_heading_error_to_each_bearing_ends_small_and_amplitude_stays_h
 def test_lesson05_lrp_picks_a_good_instantiation_and_fig2_is_one_run(tmp_path_factory):
     res = lesson_run("05_learning_automaton", tmp_path_factory)
     won = res["L_R-P (0.5, 0.6)"]["winners"]
-    assert won[[1, 4, 5]].sum() > 0.9                          # k = 2, 5, 6: success .74 .75 .81
+    assert won[[1, 4, 5]].sum() > 0.9                          # k = 2, 5, 6: success .78 .81 .79
     fig2 = res["fig2"]                                         # the one-panel Fig. 2: p before each cycle
     before, events = fig2["before"], fig2["events"]
     assert before.shape == (8, len(events))
@@ -194,13 +194,17 @@ def test_lesson05_text_states_the_critic_and_the_four_successes():
         assert (la.p[3] > 0.9) == (n == 4), (n, la.p[3])
 
 
-def test_lesson05_pursuit_wins_a_zero_rate_instantiation_only_by_a_tie():
+def test_lesson05_pursuit_wins_a_zero_rate_instantiation_only_by_a_tie(monkeypatch):
     mod = load_lesson("05_learning_automaton")
-    winners, cycles, zero = mod.tournament(mod.automata(8)["pursuit (0.3)"], 300)    # the lesson's default runs
-    assert zero                                                # the figure's annotated bar is there
-    for w in zero:                                             # every instantiation tried, every trial failed:
+    pursuit = mod.automata(8)["pursuit (0.3)"]
+    _, _, zero = mod.tournament(pursuit, 300)                  # the lesson's default runs
+    monkeypatch.setattr(mod, "SUCCESS", np.zeros(8))           # a critic that never says success
+    winners, _, never = mod.tournament(pursuit, 20)
+    assert winners == [1] * 20 and len(never) == 20           # every run pushed to k = 1 ...
+    for w in zero + never:                                     # ... once every instantiation was tried and failed:
         assert np.all(w["trials"] > 0) and np.all(w["estimates"] == 0), w
         assert w["k"] == 1                                     # the tie goes to the first index
+    assert "all 8 estimates tied at 0, the tie went to k = 1" == mod.tie(never[0])
 
 
 def fault_run(seed, out):
@@ -400,6 +404,28 @@ def test_at_least_four_exercises_with_solutions():
     for p in EXERCISE_FILES:
         assert (EXERCISES / "solutions" / p.name).is_file()
         assert ">>> EXERCISE" in p.read_text()
+
+
+def test_a_lessons_bad_input_is_one_line_and_exit_2_and_the_file_is_kept(tmp_path, capsys):
+    """Every lesson ends in ``lesson_main(main)`` (the test above): whatever step of it meets
+    a file it did not write (here lesson 05's figure, after its tournaments), one error line,
+    exit 2, no traceback; the file as it was."""
+    from mmb_lite.course import lesson_main, save_figure
+
+    foreign = tmp_path / "automata.png"
+    foreign.write_bytes(b"a student's own picture")
+
+    def main(argv):
+        import matplotlib.pyplot as plt
+
+        save_figure(plt.figure(), foreign)
+
+    with pytest.raises(SystemExit) as stop:
+        lesson_main(main)
+    assert stop.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and "automata.png" in err[0], err
+    assert foreign.read_bytes() == b"a student's own picture"
 
 
 def test_lesson06_whose_out_holds_another_file_stops_with_one_line(tmp_path, capsys):

@@ -26,7 +26,6 @@ Run: python tutorials/01_cnn_cell.py --out DIR
 
 # %%
 import argparse
-import sys
 from pathlib import Path
 
 import matplotlib
@@ -36,7 +35,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from mmb_lite.control import cnn_cell  # noqa: E402
-from mmb_lite.course import save_figure  # noqa: E402
+from mmb_lite.course import lesson_main, save_figure  # noqa: E402
 
 CHECKED = dict(mu=0.5, eps=0.0, s=1.0, i1=-0.3, i2=0.3)
 
@@ -114,4 +113,4 @@ def main(argv=None) -> dict:
 
 # %%
 if __name__ == "__main__":
-    main(None if "ipykernel" not in sys.modules else [])
+    lesson_main(main)

@@ -49,7 +49,7 @@ from mmb_lite.control.gaits import (lag_error, lag_history, measure_lags, relati
                                     relock_cycles, template)
 from mmb_lite.control.phase_cpg import PhaseCPG  # noqa: E402
 from mmb_lite.robot import LEGS  # noqa: E402
-from mmb_lite.course import save_figure  # noqa: E402
+from mmb_lite.course import lesson_main, save_figure  # noqa: E402
 
 
 # %% [markdown]
@@ -174,4 +174,4 @@ def main(argv=None) -> dict:
 
 # %%
 if __name__ == "__main__":
-    main(None if "ipykernel" not in sys.modules else [])
+    lesson_main(main)

@@ -30,7 +30,6 @@ Run: python tutorials/03_planar_walking.py --out DIR
 # %%
 import argparse
 import math
-import sys
 import time
 from pathlib import Path
 
@@ -44,7 +43,7 @@ from mmb_lite import assembly, load  # noqa: E402
 from mmb_lite.cosim import Trace  # noqa: E402
 from mmb_lite.robot import LEGS  # noqa: E402
 from mmb_lite.viz import animate, walk  # noqa: E402
-from mmb_lite.course import save_figure, scenario_path, show_file  # noqa: E402
+from mmb_lite.course import lesson_main, save_figure, scenario_path, show_file  # noqa: E402
 
 SCENARIO = scenario_path("paper_exp1.toml", globals().get("__file__"))   # beside the lesson or the notebook
 
@@ -111,4 +110,4 @@ def main(argv=None) -> dict:
 
 # %%
 if __name__ == "__main__":
-    main(None if "ipykernel" not in sys.modules else [])
+    lesson_main(main)

@@ -28,7 +28,6 @@ Run: python tutorials/04_motor_map.py --out DIR [--fast]
 # %%
 import argparse
 import math
-import sys
 from pathlib import Path
 
 import matplotlib
@@ -40,7 +39,7 @@ import numpy as np  # noqa: E402
 from mmb_lite import training  # noqa: E402
 from mmb_lite.control.motor_map import MotorMap  # noqa: E402
 from mmb_lite.world.kinematic import KinematicPursuit, inverse_intensity_reward  # noqa: E402
-from mmb_lite.course import save_figure  # noqa: E402
+from mmb_lite.course import lesson_main, save_figure  # noqa: E402
 
 BEARINGS = (0, 90, 180, 270)
 
@@ -139,4 +138,4 @@ def main(argv=None) -> dict:
 
 # %%
 if __name__ == "__main__":
-    main(None if "ipykernel" not in sys.modules else [])
+    lesson_main(main)

@@ -8,8 +8,8 @@ updated by the linear reward-penalty rule (eqs. 2-3, beta = 0.5, gamma = 0.6) un
 some p_k > 0.9.
 
 Here the critic is synthetic: instantiation k succeeds with the rate the planar robot
-showed in experiment 1 (docs/reproduction.md, every evaluation of 20 seeds pooled):
-0, .74, .04, 0, .75, .81, 0, 0. That isolates the automaton: L_R-P (the paper's), L_R-I (ignore failures) and a
+showed in experiment 1 (docs/reproduction.md, every evaluation of its 60 held-out seeds
+pooled): 0, .78, .01, .01, .81, .79, 0, 0. That isolates the automaton: L_R-P (the paper's), L_R-I (ignore failures) and a
 pursuit automaton, each run 300 times.
 
 What to look at. ``fig2_lrp.png``: one L_R-P run, the paper's Fig. 2 folded into one
@@ -22,8 +22,9 @@ rate, argmax_k d_k, and a tie goes to the *first* index. Untried instantiations 
 1.0, so once every instantiation has been tried and every trial so far has failed, all
 estimates tie at 0 and p is pushed toward k = 1 — whose success rate is 0 — until it
 passes 0.9. The lesson prints how many pursuit runs won that way and what each had
-tried; every win of an instantiation with success rate 0 is such a tie (the test checks
-it).
+tried — how many depends on the success rates, and may be none; every win of an
+instantiation with success rate 0 is such a tie (the tests check it, and make such runs
+with a critic that never says success).
 
 Question. With beta = 0.5, four successes in a row of any instantiation pass 0.9. Is the
 paper's automaton choosing the *best* instantiation, or the first good one?
@@ -33,7 +34,6 @@ Run: python tutorials/05_learning_automaton.py --out DIR
 
 # %%
 import argparse
-import sys
 from pathlib import Path
 
 import matplotlib
@@ -45,10 +45,10 @@ import numpy as np  # noqa: E402
 from mmb_lite.learning.automata import LinearRewardInaction, LinearRewardPenalty, Pursuit  # noqa: E402
 from mmb_lite.learning.reward import RewardSet  # noqa: E402
 from mmb_lite.viz import figures  # noqa: E402
-from mmb_lite.course import in_background, save_figure  # noqa: E402
+from mmb_lite.course import in_background, lesson_main, save_figure  # noqa: E402
 
-# experiment 1's pooled success rates (docs/reproduction.md): 43/58, 1/28, 48/64, 58/72
-SUCCESS = np.array([0.0, 43 / 58, 1 / 28, 0.0, 48 / 64, 58 / 72, 0.0, 0.0])
+# experiment 1's pooled success rates (docs/reproduction.md): 180/230, 1/67, 1/71, 141/175, 204/259
+SUCCESS = np.array([0.0, 180 / 230, 1 / 67, 1 / 71, 141 / 175, 204 / 259, 0.0, 0.0])
 PAPER_ORDER = [(1, 0, 0, 0), (0, 0, 1, 0), (0, 1, 0, 0), (0, 0, 0, 1),
                (0, 0, 1, 1), (0, 1, 1, 0), (1, 0, 0, 1), (1, 1, 0, 0)]
 
@@ -180,4 +180,4 @@ def main(argv=None) -> dict:
 
 # %%
 if __name__ == "__main__":
-    main(None if "ipykernel" not in sys.modules else [])
+    lesson_main(main)

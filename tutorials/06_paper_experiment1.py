@@ -58,7 +58,7 @@ from mmb_lite import Experiment, evaluate, load, read_run  # noqa: E402
 from mmb_lite.evaluation import Grid  # noqa: E402
 from mmb_lite.errors import ScenarioError  # noqa: E402
 from mmb_lite.viz import animate, figures  # noqa: E402
-from mmb_lite.course import in_background, save_figure, scenario_path, show_file  # noqa: E402
+from mmb_lite.course import in_background, lesson_main, save_figure, scenario_path, show_file  # noqa: E402
 
 SCENARIO = scenario_path("paper_exp1.toml", globals().get("__file__"))   # beside the lesson or the notebook
 SEED = 2                # converges in few cycles (the lesson prints how many); try others with --seed
@@ -204,4 +204,4 @@ def bearing_sides(cycle, seed: int):
 
 # %%
 if __name__ == "__main__":
-    main(None if "ipykernel" not in sys.modules else [])
+    lesson_main(main)

@@ -56,7 +56,7 @@ from mmb_lite import Experiment, load, read_run  # noqa: E402
 from mmb_lite.viz import animate, figures  # noqa: E402
 from mmb_lite import assembly  # noqa: E402
 from mmb_lite.errors import ScenarioError  # noqa: E402
-from mmb_lite.course import in_background, save_figure, scenario_path, show_file  # noqa: E402
+from mmb_lite.course import in_background, lesson_main, save_figure, scenario_path, show_file  # noqa: E402
 
 FAULT_SCENARIO = scenario_path("fault_recovery.toml", globals().get("__file__"))   # beside the lesson or the notebook
 PART_B = ["protocol.epochs=20", "protocol.max_cycles=10"]     # shorter than the scenario's 40 epochs and 15 cycles
@@ -220,4 +220,4 @@ def main(argv=None) -> dict:
 
 # %%
 if __name__ == "__main__":
-    main(None if "ipykernel" not in sys.modules else [])
+    lesson_main(main)

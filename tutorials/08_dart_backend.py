@@ -40,7 +40,7 @@ matplotlib.use("Agg")
 from mmb_lite import Experiment, load, read_run  # noqa: E402
 from mmb_lite.robot import LEGS  # noqa: E402
 from mmb_lite.viz import animate, figures, walk  # noqa: E402
-from mmb_lite.course import in_background, scenario_path, show_file  # noqa: E402
+from mmb_lite.course import in_background, lesson_main, scenario_path, show_file  # noqa: E402
 
 SCENARIO = scenario_path("paper_exp1.toml", globals().get("__file__"))   # beside the lesson or the notebook
 EPOCHS, FAST_EPOCHS = 5, 3       # training epochs of the one learning cycle (the paper: 100)
@@ -105,4 +105,4 @@ def main(argv=None) -> dict:
 
 # %%
 if __name__ == "__main__":
-    main(None if "ipykernel" not in sys.modules else [])
+    lesson_main(main)

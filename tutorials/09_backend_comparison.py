@@ -19,7 +19,6 @@ Run: python tutorials/09_backend_comparison.py --out DIR   (needs pip install "m
 
 # %%
 import argparse
-import sys
 import json
 from pathlib import Path
 
@@ -30,7 +29,7 @@ matplotlib.use("Agg")
 from mmb_lite import load  # noqa: E402
 from mmb_lite.compare import command_stream, compare_runs, run_backend, summary  # noqa: E402
 from mmb_lite.viz import figures  # noqa: E402
-from mmb_lite.course import in_background, scenario_path, show_file  # noqa: E402
+from mmb_lite.course import in_background, lesson_main, scenario_path, show_file  # noqa: E402
 
 SCENARIO = scenario_path("paper_exp1.toml", globals().get("__file__"))   # beside the lesson or the notebook
 SETPOINTS, FAST_SETPOINTS = 24, 6          # heading set-points (decisions) of the run and of --fast
@@ -64,4 +63,4 @@ def main(argv=None) -> dict:
 
 # %%
 if __name__ == "__main__":
-    main(None if "ipykernel" not in sys.modules else [])
+    lesson_main(main)
