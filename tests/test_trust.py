@@ -197,6 +197,44 @@ def test_deep_json_is_refused_before_it_is_parsed(finished, tmp_path, capsys):
     assert "nested deeper" in one_error(capsys)
 
 
+def _reference_depth(value) -> int:
+    """The nesting depth of a parsed JSON value: what json_depth counts from the text."""
+    if isinstance(value, list):
+        return 1 + max(map(_reference_depth, value), default=0)
+    if isinstance(value, dict):
+        return 1 + max(map(_reference_depth, value.values()), default=0)
+    return 0
+
+
+def test_json_depth_counts_what_the_parser_nests_whatever_the_strings_hold():
+    rng = np.random.default_rng(7)
+    atoms = ["x", 'a\\"[{', "\\", "]}", '\\\\"', "é[", None, 1, 2.5, "\\u005b"]
+
+    def value(d=0):
+        r = rng.random()
+        if d > 5 or r < 0.3:
+            return atoms[rng.integers(len(atoms))]
+        if r < 0.65:
+            return [value(d + 1) for _ in range(rng.integers(0, 4))]
+        return {atoms[rng.integers(4)] + str(i): value(d + 1) for i in range(rng.integers(0, 4))}
+
+    for _ in range(500):
+        v = value()
+        for text in (json.dumps(v), json.dumps(v, ensure_ascii=False), json.dumps(v, indent=1)):
+            assert json_depth(text) == json_depth(text.encode()) == _reference_depth(json.loads(text)), text
+
+
+def test_a_summary_that_is_one_unterminated_string_is_one_error(finished, tmp_path, capsys):
+    """200 KB of escaped quotes with no closing one (a text on which a backtracking string
+    pattern takes time growing with the square of its length): one error naming the file."""
+    out = tmp_path / "run"
+    shutil.copytree(finished, out)
+    (out / "summary.json").write_bytes(b'"' + b'\\"' * 100_000)
+    assert json_depth((out / "summary.json").read_bytes()) == 0
+    assert run("plot", str(out)) == 2
+    assert "summary.json" in one_error(capsys)
+
+
 def test_a_fifo_is_never_waited_on(finished, tmp_path, capsys):
     out = tmp_path / "run"
     shutil.copytree(finished, out)

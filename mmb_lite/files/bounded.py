@@ -26,15 +26,28 @@ MAX_NPZ_MEMBERS = 64
 
 def json_depth(data: bytes | str) -> int:
     """The deepest nesting of ``[`` and ``{`` in a JSON text, counted without parsing it
-    (brackets inside strings do not count)."""
+    (brackets inside strings do not count), in time linear in its length whatever it holds.
+
+    A ``"`` opens or closes a string unless an odd number of backslashes precedes it; a
+    bracket is inside a string when an odd number of such quotes comes before it. (An
+    unterminated string hides the brackets after it: such a text does not parse anyway.)"""
     import numpy as np
 
     raw = data.encode("utf-8", "surrogatepass") if isinstance(data, str) else bytes(data)
-    bare = re.sub(rb'"(?:[^"\\]|\\.)*"', b'""', raw)            # strings out: their brackets do not count
+    b = np.frombuffer(raw, dtype=np.uint8)
+    if b.size == 0:
+        return 0
+    idx = np.arange(b.size, dtype=np.int32 if b.size < 2**31 else np.int64)
+    backslash = b == ord("\\")
+    last_other = np.maximum.accumulate(np.where(backslash, -1, idx))      # the last non-backslash up to i
+    odd_run_before = np.zeros(b.size, dtype=bool)                        # an odd run of backslashes just before i
+    odd_run_before[1:] = ((idx[:-1] - last_other[:-1]) & 1).astype(bool)
+    quote = (b == ord('"')) & ~odd_run_before
+    outside = np.logical_xor.accumulate(quote) == 0                      # after an even number of quotes
     steps = np.zeros(256, dtype=np.int8)
     steps[[ord("["), ord("{")]] = 1
     steps[[ord("]"), ord("}")]] = -1
-    depth = np.cumsum(steps[np.frombuffer(bare, dtype=np.uint8)], dtype=np.int64)
+    depth = np.cumsum(steps[b] * outside, dtype=np.int32 if b.size < 2**31 else np.int64)
     return int(depth.max(initial=0))
 
 
