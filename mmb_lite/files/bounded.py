@@ -41,7 +41,7 @@ def json_depth(data: bytes | str) -> int:
     backslash = b == ord("\\")
     last_other = np.maximum.accumulate(np.where(backslash, -1, idx))      # the last non-backslash up to i
     odd_run_before = np.zeros(b.size, dtype=bool)                        # an odd run of backslashes just before i
-    odd_run_before[1:] = ((idx[:-1] - last_other[:-1]) & 1).astype(bool)
+    odd_run_before[1:] = (idx[:-1] - last_other[:-1]) % 2 == 1
     quote = (b == ord('"')) & ~odd_run_before
     outside = np.logical_xor.accumulate(quote) == 0                      # after an even number of quotes
     steps = np.zeros(256, dtype=np.int8)
