@@ -235,6 +235,69 @@ def test_a_summary_that_is_one_unterminated_string_is_one_error(finished, tmp_pa
     assert "summary.json" in one_error(capsys)
 
 
+@pytest.mark.parametrize("edit, says", [
+    ("success", "the critic's verdict of cycle 1"),
+    ("sim_time", "the simulated time of cycle 1"),
+    ("start", "the start of cycle 2"),
+])
+def test_arrays_that_contradict_the_events_are_refused(finished, tmp_path, capsys, edit, says):
+    """arrays.npz rewritten to say every evaluation passed, or that the cycles took longer, or
+    started elsewhere, than events.jsonl and the summary say: not drawn, one error."""
+    out = tmp_path / "run"
+    shutil.copytree(finished, out)
+    arrays = dict(np.load(out / "arrays.npz"))
+    if edit == "success":
+        arrays["success"] = ~arrays["success"]
+    elif edit == "sim_time":
+        arrays["sim_time"] = arrays["sim_time"] * 100
+    else:
+        arrays["start"][1, 0] += 0.01
+    with open(out / "arrays.npz", "wb") as fh:
+        np.savez(fh, **arrays)
+    assert run("plot", str(out)) == 2
+    assert f"disagree on {says}" in one_error(capsys)
+
+
+@pytest.fixture(scope="module")
+def interrupted(tmp_path_factory) -> Path:
+    """A run interrupted in its third cycle: status interrupted, two cycle files."""
+    from mmb_lite import Experiment, load
+
+    out = tmp_path_factory.mktemp("interrupted") / "run"
+    real = Experiment.run_cycle
+
+    def interrupt(self, cycle):
+        if cycle == 3:
+            raise KeyboardInterrupt
+        return real(self, cycle)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(Experiment, "run_cycle", interrupt)
+        with pytest.raises(KeyboardInterrupt):
+            Experiment(load(EXP1, overrides=TINY[:-1] + ["protocol.max_cycles=4"]), seed=1).run(out=str(out))
+    assert sorted(p.name for p in (out / "cycles").iterdir()) == ["000001.npz", "000002.npz"]
+    return out
+
+
+@pytest.mark.parametrize("edit", ["reshaped", "removed"])
+def test_cycle_files_of_two_motor_maps_are_one_error_naming_the_file(interrupted, tmp_path, capsys, edit):
+    out = tmp_path / "run"
+    shutil.copytree(interrupted, out)
+    path = out / "cycles" / "000002.npz"
+    arrays = dict(np.load(path))
+    if edit == "reshaped":
+        arrays.update(input_weights=np.zeros((5, 2)), output_weights=np.zeros(5), amplitudes=np.ones(5))
+    else:
+        for key in ("input_weights", "output_weights", "amplitudes"):
+            arrays.pop(key)
+    with open(path, "wb") as fh:
+        np.savez(fh, **arrays)
+    for command in (["plot", str(out)], ["run", "--resume", str(out), "--quiet"]):
+        assert run(*command) == 2, command
+        assert "cycles/000002.npz: its Motor Map" in one_error(capsys)
+    assert path.stat().st_size > 0 and (out / "cycles" / "000001.npz").is_file()     # nothing deleted
+
+
 def test_a_fifo_is_never_waited_on(finished, tmp_path, capsys):
     out = tmp_path / "run"
     shutil.copytree(finished, out)

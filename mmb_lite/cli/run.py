@@ -63,7 +63,7 @@ def cmd_run(args) -> int:
         if not args.resume.strip():
             raise ScenarioError("--resume", "", "expected a run directory, got an empty string")
         out = Path(args.resume)
-        rec = read_run(out, load_arrays=False)
+        rec = read_run(out)             # every file checked before anything is said or done
         if rec.status == "finished":
             print(f"{out}: the run has finished ({len(rec.cycles)} cycles); nothing to resume")
             return 0

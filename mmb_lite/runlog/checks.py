@@ -185,3 +185,36 @@ def check_merged_arrays(arrays: dict[str, np.ndarray], where: str) -> None:
     for k in ("start", "sim_time", "paths", "input_weights", "output_weights", "amplitudes"):
         if k in arrays and not np.isfinite(arrays[k]).all():
             raise bad(where, f"arrays.npz: {k} holds a value that is not finite")
+
+
+MAP_KEYS = ("input_weights", "output_weights", "amplitudes")
+
+
+def check_cycles_alike(per_cycle: list[dict[str, np.ndarray]], where: str) -> None:
+    """Every cycle file holds the same Motor Map as the first (the same arrays, of the same
+    shapes): they are one run's, and :func:`~.layout.merge_arrays` can stack them."""
+    if not per_cycle:
+        return
+    first = {k: per_cycle[0][k].shape for k in MAP_KEYS if k in per_cycle[0]}
+    for c, d in enumerate(per_cycle[1:], start=2):
+        mine = {k: d[k].shape for k in MAP_KEYS if k in d}
+        if mine != first:
+            raise bad(where, f"cycles/{c:06d}.npz: its Motor Map ({files.short(mine)}) is not cycle 1's "
+                             f"({files.short(first)}): not one run's cycle files")
+
+
+def check_arrays_agree(arrays: dict[str, np.ndarray], events: list[dict], where: str) -> None:
+    """The arrays say what ``events.jsonl`` says, cycle by cycle: the instantiation tried,
+    the critic's verdict, the start and the simulated time (the events keep 6 decimals)."""
+    for i, e in enumerate(events):
+        what = None
+        if int(arrays["k"][i]) != e["k"]:
+            what = "the instantiation tried"
+        elif bool(arrays["success"][i]) != e["success"]:
+            what = "the critic's verdict"
+        elif not np.allclose(arrays["start"][i], e["start"], rtol=0.0, atol=1e-6):
+            what = "the start"
+        elif abs(float(arrays["sim_time"][i]) - e["sim_time_s"]) > 1e-6:
+            what = "the simulated time"
+        if what:
+            raise bad(where, f"the arrays and events.jsonl disagree on {what} of cycle {e['cycle']}")

@@ -14,7 +14,8 @@ import numpy as np
 from .. import files
 from ..files import Folder, MissingFile, FileError, sha256
 from ..record import Cycle, Run
-from .checks import check_agreement, check_cycle_arrays, check_merged_arrays, check_summary, read_event_lines
+from .checks import (check_agreement, check_arrays_agree, check_cycle_arrays, check_cycles_alike, check_merged_arrays,
+                     check_summary, read_event_lines)
 from .layout import (ARRAY_KEYS, MAX_CYCLES, RUN_ID, SCENARIO_HEADER, STATUSES, RunDirError, bad, cycle_name,
                      merge_arrays, open_folder, split_paths)
 
@@ -115,11 +116,11 @@ def read_folder(folder: Folder, load_arrays: bool, raw: dict[str, bytes] | None 
             for c in range(1, cycles + 1):
                 data, last_state = load_cycle(folder, c, run_id)
                 per.append(data)
+            check_cycles_alike(per, where)
             arrays = merge_arrays(per)
         if len(arrays["k"]) != cycles:
             raise bad(where, f"arrays hold {len(arrays['k'])} cycles, summary.json {cycles}")
-        if events and [e["k"] for e in events] != arrays["k"].tolist():
-            raise bad(where, "arrays and events.jsonl disagree on the instantiations tried")
+        check_arrays_agree(arrays, events, where)
     elif cycles and status != "finished":
         _, last_state = load_cycle(folder, cycles, run_id)
     if status != "finished" and cycles and last_state is None:
