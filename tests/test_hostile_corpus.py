@@ -1550,9 +1550,52 @@ _CSV_EDITS = {
 }
 _CSV_FINE = {"wall_time_s empty", "backend a number", "cell a number", "error a number",   # still a table
              "no trials columns but a winner", "12 parts"}
+#: edits that contradict the cells study.json lists: fine as a table only without that list
+_CELLS_CONTRADICTED = {"backend a number", "cell a number", "12 parts"}
+
+
+def _drop_cells(study: Path) -> None:
+    meta = json.loads((study / "study.json").read_text())
+    del meta["cells"]
+    (study / "study.json").write_text(json.dumps(meta))
+
+
 for _label, _fields in _CSV_EDITS.items():
     @case("report-csv", f"results.csv: {_label}", code=0 if _label in _CSV_FINE else 2)
+    def _(w, d, _fields=_fields, _label=_label):
+        st_ = w.copy(w.study, d, "st")
+        _results_edit(st_, **_fields)
+        if _label in _CELLS_CONTRADICTED:
+            _drop_cells(st_)
+        return ["report", st_, "--out", d / "r.md"]
+
+_CSV_INCONSISTENT = {     # each field a table could hold, but not together
+    "converged with no winner": dict(converged="True", winner=""),
+    "a winner but not converged": dict(converged="False", winner="2"),
+    "cycles not one per trial": dict(cycles="7"),
+    "a cell study.json does not list": dict(cell="paper_exp1-planar-99"),
+    "another seed than study.json's": dict(seed="99"),
+}
+for _label, _fields in _CSV_INCONSISTENT.items():
+    @case("report-csv", f"results.csv: {_label}", code=2)
     def _(w, d, _fields=_fields):
+        st_ = w.copy(w.study, d, "st")
+        _results_edit(st_, **_fields)
+        return ["report", st_, "--out", d / "r.md"]
+
+
+@case("report-csv", "results.csv: a seed's run again under another cell name", code=2)
+def _(w, d):
+    st_ = w.copy(w.study, d, "st")
+    rows = _results(st_)
+    _drop_cells(st_)
+    _write_results(st_, rows + [dict(rows[0], cell=rows[0]["cell"] + "-copy")])
+    return ["report", st_, "--out", d / "r.md"]
+
+
+for _label in sorted(_CELLS_CONTRADICTED - {"12 parts"}):
+    @case("report-csv", f"results.csv: {_label}, against the cells study.json lists", code=2)
+    def _(w, d, _fields=_CSV_EDITS[_label]):
         st_ = w.copy(w.study, d, "st")
         _results_edit(st_, **_fields)
         return ["report", st_, "--out", d / "r.md"]
@@ -1568,10 +1611,12 @@ _CSV_COLUMNS = {
 }
 for _label, _rows in _CSV_COLUMNS.items():
     @case("report-csv", f"results.csv: {_label}", code=0 if _label in _CSV_FINE else 2)
-    def _(w, d, _rows=_rows):
+    def _(w, d, _rows=_rows, _label=_label):
         st_ = w.copy(w.study, d, "st")
         rows = _rows(_results(st_))
         _write_results(st_, rows, list(dict.fromkeys(k for r in rows for k in r)))
+        if _label in _CELLS_CONTRADICTED:
+            _drop_cells(st_)
         return ["report", st_, "--out", d / "r.md"]
 
 

@@ -227,7 +227,8 @@ def _write_study(d, parts, claims):
         for part, runs in parts.items():
             for seed, (conv, cycles) in enumerate(runs, start=1):
                 w.writerow(["s", part, f"{part}-{seed}", "paper_exp1", "planar", seed, "finished", conv,
-                            2 if conv else "", "", cycles, 1, 3, 2, 4, 10.0 * cycles, 1.0, f"runs/{part}-{seed}", ""])
+                            2 if conv else "", "", cycles, 1, 3, cycles - 4, 4, 10.0 * cycles, 1.0,   # a trial per cycle
+                            f"runs/{part}-{seed}", ""])
     (d / "study.json").write_text(json.dumps({"study": "s", "claims": claims,
                                               "parts": [{"name": p, "suitable": [2]} for p in parts]}))
 

@@ -295,8 +295,8 @@ def test_the_reproduction_study_file(tmp_path):
     count = {}
     for c in cells:
         count[(c.part, c.backend)] = count.get((c.part, c.backend), 0) + 1
-    assert count == {("exp1", "planar"): 60, ("exp1", "dart"): 10, ("exp1_learning_off", "planar"): 20,
-                     ("exp2", "planar"): 60, ("exp2", "dart"): 10}      # held-out seeds 21 onward
+    assert count == {("exp1", "planar"): 60, ("exp1", "dart"): 40, ("exp1_learning_off", "planar"): 20,
+                     ("exp2", "planar"): 60, ("exp2", "dart"): 30}      # held-out seeds 21 onward
     assert min(c.seed for c in cells) == 21
     planar = study.with_options(backends=["planar"], seeds=(1, 2))
     assert {(c.part, c.backend) for c in planar.cells()} == {("exp1", "planar"), ("exp1_learning_off", "planar"),
@@ -343,7 +343,8 @@ def test_report_on_a_table_with_known_numbers(tmp_path, capsys):
     for seed in range(1, 11):
         winner = {1: "", 2: 1}.get(seed, 2)
         rows.append(["s", "exp1", f"c{seed}", "paper_exp1", "planar", seed, 1.0, "finished", winner != "",
-                     winner, "", 10 + seed, 1 if seed == 1 else 0, 4, 2, 5, 100.0, 1.0, f"runs/c{seed}", ""])
+                     winner, "", 10 + seed, 1 if seed == 1 else 0, 4, 2, 8 + seed, 100.0, 1.0,   # a trial per cycle
+                     f"runs/c{seed}", ""])
     with open(d / "results.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(cols)

@@ -97,11 +97,17 @@ def check_results(rows: list[dict], where: Path) -> None:
     m = len(ks)
     grid = [c for c in columns if c not in _REQUIRED and c not in _RESULT_FIELDS and c != "error" and c not in per_k]
     seen: dict[str, int] = {}
+    same: dict[tuple, int] = {}
     for i, r in enumerate(rows, start=2):            # a run counted twice would inflate n
         first = seen.setdefault(str(r.get("cell")), i)
         if first != i:
             raise FileError(where, f"line {i}: the cell {short(str(r.get('cell')))} is already on line {first}: "
                                    "a run counts once")
+        key = tuple(str(r.get(c)) for c in ("part", "backend", "seed", *grid))
+        first = same.setdefault(key, i)
+        if first != i:
+            raise FileError(where, f"line {i}: part, backend, seed and grid values are those of line {first}: "
+                                   "the same run under another name (a run counts once)")
 
     for i, r in enumerate(rows, start=2):
         def bad(col: str, what: str) -> FileError:
@@ -123,6 +129,9 @@ def check_results(rows: list[dict], where: Path) -> None:
             raise bad("converged", "True or False for a finished run")
         if r["winner"] is not None and not _is_int(r["winner"], 1, max(m, 1)):
             raise bad("winner", f"an instantiation 1..{max(m, 1)} or nothing")
+        if r["status"] == "finished" and r["converged"] != (r["winner"] is not None):
+            raise bad("winner", "a winner exactly when the run converged" + (" (converged = True)" if r["converged"]
+                                                                           else " (converged = False): nothing"))
         if not _is_int(r["cycles"], 0, MAX_CYCLES) and (r["cycles"] is not None or r["status"] == "finished"):
             raise bad("cycles", f"a number of cycles 0..{MAX_CYCLES}"
                       + (" or nothing" if r["status"] != "finished" else ""))
@@ -138,6 +147,8 @@ def check_results(rows: list[dict], where: Path) -> None:
                     raise bad(col, "a count >= 0 or nothing")
             if (s or 0) > (t or 0):
                 raise bad(f"successes_k{k}", f"at most trials_k{k} = {t or 0} successes")
+        if ks and r["status"] == "finished" and sum(r[f"trials_k{k}"] or 0 for k in ks) != r["cycles"]:
+            raise bad("cycles", f"the number of trials, one per cycle ({sum(r[f'trials_k{k}'] or 0 for k in ks)})")
         run_dir = r["run_dir"]
         if run_dir is not None and (Path(run_dir).is_absolute() or ".." in Path(run_dir).parts):
             raise bad("run_dir", "a folder inside the study directory")
@@ -145,6 +156,24 @@ def check_results(rows: list[dict], where: Path) -> None:
             v = r[col]
             if isinstance(v, float) and not math.isfinite(v):
                 raise bad(col, "a finite grid value")
+
+
+def check_rows_are_cells(rows: list[dict], meta: dict, where: Path) -> None:
+    """Every row of ``results.csv`` is a cell ``study.json`` lists, with that cell's part,
+    backend and seed (nothing to check when study.json lists no cells)."""
+    cells = meta.get("cells")
+    if not isinstance(cells, list) or not cells:
+        return
+    listed = {c.get("id"): c for c in cells if isinstance(c, dict) and isinstance(c.get("id"), str)}
+    for i, r in enumerate(rows, start=2):
+        c = listed.get(r["cell"])
+        if c is None:
+            raise FileError(where, f"line {i}: the cell {short(r['cell'])} is not one of the study's "
+                                   "(study.json lists its cells): not this study's run")
+        for col in ("part", "backend", "seed"):
+            if str(c.get(col)) != str(r[col]):
+                raise FileError(where, f"line {i}, column {col}: the cell {short(r['cell'])} has {col} "
+                                       f"{short(c.get(col))} in study.json, not {short(r[col])}")
 
 
 def check_cycles(rows: list[dict], where: Path) -> None:

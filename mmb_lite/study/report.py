@@ -33,7 +33,7 @@ from typing import Mapping, Sequence
 from ..errors import ScenarioError
 from ..files import write_output
 from .groups import Group, groups
-from .inputs import epoch_lengths, grid_columns, read_meta, read_results
+from .inputs import check_rows_are_cells, epoch_lengths, grid_columns, read_meta, read_results
 from .phase_report import Arm, phase_comparison, study_arms, summary_markdown
 from .phase_report import figure as phase_figure
 from .verdicts import judge, method_note
@@ -64,6 +64,7 @@ class _Study:
 def _read(d: Path, suitable: Sequence[int] | None) -> _Study:
     results = read_results(d)
     meta = read_meta(d / "study.json")
+    check_rows_are_cells(results, meta, d / "results.csv")
     if not results:
         raise ScenarioError(str(d / "results.csv"), "", "no runs in the table yet")
     parts_meta = {p["name"]: p for p in meta.get("parts") or []}
