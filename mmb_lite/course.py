@@ -149,14 +149,17 @@ def in_background(fn, *args):
 # ------------------------------------------------------------------ the notebooks
 def lesson_notebook(path: Path):
     """The notebook (nbformat node) of one lesson script, not executed."""
+    from .files import read_text
+
+    return _notebook(read_text(path), Path(path))   # a regular file only: a FIFO is refused, not waited on
+
+
+def _notebook(text: str, path: Path):
     import jupytext
     import nbformat
 
-    from .files import read_text
-
-    path = Path(path)
-    text = read_text(path).replace("\r\n", "\n").replace("\r", "\n")     # as open() reads it
-    nb = jupytext.reads(text, fmt="py:percent")      # a regular file only: a FIFO is refused, not waited on
+    text = text.replace("\r\n", "\n").replace("\r", "\n")     # as open() reads it
+    nb = jupytext.reads(text, fmt="py:percent")
     cells = nb.cells
     if cells and cells[0].cell_type == "code":
         try:
@@ -179,6 +182,36 @@ def lesson_notebook(path: Path):
     return nb
 
 
+def _pack_text(path: Path, limit: int) -> str:
+    """The text of a file of a course pack: a regular file in its folder (a link, a FIFO or a
+    folder where it belongs is :class:`ScenarioError` naming it), at most ``limit`` bytes, UTF-8."""
+    from .files import FileError, Folder
+
+    try:
+        with Folder.open(path.parent, label=str(path.parent), follow=True) as folder:
+            data = folder.read(path.name, limit)
+    except FileError as exc:
+        raise ScenarioError(str(path), "", f"a file of the course pack: {exc.expected}") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ScenarioError(str(path), "", "a file of the course pack: not UTF-8 text") from None
+
+
+def _pack_scenario(path: Path) -> bytes:
+    """A scenario file of the pack (:func:`_pack_text`), which must parse as TOML."""
+    import tomllib
+
+    from .scenario.limits import MAX_FILE_BYTES
+
+    text = _pack_text(path, MAX_FILE_BYTES)
+    try:
+        tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(str(path), "", f"a scenario of the course pack: not TOML ({str(exc)[:80]})") from None
+    return text.encode("utf-8")
+
+
 def write_notebooks(out: str | Path, lessons: str | Path | None = None, force: bool = False) -> list[Path]:
     """Write ``OUT/NN_topic.ipynb`` for every lesson and ``OUT/scenarios/*.toml``; the paths.
 
@@ -192,7 +225,8 @@ def write_notebooks(out: str | Path, lessons: str | Path | None = None, force: b
         import nbformat
     except ImportError:
         raise ScenarioError("course notebooks", "", 'needs the [course] extra: pip install "mmb-lite[course]"') from None
-    from .files import Folder, read_file
+    from .files import Folder
+    from .scenario.limits import MAX_FILE_BYTES
 
     if not str(out).strip():
         raise ScenarioError("OUT", "", "expected a folder path, got an empty string")
@@ -206,8 +240,11 @@ def write_notebooks(out: str | Path, lessons: str | Path | None = None, force: b
     if not scripts:
         raise ScenarioError("--lessons", "", f"expected a folder with lesson scripts NN_topic.py, got {src}")
     scenarios = sorted((src.resolve().parent / "scenarios").glob(SCENARIO_GLOB))
-    books = {f"{s.stem}.ipynb": nbformat.writes(lesson_notebook(s)).encode("utf-8") for s in scripts}
-    data = {f"scenarios/{s.name}": read_file(s) for s in scenarios}
+    # the files found in the pack (not named by the user): regular files, never followed
+    # through a link, bounded; a scenario must be TOML
+    books = {f"{s.stem}.ipynb": nbformat.writes(_notebook(_pack_text(s, MAX_FILE_BYTES), s)).encode("utf-8")
+             for s in scripts}
+    data = {f"scenarios/{s.name}": _pack_scenario(s) for s in scenarios}
     with Folder.open(out, create=True, label=str(out), follow=True) as top:
         sub = top.sub("scenarios", create=True) if data else None
         try:

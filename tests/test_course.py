@@ -16,7 +16,8 @@ import pytest
 from helpers import ROOT
 from mmb_lite.cli import main
 
-LESSONS = sorted(p.stem for p in (ROOT / "tutorials").glob("[0-9][0-9]_*.py"))
+LESSONS_DIR = ROOT / "tutorials"
+LESSONS = sorted(p.stem for p in LESSONS_DIR.glob("[0-9][0-9]_*.py"))
 
 
 def test_notebooks_command_writes_unexecuted_notebooks_with_no_path_of_this_machine(tmp_path):
@@ -60,6 +61,32 @@ def test_notebooks_command_never_overwrites_a_changed_notebook_nor_follows_a_lin
     os.mkfifo(link)
     assert main(["course", "notebooks", str(out), "--force"]) == 2
     assert "02_cpg_gaits.ipynb" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("bad", ["scenario link", "lesson link", "scenario not TOML"])
+def test_notebooks_of_a_pack_never_follow_a_link_in_it_nor_copy_a_non_scenario(tmp_path, capsys, bad):
+    """The files a pack holds (not named by the user) are read as regular files of it: a
+    link to the machine's files is not copied into what is handed out; one error, nothing written."""
+    pytest.importorskip("jupytext")
+    pack = tmp_path / "pack"
+    (pack / "tutorials").mkdir(parents=True)
+    (pack / "scenarios").mkdir()
+    (pack / "tutorials" / "01_cnn_cell.py").write_bytes((LESSONS_DIR / "01_cnn_cell.py").read_bytes())
+    secret = tmp_path / "secret.txt"
+    secret.write_text("root:x:0:0\n")
+    if bad == "scenario link":
+        (pack / "scenarios" / "paper_exp1.toml").symlink_to(secret)
+    elif bad == "lesson link":
+        (pack / "tutorials" / "02_cpg_gaits.py").symlink_to(LESSONS_DIR / "02_cpg_gaits.py")
+    else:
+        (pack / "scenarios" / "paper_exp1.toml").write_bytes(secret.read_bytes())
+    out = tmp_path / "nb"
+    capsys.readouterr()
+    assert main(["course", "notebooks", str(out), "--lessons", str(pack / "tutorials")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    name = "02_cpg_gaits.py" if bad == "lesson link" else "paper_exp1.toml"
+    assert len(err) == 1 and err[0].startswith("error: ") and name in err[0], err
+    assert not out.exists() and secret.read_text() == "root:x:0:0\n"
 
 
 @pytest.mark.slow          # a second run of each lesson (tests/test_tutorials.py runs each once by default)
