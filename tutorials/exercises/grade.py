@@ -5,7 +5,10 @@
 EXERCISE is ex1 .. ex5, or ``auto`` (read from each file's name: ``ex2_lrp.py`` -> ex2).
 PATH is one file, or a folder of submissions: one ``.py`` file per student (the student
 is the file's name) or one sub-folder per student (the student is the folder's name; the
-exercise file inside is found by its ``exN`` prefix, or is the folder's only ``.py``).
+exercise file inside is found by its ``exN`` prefix, or is the folder's only ``.py``). Two
+entries that would share a name (``alice.py`` and ``alice/``), or a student named
+``reference`` (the solution's name in the similarity report), are named by the entry
+instead (``alice.py``), and a ``note:`` line says so: no grade or feedback file is shared.
 
 One file: a ``PASS``/``FAIL`` line per check, ``exN: P passed, F failed`` and the isolation.
 A folder: one line per student, a feedback file per student (``DIR/<student>.txt``,

@@ -42,7 +42,7 @@ def uses_mmb_lite(source: str) -> str | None:
     """
     try:
         tree = ast.parse(source)
-    except SyntaxError:
+    except (SyntaxError, ValueError, MemoryError, RecursionError):    # e.g. nested too deep to parse
         return None                          # the load reports it
     for node in ast.walk(tree):
         names = []

@@ -39,14 +39,25 @@ MAX_LINE = 16 * 1024 * 1024          # bytes in one request or answer
 
 
 # ------------------------------------------------------------------ the codec (grader and child)
+DTYPES = frozenset({"bool", "int8", "int16", "int32", "int64", "uint8", "uint16", "uint32", "uint64",
+                    "float16", "float32", "float64"})
+"""The only dtypes :func:`decode` builds (what :func:`encode` names); anything else is refused."""
+MAX_ELEMENTS = 2_000_000             # values (array elements, list items, ...) :func:`decode` builds per call
+MAX_DEPTH = 100                      # nesting of lists, tuples, dicts and namespaces
 _DTYPE_NAMES: dict = {}               # str(dtype) takes some 30 us: asked once per dtype
 
 
-def _dtype_name(dtype) -> str:
+def _dtype_name(dtype) -> str | None:
+    """The name :func:`decode` knows ``dtype`` by (byte order made native), or None."""
     name = _DTYPE_NAMES.get(dtype)
     if name is None:
-        name = _DTYPE_NAMES[dtype] = str(dtype)
-    return name
+        name = str(dtype)
+        if name not in DTYPES and dtype.kind in "biuf":        # e.g. '>f8', a big-endian float64
+            import numpy as np
+
+            name = str(np.dtype(f"{dtype.kind}{dtype.itemsize}"))
+        name = _DTYPE_NAMES[dtype] = name if name in DTYPES else ""
+    return name or None
 
 
 def encode(v):
@@ -55,13 +66,15 @@ def encode(v):
     if isinstance(v, (bool, int, float, str)) or v is None:
         return v
     if np is not None and isinstance(v, np.ndarray):
-        if v.dtype.kind not in "biuf":
+        name = _dtype_name(v.dtype)
+        if name is None:
             return {"__repr__": f"an array of dtype {v.dtype}"}
-        return {"__nd__": v.tolist(), "dtype": _dtype_name(v.dtype), "shape": list(v.shape)}
+        return {"__nd__": v.tolist(), "dtype": name, "shape": list(v.shape)}
     if np is not None and isinstance(v, np.generic):
-        if v.dtype.kind not in "biuf":
+        name = _dtype_name(v.dtype)
+        if name is None:
             return {"__repr__": f"a numpy {v.dtype} scalar"}
-        return {"__np__": v.item(), "dtype": _dtype_name(v.dtype)}
+        return {"__np__": v.item(), "dtype": name}
     if isinstance(v, tuple):
         return {"__tuple__": [encode(x) for x in v]}
     if isinstance(v, list):
@@ -76,28 +89,95 @@ def encode(v):
 
 
 def decode(v):
-    """The value :func:`encode` encoded (arrays with their dtype)."""
-    if isinstance(v, list):
-        return [decode(x) for x in v]
-    if not isinstance(v, dict):
-        return v
-    if "__nd__" in v:
+    """The value :func:`encode` encoded (arrays with their dtype).
+
+    What arrives is untrusted (the grader decodes what a student's process sent): only
+    what :func:`encode` writes is decoded — arrays and numpy scalars of the :data:`DTYPES`,
+    at most :data:`MAX_ELEMENTS` values in all and :data:`MAX_DEPTH` levels of nesting —
+    and anything else raises :class:`ValueError`, never a costlier value.
+    """
+    try:
+        return _Decoder().decode(v, 0)
+    except ValueError:
+        raise
+    except (TypeError, KeyError, AttributeError, OverflowError, MemoryError, RecursionError) as exc:
+        raise ValueError(f"not an encoded value ({type(exc).__name__}: {exc})") from None
+
+
+def _name(v: dict) -> str:
+    name = v.get("dtype")
+    if not isinstance(name, str) or name not in DTYPES:
+        raise ValueError(f"not an encoded value: dtype {str(name)[:40]!r}")
+    return name
+
+
+class _Decoder:
+    """One :func:`decode` call: counts what it builds against :data:`MAX_ELEMENTS`."""
+
+    def __init__(self):
+        self.left = MAX_ELEMENTS
+
+    def spend(self, n: int) -> None:
+        self.left -= n
+        if self.left < 0:
+            raise ValueError(f"not an encoded value: more than {MAX_ELEMENTS} values")
+
+    def decode(self, v, depth: int):
+        self.spend(1)
+        if depth > MAX_DEPTH:
+            raise ValueError(f"not an encoded value: nested more than {MAX_DEPTH} deep")
+        if isinstance(v, list):
+            return [self.decode(x, depth + 1) for x in v]
+        if not isinstance(v, dict):
+            if v is None or isinstance(v, (bool, int, float, str)):
+                return v
+            raise ValueError(f"not an encoded value: a {type(v).__name__}")
+        if "__nd__" in v:
+            return self.array(v)
+        if "__np__" in v:
+            import numpy as np
+
+            x = v["__np__"]
+            if not isinstance(x, (bool, int, float)):
+                raise ValueError(f"not an encoded value: a numpy scalar of a {type(x).__name__}")
+            return np.dtype(_name(v)).type(x)
+        if "__tuple__" in v:
+            return tuple(self.decode(x, depth + 1) for x in self.kind(v["__tuple__"], list))
+        if "__dict__" in v:
+            return {k: self.decode(x, depth + 1) for k, x in self.kind(v["__dict__"], dict).items()}
+        if "__ns__" in v:
+            return types.SimpleNamespace(**{k: self.decode(x, depth + 1)
+                                            for k, x in self.kind(v["__ns__"], dict).items()})
+        if "__repr__" in v:
+            return Unencodable(str(v["__repr__"])[:200])
+        raise ValueError(f"not an encoded value: {sorted(v)[:10]}")
+
+    @staticmethod
+    def kind(x, want: type):
+        if not isinstance(x, want):
+            raise ValueError(f"not an encoded value: a {type(x).__name__} where a {want.__name__} goes")
+        return x
+
+    def array(self, v: dict):
         import numpy as np
 
-        return np.array(v["__nd__"], dtype=v["dtype"]).reshape(v["shape"])
-    if "__np__" in v:
-        import numpy as np
-
-        return np.dtype(v["dtype"]).type(v["__np__"])
-    if "__tuple__" in v:
-        return tuple(decode(x) for x in v["__tuple__"])
-    if "__dict__" in v:
-        return {k: decode(x) for k, x in v["__dict__"].items()}
-    if "__ns__" in v:
-        return types.SimpleNamespace(**{k: decode(x) for k, x in v["__ns__"].items()})
-    if "__repr__" in v:
-        return Unencodable(v["__repr__"])
-    raise ValueError(f"not an encoded value: {sorted(v)}")
+        name, shape = _name(v), v.get("shape")
+        if not isinstance(shape, list) or len(shape) > 32 or \
+                not all(isinstance(n, int) and not isinstance(n, bool) and 0 <= n <= MAX_ELEMENTS for n in shape):
+            raise ValueError(f"not an encoded value: shape {str(shape)[:40]}")
+        size = 1
+        for n in shape:
+            size *= n
+        self.spend(size)                         # bounded before anything is built
+        data = v["__nd__"]
+        if not (isinstance(data, list) and shape and len(data) == shape[0]
+                or isinstance(data, (bool, int, float)) and not shape):
+            raise ValueError(f"not an encoded value: array data that is not of shape {shape}")
+        raw = np.array(data)                     # numbers only: strings or objects give another kind
+        if raw.dtype.kind not in "biuf" or raw.size != size:
+            raise ValueError(f"not an encoded value: array data of {raw.size} {raw.dtype} values for shape {shape}")
+        with np.errstate(all="ignore"):          # a forged value out of the dtype's range wraps, as numpy casts
+            return raw.astype(name).reshape(shape)
 
 
 class Unencodable:

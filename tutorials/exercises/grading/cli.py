@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -10,6 +11,7 @@ from . import DEFAULT_TIMEOUT_S, grade_file, isolation, new_seed, similarity, ve
 from .checks import CHECKS
 from .classfolder import submissions
 from .report import ISOLATION_TEXT, Grade, write_csv, write_similarity
+from .runner import MAX_TIMEOUT_S
 
 EXERCISES = Path(__file__).resolve().parent.parent
 SOLUTIONS = EXERCISES / "solutions"
@@ -29,42 +31,93 @@ def _reference(ex: str) -> Path | None:
 def grade_folder(exercise: str, folder: Path, feedback: Path, csv_path: Path, timeout: float = DEFAULT_TIMEOUT_S,
                  seed: int | None = None, mode: str | None = None,
                  threshold: float = DEFAULT_THRESHOLD) -> list[Grade]:
-    """Grade every submission in ``folder`` (one child each, in turn), then compare them."""
+    """Grade every submission in ``folder`` (one child each, in turn), then compare them.
+
+    Whatever one submission is or does, it is that student's row and feedback (a failure
+    the grader did not foresee included): never another's, never the end of the run."""
     mode = mode or isolation()
     seed = new_seed() if seed is None else seed
     grades = []
-    found = submissions(exercise, folder)
+    renamed: list = []
+    found = submissions(exercise, folder, renamed)
+    for given, name, why in renamed:
+        print(f"note: {given!r} graded as {name!r} ({why})", flush=True)
     feedback.mkdir(parents=True, exist_ok=True)
+    sources: dict[int, str] = {}                      # grade's index -> the file's text, for those graded
     for student, ex, path, note in found:             # each file is read once, before any is run
-        if ex is None or path is None:
-            grades.append(Grade(student, ex or "?", path, note=note))
-        else:
-            grades.append(Grade(student, ex, path, note=path.read_bytes().decode("utf-8", "replace")))
-    pairs_by_ex: dict[str, list] = {}
-    for ex in sorted({g.exercise for g in grades if g.path is not None}):
-        mine = {g.student: g.note for g in grades if g.exercise == ex and g.path is not None}
-        pairs_by_ex[ex] = similarity.report_texts(mine, _reference(ex), _template(ex))
-    for i, g in enumerate(grades):
-        if g.path is None:
+        if ex is None or path is None or ex not in CHECKS:
+            grades.append(Grade(student, ex or "?", path, note=note or f"no checks for {ex}"))
             continue
-        source, g.note = g.note, ""
-        graded = grade_file(g.exercise, _frozen(feedback, g, source), g.student, timeout, seed, mode)
+        source = _source(path)
+        if source is None:
+            note = f"the file cannot be read, or is larger than {MAX_SOURCE_BYTES // 1024 ** 2} MB"
+        else:
+            sources[len(grades)] = source
+        grades.append(Grade(student, ex, path, note=note))
+    stems = _feedback_names(grades, exercise == "auto")
+    pairs_by_ex: dict[str, list] = {}
+    for ex in sorted({grades[i].exercise for i in sources}):
+        mine = {grades[i].student: text for i, text in sources.items() if grades[i].exercise == ex}
+        try:
+            pairs_by_ex[ex] = similarity.report_texts(mine, _reference(ex), _template(ex))
+        except Exception as exc:  # noqa: BLE001 - a report for the teacher, never the end of the run
+            print(f"warning: no similarity report for {ex} ({type(exc).__name__}: {exc})", flush=True)
+            pairs_by_ex[ex] = []
+    for i, source in sources.items():
+        g = grades[i]
+        try:
+            graded = grade_file(g.exercise, _frozen(feedback, stems[i], g, source), g.student, timeout, seed, mode)
+        except Exception as exc:  # noqa: BLE001 - this student's failure, not the class run's
+            graded = Grade(g.student, g.exercise, g.path, isolation=mode,
+                           note=f"the grader could not grade this file ({type(exc).__name__}: {str(exc)[:300]})")
         graded.path, grades[i] = g.path, graded
         graded.similar = [(b if a == g.student else a, s) for a, b, s in pairs_by_ex.get(g.exercise, [])
                           if s >= threshold and g.student in (a, b)]
-    for g in grades:
-        name = g.student if exercise != "auto" or g.exercise == "?" else f"{g.student}-{g.exercise}"
+    for g, stem in zip(grades, stems):
         text = f"{g.student}: {g.exercise} ({g.path.name if g.path else 'no file'})\n\n{g.report()}\n"
-        (feedback / f"{name}.txt").write_text(text, encoding="utf-8")
+        (feedback / f"{stem}.txt").write_text(text, encoding="utf-8")
         print(f"{g.student:<24} {g.exercise:<4} {g.passed} passed, {g.failed} failed", flush=True)
     write_csv(grades, csv_path)
     write_similarity(pairs_by_ex, feedback / "similarity.csv", threshold)
     return grades
 
 
-def _frozen(feedback: Path, g: Grade, source: str) -> Path:
+MAX_SOURCE_BYTES = 1024 ** 2              # a submission's file, read by the grader (the similarity report)
+STEM_BYTES = 200                          # of a feedback file's name (a file system allows 255)
+
+
+def _source(path: Path) -> str | None:
+    """The submission's text, or None if it cannot be read or is over :data:`MAX_SOURCE_BYTES`."""
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_SOURCE_BYTES + 1)
+    except OSError:
+        return None
+    return data.decode("utf-8", "replace") if len(data) <= MAX_SOURCE_BYTES else None
+
+
+def _feedback_names(grades: list[Grade], auto: bool) -> list[str]:
+    """One feedback file name (no suffix) per grade, none twice: the student's name (and
+    the exercise, in auto mode), made a plain file name."""
+    out, used = [], set()
+    for g in grades:
+        name = g.student.rstrip("/")                      # "alice/": the folder alice
+        name = (name if not auto or g.exercise == "?" else f"{name}-{g.exercise}").replace("/", "_") or "_"
+        name = name.encode("utf-8")[:STEM_BYTES].decode("utf-8", "ignore")
+        if name.startswith("."):
+            name = "_" + name[1:]
+        stem, n = name, 1
+        while stem in used:
+            n += 1
+            stem = f"{name} ({n})"
+        used.add(stem)
+        out.append(stem)
+    return out
+
+
+def _frozen(feedback: Path, stem: str, g: Grade, source: str) -> Path:
     """The submission as it was when the class run started (a classmate cannot change it)."""
-    d = feedback / ".submitted" / g.student
+    d = feedback / ".submitted" / stem
     d.mkdir(parents=True, exist_ok=True)
     p = d / g.path.name
     p.write_text(source, encoding="utf-8")
@@ -99,8 +152,10 @@ def main(argv=None) -> int:
         return _error("expected EXERCISE and PATH (see --help)")
     if args.exercise not in CHECKS and args.exercise != "auto":
         return _error(f"EXERCISE: expected one of {', '.join(CHECKS)} or auto, got {args.exercise!r}")
-    if not args.timeout > 0:
-        return _error(f"--timeout: expected a positive number of seconds, got {args.timeout}")
+    if not (math.isfinite(args.timeout) and 0 < args.timeout <= MAX_TIMEOUT_S):
+        return _error(f"--timeout: expected a number of seconds in (0, {MAX_TIMEOUT_S:g}], got {args.timeout}")
+    if args.seed is not None and args.seed < 0:
+        return _error(f"--seed: expected a non-negative integer, got {args.seed}")
     if not 0 <= args.similarity_threshold <= 1:
         return _error(f"--similarity-threshold: expected a number in [0, 1], got {args.similarity_threshold}")
     mode = "none" if args.isolation == "none" else isolation()

@@ -24,8 +24,14 @@ Resource limits (``setrlimit`` before the child starts): CPU seconds (``--timeou
 address space (:data:`MEMORY_BYTES`), size of any file it writes (:data:`FILE_BYTES`), open
 files, and processes (:data:`PROCESSES` more than the child's user already has — the
 kernel applies this limit to every user but root, hence the drop to ``nobody``). Every
-request has a wall-clock deadline: past the time limit the child's whole process group is
-killed (``killpg``), and it is killed in any case when the submission is closed.
+request has a wall-clock deadline (at most :data:`MAX_TIMEOUT_S`), for writing the request
+(non-blocking: a child that stops reading cannot hold the grader) as for reading the
+answer: past the time limit the child's whole process group is killed (``killpg``), and it
+is killed in any case when the submission is closed.
+
+Every message from the child is untrusted: a JSON object of the expected shape, whose
+values :func:`grading.child.decode` rebuilds within its limits (a few dtypes, a bounded
+number of values), or the submission fails with "not an answer" — never the grader.
 
 One concept over some 300 lines, the child a submission runs in: its sandbox, its limits
 and the one conversation with it (:class:`Submission`) belong together, because each
@@ -35,6 +41,7 @@ request must stay inside the same process, limits and deadline.
 from __future__ import annotations
 
 import json
+import math
 import os
 import select
 import shutil
@@ -55,7 +62,9 @@ MEMORY_BYTES = 2 * 1024 ** 3
 FILE_BYTES = 8 * 1024 ** 2
 PROCESSES = 16
 OPEN_FILES = 256
-STDERR_KEEP = 4000                        # characters of the child's stderr kept for feedback
+STDERR_KEEP = 4000                        # characters of the child's stderr (or error text) kept for feedback
+MAX_TIMEOUT_S = 3600.0                    # the longest deadline a submission may be given
+NOT_AN_ANSWER = "the graded process sent something that is not an answer"
 NOBODY = 65534
 ISOLATION_ENV = "MMB_GRADE_ISOLATION"     # "none" forces the fallback (the tests use it)
 
@@ -193,6 +202,9 @@ class Submission:
     """
 
     def __init__(self, path: Path, deadline_s: float, mode: str | None = None):
+        deadline_s = float(deadline_s)
+        if not (math.isfinite(deadline_s) and 0 < deadline_s <= MAX_TIMEOUT_S):
+            raise ValueError(f"deadline_s: expected a number of seconds in (0, {MAX_TIMEOUT_S:g}], got {deadline_s}")
         self.path = Path(path)
         self.mode = mode or isolation()
         self.deadline = time.monotonic() + deadline_s
@@ -226,13 +238,16 @@ class Submission:
         cpu = int(self.budget_s) + 1
         self.proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                      stderr=subprocess.PIPE, preexec_fn=_limits(cpu, uid), close_fds=True)
+        os.set_blocking(self.proc.stdin.fileno(), False)     # every write waits for the deadline at most
         threading.Thread(target=self._drain, daemon=True).start()
         try:
             first = self._receive()
+            if not isinstance(first.get("ready"), bool):
+                raise self._fail(f"{NOT_AN_ANSWER} (its first message does not say whether the file loaded)")
         except ChildGone:                       # remembered in self.gone: every check reports it
             return self
-        if not first.get("ready"):
-            self.load_error = self._named(str(first.get("error", "")))
+        if not first["ready"]:
+            self.load_error = self._named(str(first.get("error", ""))[:STDERR_KEEP])
         return self
 
     def _named(self, text: str) -> str:
@@ -284,12 +299,33 @@ class Submission:
             self.gone = why
         return ChildGone(self.gone)
 
-    def _receive(self) -> dict | None:
+    def _too_late(self) -> ChildGone:
+        return self._fail(f"no result within the time limit of {self.budget_s:g} s (an endless loop?)")
+
+    def _send(self, data: bytes) -> None:
+        """Write ``data`` to the child's stdin (non-blocking) by the deadline, else fail."""
+        fd, view = self.proc.stdin.fileno(), memoryview(data)
+        while view:
+            left = self.deadline - time.monotonic()
+            if left <= 0:
+                raise self._too_late()
+            _, ready, _ = select.select([], [fd], [], left)
+            if not ready:
+                continue
+            try:
+                view = view[os.write(fd, view[:1 << 16]):]
+            except BlockingIOError:
+                continue
+            except OSError:                     # BrokenPipeError: the child is gone
+                raise self._fail("ended") from None
+
+    def _receive(self) -> dict:
+        """The child's next message: a JSON object, by the deadline, else the child fails."""
         fd = self.proc.stdout.fileno()
         while b"\n" not in self._buf:
             left = self.deadline - time.monotonic()
             if left <= 0:
-                raise self._fail(f"no result within the time limit of {self.budget_s:g} s (an endless loop?)")
+                raise self._too_late()
             ready, _, _ = select.select([fd], [], [], left)
             if not ready:
                 continue
@@ -301,59 +337,71 @@ class Submission:
                 raise self._fail("the answer was larger than the limit of 16 MB")
         line, _, self._buf = self._buf.partition(b"\n")
         try:
-            return json.loads(line)
-        except ValueError:
-            raise self._fail("the graded process sent something that is not an answer") from None
+            message = json.loads(line)
+        except (ValueError, RecursionError, MemoryError):     # not JSON, nested too deep, too big
+            raise self._fail(f"{NOT_AN_ANSWER} (not JSON)") from None
+        if not isinstance(message, dict):
+            raise self._fail(f"{NOT_AN_ANSWER} (a JSON {type(message).__name__}, not an object)")
+        return message
 
     def _ask(self, request: dict) -> dict:
         if self.gone is not None:
             raise ChildGone(self.gone)
         if self.load_error is not None:
             raise StudentError("the file does not load:\n" + self.load_error)
-        try:
-            self.proc.stdin.write((json.dumps(request) + "\n").encode("utf-8"))
-            self.proc.stdin.flush()
-        except (BrokenPipeError, OSError):
-            raise self._fail("ended") from None
+        self._send((json.dumps(request) + "\n").encode("utf-8"))
         answer = self._receive()
-        if not isinstance(answer, dict) or "ok" not in answer:
-            raise self._fail("the graded process sent something that is not an answer")
+        if not isinstance(answer.get("ok"), bool):
+            raise self._fail(f"{NOT_AN_ANSWER} (no ok: true or false)")
         if not answer["ok"]:
-            case = f" (case {answer['index'] + 1})" if isinstance(answer.get("index"), int) else ""
-            raise StudentError(f"your code raised an error{case}:\n" + self._named(str(answer.get("error", ""))))
+            index = answer.get("index")
+            case = f" (case {index + 1})" if type(index) is int and 0 <= index < 10 ** 9 else ""
+            raise StudentError(f"your code raised an error{case}:\n"
+                               + self._named(str(answer.get("error", ""))[:STDERR_KEEP]))
         return answer
+
+    def _decoded(self, value, what: str):
+        """``codec.decode(value)``, or this submission fails: the answer is not data we sent back."""
+        try:
+            return codec.decode(value)
+        except ValueError as exc:
+            raise self._fail(f"{NOT_AN_ANSWER} ({what}: {str(exc)[:200]})") from None
 
     def call(self, name: str, *args):
         """``(result, args_after)`` of the student's ``name(*args)``, as data."""
         answer = self._ask({"op": "call", "name": name, "args": [codec.encode(a) for a in args]})
-        try:
-            after = [codec.decode(a) for a in answer.get("args_after", [])]
-            return codec.decode(answer.get("result")), after
-        except (ValueError, TypeError, KeyError) as exc:
-            raise self._fail(f"the graded process sent something that is not an answer ({exc})") from None
+        after = answer.get("args_after", [])
+        if not isinstance(after, list) or len(after) != len(args) or "result" not in answer:
+            raise self._fail(f"{NOT_AN_ANSWER} (not a result and the {len(args)} arguments after the call)")
+        result, *after = self._decoded([answer["result"], *after], "the result")
+        return result, after
 
     def map(self, name: str, calls) -> list:
         """``[(result, args_after), ...]`` of independent calls ``name(*args)``, in one exchange."""
+        calls = [list(args) for args in calls]
         answer = self._ask({"op": "map", "name": name, "calls": [[codec.encode(a) for a in args] for args in calls]})
-        try:
-            return [(codec.decode(r["result"]), [codec.decode(a) for a in r["args_after"]]) for r in answer["results"]]
-        except (ValueError, TypeError, KeyError) as exc:
-            raise self._fail(f"the graded process sent something that is not an answer ({exc})") from None
+        results = answer.get("results")
+        if not (isinstance(results, list) and len(results) == len(calls)
+                and all(isinstance(r, dict) and "result" in r and isinstance(r.get("args_after"), list)
+                        and len(r["args_after"]) == len(args) for r, args in zip(results, calls))):
+            raise self._fail(f"{NOT_AN_ANSWER} (not a result and the arguments after the call for each of the "
+                             f"{len(calls)} calls)")
+        decoded = self._decoded([[r["result"], *r["args_after"]] for r in results], "the results")
+        return [(d[0], d[1:]) for d in decoded]
 
     def heun(self, name: str, x0, step: float, steps: int) -> list:
         """The states ``x0``, x1, ... of ``steps`` Heun steps of the student's derivative ``name``,
         integrated in the child in one exchange (it stops at a step that raises). A
         prediction: :func:`grading.checks.ex1.predicted_heun` checks every step before use."""
         answer = self._ask({"op": "heun", "name": name, "x0": codec.encode(x0), "step": step, "steps": steps})
-        try:
-            return [codec.decode(s) for s in answer["states"]]
-        except (ValueError, TypeError, KeyError) as exc:
-            raise self._fail(f"the graded process sent something that is not an answer ({exc})") from None
+        states = answer.get("states")
+        if not isinstance(states, list) or len(states) > steps + 1:
+            raise self._fail(f"{NOT_AN_ANSWER} (not a list of at most {steps + 1} states)")
+        return self._decoded(states, "the states")
 
     def get(self, name: str):
         """The value of the student's module-level ``name``, as data."""
         answer = self._ask({"op": "get", "name": name})
-        try:
-            return codec.decode(answer.get("result"))
-        except (ValueError, TypeError, KeyError) as exc:
-            raise self._fail(f"the graded process sent something that is not an answer ({exc})") from None
+        if "result" not in answer:
+            raise self._fail(f"{NOT_AN_ANSWER} (no result)")
+        return self._decoded(answer["result"], "the result")
