@@ -23,6 +23,7 @@ from __future__ import annotations
 import ast
 import sys
 from pathlib import Path
+from typing import Callable
 
 from .errors import ScenarioError
 
@@ -47,7 +48,7 @@ def in_notebook() -> bool:
     return getattr(shell, "kernel", None) is not None
 
 
-def lesson_main(main) -> None:
+def lesson_main(main: Callable[[list[str] | None], object]) -> None:
     """Run a lesson's ``main(argv)``: with the command line as a script, with no arguments
     as a notebook cell (a kernel's own ``argv`` is not the lesson's). Bad input — a
     ``--out`` folder holding a file the lesson did not write, a malformed scenario — is one
