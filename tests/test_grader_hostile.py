@@ -236,3 +236,26 @@ def test_a_negative_seed_is_one_error_line(tmp_path):
     path.write_text(SOLUTION)
     res = grade("ex2", path, "--seed", "-1")
     assert res.returncode == 2 and res.stderr.startswith("error: --seed") and res.stderr.count("\n") == 1, res
+
+
+def test_the_feedback_never_replaces_a_file_the_grader_did_not_write(tmp_path, capsys):
+    """The teacher's own notes where a feedback file belongs, or a link there: one error line,
+    exit 2, the file (and the link's target) as they were; a second grading replaces its own."""
+    cls = tmp_path / "class"
+    cls.mkdir()
+    (cls / "alice.py").write_bytes((SOLUTIONS / "ex2_lrp.py").read_bytes())
+    feedback = tmp_path / "fb"
+    args = ["ex2", str(cls), "--feedback", str(feedback), "--seed", "1", "--timeout", "60"]
+    assert cli.main(args) == 0
+    assert cli.main(args) == 0                                  # its own files: replaced
+    (feedback / "alice.txt").write_text("my notes on alice")
+    capsys.readouterr()
+    assert cli.main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and "alice.txt" in err[0], err
+    assert (feedback / "alice.txt").read_text() == "my notes on alice"
+    secret = tmp_path / "secret.txt"
+    secret.write_text("keep")
+    (feedback / "alice.txt").unlink()
+    (feedback / "alice.txt").symlink_to(secret)
+    assert cli.main(args) == 2 and secret.read_text() == "keep"

@@ -7,6 +7,8 @@ import math
 import sys
 from pathlib import Path
 
+from mmb_lite.files import FileError, Folder, write_output
+
 from . import DEFAULT_TIMEOUT_S, grade_file, isolation, new_seed, similarity, vectors
 from .checks import CHECKS
 from .classfolder import submissions
@@ -65,8 +67,9 @@ def grade_folder(exercise: str, folder: Path, feedback: Path, csv_path: Path, ti
             pairs_by_ex[ex] = []
     for i, source in sources.items():
         g = grades[i]
+        frozen = _frozen(feedback, stems[i], g, source)     # the grader's own output: its errors are the run's
         try:
-            graded = grade_file(g.exercise, _frozen(feedback, stems[i], g, source), g.student, timeout, seed, mode)
+            graded = grade_file(g.exercise, frozen, g.student, timeout, seed, mode)
         except Exception as exc:  # noqa: BLE001 - this student's failure, not the class run's
             graded = Grade(g.student, g.exercise, g.path, isolation=mode,
                            note=f"the grader could not grade this file ({type(exc).__name__}: {str(exc)[:300]})")
@@ -75,7 +78,7 @@ def grade_folder(exercise: str, folder: Path, feedback: Path, csv_path: Path, ti
                           if s >= threshold and g.student in (a, b)]
     for g, stem in zip(grades, stems):
         text = f"{g.student}: {g.exercise} ({g.path.name if g.path else 'no file'})\n\n{g.report()}\n"
-        (feedback / f"{stem}.txt").write_text(text, encoding="utf-8")
+        write_output(feedback / f"{stem}.txt", text.encode("utf-8"), "a feedback file")
         print(f"{g.student:<24} {g.exercise:<4} {g.passed} passed, {g.failed} failed", flush=True)
     write_csv(grades, csv_path)
     write_similarity(pairs_by_ex, feedback / "similarity.csv", threshold)
@@ -117,11 +120,8 @@ def _feedback_names(grades: list[Grade], auto: bool) -> list[str]:
 
 def _frozen(feedback: Path, stem: str, g: Grade, source: str) -> Path:
     """The submission as it was when the class run started (a classmate cannot change it)."""
-    d = feedback / ".submitted" / stem
-    d.mkdir(parents=True, exist_ok=True)
-    p = d / g.path.name
-    p.write_text(source, encoding="utf-8")
-    return p
+    Folder.open(feedback / ".submitted", create=True).close()
+    return write_output(feedback / ".submitted" / stem / g.path.name, source.encode("utf-8"), "a submission's copy")
 
 
 def _error(msg: str) -> int:
@@ -170,7 +170,10 @@ def main(argv=None) -> int:
         g = grade_file(ex, path, timeout=args.timeout, seed=seed, mode=mode)
         print(g.report())
         if args.csv:
-            write_csv([g], Path(args.csv))
+            try:
+                write_csv([g], Path(args.csv))
+            except FileError as exc:
+                return _error(str(exc))
         return 0 if g.failed == 0 else 1
     if not path.is_dir():
         return _error(f"{path}: no such file or folder")
@@ -179,8 +182,11 @@ def main(argv=None) -> int:
     if not submissions(args.exercise, path):
         return _error(f"{path}: no submissions in the folder")
     print(f"isolation: {ISOLATION_TEXT[mode]}; hidden cases from seed {seed}", flush=True)
-    grades = grade_folder(args.exercise, path, feedback, csv_path, args.timeout, seed, mode,
-                          args.similarity_threshold)
+    try:
+        grades = grade_folder(args.exercise, path, feedback, csv_path, args.timeout, seed, mode,
+                              args.similarity_threshold)
+    except FileError as exc:        # an output over a file the grader did not write, a link where it belongs
+        return _error(str(exc))
     perfect = sum(g.failed == 0 for g in grades)
     flagged = sum(bool(g.similar) for g in grades)
     print(f"{perfect} of {len(grades)} submissions passed every check; {flagged} flagged as similar "

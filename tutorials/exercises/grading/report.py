@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import csv
-import os
+import io
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from mmb_lite.files import write_output
 
 ISOLATION_TEXT = {
     "bubblewrap": "bubblewrap (the submission saw only its own file, Python and numpy; no network)",
@@ -56,25 +58,25 @@ def write_csv(grades: list[Grade], path: Path) -> None:
         for v in g.verdicts:
             if v["check"] not in checks:
                 checks.append(v["check"])
+    fh = io.StringIO(newline="")
+    w = csv.writer(fh)
+    w.writerow(["student", "exercise", "passed", "failed", "isolation", "similar_to", *checks])
+    for g in grades:
+        res = {v["check"]: "PASS" if v["passed"] else "FAIL" for v in g.verdicts}
+        similar = "; ".join(f"{name} {score:.2f}" for name, score in g.similar)
+        w.writerow([g.student, g.exercise or "", g.passed, g.failed, g.isolation or "not run", similar,
+                    *(res.get(c, "") for c in checks)])
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(["student", "exercise", "passed", "failed", "isolation", "similar_to", *checks])
-        for g in grades:
-            res = {v["check"]: "PASS" if v["passed"] else "FAIL" for v in g.verdicts}
-            similar = "; ".join(f"{name} {score:.2f}" for name, score in g.similar)
-            w.writerow([g.student, g.exercise or "", g.passed, g.failed, g.isolation or "not run", similar,
-                        *(res.get(c, "") for c in checks)])
-    os.replace(tmp, path)
+    write_output(path, fh.getvalue().encode("utf-8"), "a grades table")
 
 
 def write_similarity(pairs_by_exercise: dict[str, list[tuple[str, str, float]]], path: Path,
                      threshold: float) -> None:
     """Every pair's similarity, per exercise, the most similar first; flagged above ``threshold``."""
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(["exercise", "a", "b", "similarity", "flagged"])
-        for ex, pairs in sorted(pairs_by_exercise.items()):
-            for a, b, s in pairs:
-                w.writerow([ex, a, b, f"{s:.3f}", "yes" if s >= threshold else ""])
+    fh = io.StringIO(newline="")
+    w = csv.writer(fh)
+    w.writerow(["exercise", "a", "b", "similarity", "flagged"])
+    for ex, pairs in sorted(pairs_by_exercise.items()):
+        for a, b, s in pairs:
+            w.writerow([ex, a, b, f"{s:.3f}", "yes" if s >= threshold else ""])
+    write_output(path, fh.getvalue().encode("utf-8"), "a similarity table")
